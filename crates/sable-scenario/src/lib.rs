@@ -143,8 +143,7 @@ fn largest_overlap(p: &Particles) -> Option<(f64, usize, usize)> {
     let mut list = sable::neighbor::NeighborList::new(0.0);
     list.build(&p.pos, &p.radius);
     let mut best: Option<(f64, usize, usize)> = None;
-    for s in 0..list.len() {
-        let (i, j) = (list.rows[s] as usize, list.cols[s] as usize);
+    for (_, i, j) in list.pairs() {
         let delta = p.radius[i] + p.radius[j] - (p.pos[i] - p.pos[j]).length();
         let ratio = delta / p.radius[i].min(p.radius[j]);
         if ratio > 0.0 && best.is_none_or(|b| ratio > b.0) {

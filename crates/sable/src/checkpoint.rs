@@ -20,7 +20,7 @@ use crate::system::System;
 /// File magic.
 pub const MAGIC: &[u8; 8] = b"SABLECKP";
 /// Version of the format written by this build.
-pub const VERSION: u32 = 1;
+pub const VERSION: u32 = 2;
 const HEADER: usize = 8 + 4 + 8 + 4;
 
 /// Why a checkpoint was refused.

@@ -73,6 +73,12 @@ impl ForceField {
         self.fluid.is_none()
     }
 
+    /// True when the field's acceleration depends on positions (trap, fixed charges, Coulomb pairs);
+    /// otherwise it is the constant part alone ([`Coefficients::const_acc`]).
+    pub fn position_dependent(&self) -> bool {
+        self.trap_stiffness != 0.0 || !self.fixed_charges.is_empty() || self.coulomb_pairs
+    }
+
     /// Checks that every value is finite and in its physical range.
     pub fn validate(&self) -> Result<(), ParamError> {
         let vec_ok = |name: &'static str, v: DVec3| {

@@ -12,8 +12,9 @@ use rayon::prelude::*;
 
 use crate::contact::{ContactInput, ContactLaw, ContactModel, ForceLaw, Hertz, Hooke, Wall, resolve};
 use crate::error::ParamError;
+use crate::kernel::{LANES, Lanes, lane};
 use crate::material::MaterialTable;
-use crate::neighbor::NeighborList;
+use crate::neighbor::{NeighborList, remap_csr};
 use crate::state::Particles;
 
 /// Default Verlet skin, as a fraction of the largest particle diameter.
@@ -77,7 +78,12 @@ pub struct Contacts {
     history: Vec<DVec3>,
     /// Per list slot: force and torque on the second particle of a touching pair.
     other: Vec<OtherSide>,
-    /// Per particle and wall (`max(walls, 1)` entries per particle), as for pairs.
+    /// Candidate walls of each particle, found at each neighbour-list build (a static wall closer than
+    /// radius + skin, every moving wall), in compressed-row form: particle i has the wall slots
+    /// `wall_start[i]..wall_start[i + 1]`, of walls `wall_ids[..]` (ascending).
+    wall_start: Vec<u32>,
+    wall_ids: Vec<u32>,
+    /// Per wall slot, as for pairs.
     wall_touching: Vec<bool>,
     wall_history: Vec<DVec3>,
     scratch: Vec<DVec3>,
@@ -86,7 +92,7 @@ pub struct Contacts {
     max_overlap: f64,
     /// Smallest slot whose overlap exceeded the limit at the last evaluation (`usize::MAX`: none).
     bad_slot: usize,
-    /// Smallest `particle * max(walls, 1) + wall` beyond the limit or behind the wall (`usize::MAX`: none).
+    /// Smallest wall slot beyond the limit or behind the wall (`usize::MAX`: none).
     bad_wall: usize,
 }
 
@@ -123,6 +129,8 @@ impl Contacts {
             touching: Vec::new(),
             history: Vec::new(),
             other: Vec::new(),
+            wall_start: Vec::new(),
+            wall_ids: Vec::new(),
             wall_touching: Vec::new(),
             wall_history: Vec::new(),
             scratch: Vec::new(),
@@ -144,13 +152,13 @@ impl Contacts {
     /// by index), so the report does not depend on the thread count.
     pub fn violation(&self, p: &Particles, t: f64) -> Option<Violation> {
         if self.bad_slot != usize::MAX && self.bad_slot < self.list.len() {
-            let (i, j) = (self.list.rows[self.bad_slot] as usize, self.list.cols[self.bad_slot] as usize);
+            let (i, j) = (self.list.row_of(self.bad_slot), self.list.cols[self.bad_slot] as usize);
             let delta = p.radius[i] + p.radius[j] - (p.pos[i] - p.pos[j]).length();
             return Some(Violation::PairOverlap { i, j, ratio: delta / p.radius[i].min(p.radius[j]) });
         }
-        if self.bad_wall != usize::MAX {
-            let per = self.walls.len().max(1);
-            let (i, wall) = (self.bad_wall / per, self.bad_wall % per);
+        if self.bad_wall != usize::MAX && self.bad_wall < self.wall_ids.len() {
+            let i = self.wall_start.partition_point(|&start| start as usize <= self.bad_wall) - 1;
+            let wall = self.wall_ids[self.bad_wall] as usize;
             let ratio = (p.radius[i] - self.walls[wall].distance(p.pos[i], t)) / p.radius[i];
             return Some(Violation::WallOverlap { i, wall, ratio });
         }
@@ -211,15 +219,24 @@ impl Contacts {
         &self.touching
     }
 
-    /// Tangential history of particle `i` with wall `w` is `wall_history()[i * max(walls, 1) + w]`, in m;
-    /// meaningful only where [`Contacts::wall_touching`] is true.
+    /// Tangential history of each (particle, candidate wall) slot, in m, in the order of
+    /// [`Contacts::wall_slots`]; meaningful only where [`Contacts::wall_touching`] is true.
     pub fn wall_history(&self) -> &[DVec3] {
         &self.wall_history
     }
 
-    /// Whether each particle touched each wall at the last evaluation (indexed as `wall_history`).
+    /// Whether the particle of each wall slot touched the wall at the last evaluation.
     pub fn wall_touching(&self) -> &[bool] {
         &self.wall_touching
+    }
+
+    /// Every (particle, candidate wall) slot as (slot, particle, wall), in slot order: the walls each
+    /// particle is checked against until the next neighbour-list build.
+    pub fn wall_slots(&self) -> impl Iterator<Item = (usize, usize, usize)> + '_ {
+        (0..self.wall_start.len().saturating_sub(1)).flat_map(move |i| {
+            (self.wall_start[i] as usize..self.wall_start[i + 1] as usize)
+                .map(move |s| (s, i, self.wall_ids[s] as usize))
+        })
     }
 
     /// Contacts and the largest overlap of the particles `p` at time `t` (s), from their positions.
@@ -227,8 +244,7 @@ impl Contacts {
         let mut st = ContactStats::default();
         let list = &self.list;
         if list.row_start.len() == p.len() + 1 {
-            for s in 0..list.len() {
-                let (i, j) = (list.rows[s] as usize, list.cols[s] as usize);
+            for (_, i, j) in list.pairs() {
                 let delta = p.radius[i] + p.radius[j] - (p.pos[i] - p.pos[j]).length();
                 if delta > 0.0 {
                     st.pair_contacts += 1;
@@ -253,6 +269,8 @@ impl Contacts {
         self.list.save(w);
         w.bools(&self.touching);
         w.vec3s(&self.history);
+        w.u32s(&self.wall_start);
+        w.u32s(&self.wall_ids);
         w.bools(&self.wall_touching);
         w.vec3s(&self.wall_history);
     }
@@ -266,12 +284,24 @@ impl Contacts {
         let bad = |m: &str| crate::checkpoint::CheckpointError(format!("contacts: {m}"));
         let list = NeighborList::load(r, n)?;
         let (touching, history) = (r.bools()?, r.vec3s()?);
+        let (wall_start, wall_ids) = (r.u32s()?, r.u32s()?);
         let (wall_touching, wall_history) = (r.bools()?, r.vec3s()?);
         if touching.len() != history.len() || (list.builds() > 0 && touching.len() != list.len()) {
             return Err(bad("history length differs from the neighbour list"));
         }
-        let per = self.walls.len().max(1);
-        if wall_touching.len() != wall_history.len() || !(wall_touching.is_empty() || wall_touching.len() == n * per) {
+        let walls_ok = if wall_start.is_empty() {
+            wall_ids.is_empty()
+        } else {
+            wall_start.len() == n + 1
+                && wall_start[0] == 0
+                && wall_start.windows(2).all(|w| w[0] <= w[1])
+                && wall_start[n] as usize == wall_ids.len()
+                && wall_ids.iter().all(|&w| (w as usize) < self.walls.len())
+        };
+        if !walls_ok {
+            return Err(bad("wall candidates inconsistent"));
+        }
+        if wall_touching.len() != wall_history.len() || wall_touching.len() != wall_ids.len() {
             return Err(bad("wall history length differs"));
         }
         Ok(Contacts {
@@ -279,6 +309,8 @@ impl Contacts {
             touching,
             history,
             other: Vec::new(),
+            wall_start,
+            wall_ids,
             wall_touching,
             wall_history,
             scratch: Vec::new(),
@@ -301,15 +333,15 @@ impl Contacts {
             std::mem::swap(&mut self.history, &mut self.scratch);
             self.list.remap_rows(&old_rows, &old_cols, &self.touching, false, &mut self.scratch_flags);
             std::mem::swap(&mut self.touching, &mut self.scratch_flags);
+            drop((old_rows, old_cols));
+            self.build_wall_slots(p, t);
             self.scratch = Vec::new();
             self.scratch_flags = Vec::new();
+        } else if self.wall_start.len() != n + 1 {
+            self.build_wall_slots(p, t);
         }
         self.other.resize(self.list.len(), OtherSide::default());
         self.touching.resize(self.list.len(), false);
-        // One entry per particle at least, so that the per-particle chunks exist without walls.
-        let per = self.walls.len().max(1);
-        self.wall_history.resize(n * per, DVec3::ZERO);
-        self.wall_touching.resize(n * per, false);
         let rolling = self.model.rolling;
         // The law is chosen once here; the loops below are monomorphised for it.
         match self.model.law {
@@ -318,6 +350,29 @@ impl Contacts {
                 self.run(Hooke { kn, kt, characteristic_velocity }, rolling, p, t, dt, force, torque)
             }
         }
+    }
+
+    /// Finds each particle's candidate walls (a static wall closer than radius + skin: the particle moves
+    /// less than skin/2 before the next build; every moving wall) and carries the wall history over.
+    fn build_wall_slots(&mut self, p: &Particles, t: f64) {
+        let old_start = std::mem::take(&mut self.wall_start);
+        let old_ids = std::mem::take(&mut self.wall_ids);
+        let skin = self.list.skin();
+        self.wall_start.reserve_exact(p.len() + 1);
+        self.wall_start.push(0);
+        for i in 0..p.len() {
+            for (w, wall) in self.walls.iter().enumerate() {
+                if wall.velocity != DVec3::ZERO || wall.distance(p.pos[i], t) < p.radius[i] + skin {
+                    self.wall_ids.push(w as u32);
+                }
+            }
+            self.wall_start.push(self.wall_ids.len() as u32);
+        }
+        let (start, ids) = (&self.wall_start, &self.wall_ids);
+        remap_csr(start, ids, &old_start, &old_ids, &self.wall_history, DVec3::ZERO, &mut self.scratch);
+        std::mem::swap(&mut self.wall_history, &mut self.scratch);
+        remap_csr(start, ids, &old_start, &old_ids, &self.wall_touching, false, &mut self.scratch_flags);
+        std::mem::swap(&mut self.wall_touching, &mut self.scratch_flags);
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -335,12 +390,12 @@ impl Contacts {
         const CHUNK: usize = 256;
         let n = p.len();
         let (list, materials, walls) = (&self.list, &self.materials, &self.walls);
-        let per = walls.len().max(1);
+        let (wall_start, wall_ids) = (&self.wall_start, &self.wall_ids);
         let limit = self.max_overlap;
         // Pass 1, over chunks of particles: each particle resolves the pairs of its own row and its walls,
-        // summing what acts on itself in registers, and leaves in the slot what acts on the other particle.
-        // Rows are contiguous, so the per-slot arrays split at chunk boundaries (a vector of n/256 slice
-        // tuples per evaluation: the only allocation of a step).
+        // adding what acts on itself, and leaves in the slot what acts on the other particle. Rows are
+        // contiguous, so the per-slot arrays split at chunk boundaries (a vector of n/256 slice tuples per
+        // evaluation: the only allocation of a step).
         let mut parts = Vec::with_capacity(n / CHUNK + 1);
         {
             let (mut t_rest, mut h_rest, mut o_rest) =
@@ -351,27 +406,33 @@ impl Contacts {
             while i0 < n {
                 let i1 = (i0 + CHUNK).min(n);
                 let slots = (list.row_start[i1] - list.row_start[i0]) as usize;
+                let wall_slots = (wall_start[i1] - wall_start[i0]) as usize;
                 let (tc, tr) = std::mem::take(&mut t_rest).split_at_mut(slots);
                 let (hc, hr) = std::mem::take(&mut h_rest).split_at_mut(slots);
                 let (oc, or) = std::mem::take(&mut o_rest).split_at_mut(slots);
                 let (fc, fr) = std::mem::take(&mut f_rest).split_at_mut(i1 - i0);
                 let (qc, qr) = std::mem::take(&mut q_rest).split_at_mut(i1 - i0);
-                let (whc, whr) = std::mem::take(&mut wh_rest).split_at_mut((i1 - i0) * per);
-                let (wtc, wtr) = std::mem::take(&mut wt_rest).split_at_mut((i1 - i0) * per);
+                let (whc, whr) = std::mem::take(&mut wh_rest).split_at_mut(wall_slots);
+                let (wtc, wtr) = std::mem::take(&mut wt_rest).split_at_mut(wall_slots);
                 (t_rest, h_rest, o_rest, f_rest, q_rest, wh_rest, wt_rest) = (tr, hr, or, fr, qr, whr, wtr);
-                parts.push((i0, tc, hc, oc, fc, qc, whc, wtc));
+                parts.push((i0, Chunk { touching: tc, history: hc, other: oc, f: fc, q: qc }, whc, wtc));
                 i0 = i1;
             }
         }
         let (bad_slot, bad_wall) = parts
             .into_par_iter()
-            .map(|(i0, touching, history, other, f, q, whist, wtouch)| {
+            .map(|(i0, mut out, whist, wtouch)| {
                 let s0 = list.row_start[i0] as usize;
                 let (mut bad_slot, mut bad_wall) = (usize::MAX, usize::MAX);
-                for k in 0..f.len() {
+                out.f.fill(DVec3::ZERO);
+                out.q.fill(DVec3::ZERO);
+                // Touching pairs are gathered into batches of LANES, resolved together, and their results
+                // added in slot order, so each particle sums its contacts in the same order as one by one.
+                let mut batch = Batch { lanes: Lanes::default(), slot: [0; LANES], k: [0; LANES], len: 0 };
+                for k in 0..out.f.len() {
                     let i = i0 + k;
-                    let (mut fi, mut ti) = (DVec3::ZERO, DVec3::ZERO);
-                    let (xi, ri) = (p.pos[i], p.radius[i]);
+                    let (xi, ri, mi, vi, wi, mat_i) =
+                        (p.pos[i], p.radius[i], p.mass[i], p.vel[i], p.omega[i], p.material[i]);
                     for s in list.row(i) {
                         let (ls, j) = (s - s0, list.cols[s] as usize);
                         let d = xi - p.pos[j];
@@ -379,45 +440,41 @@ impl Contacts {
                         let dist2 = d.length_squared();
                         let touch = ri + rj;
                         if dist2 >= touch * touch {
-                            touching[ls] = false;
+                            out.touching[ls] = false;
                             continue;
                         }
                         // A new contact starts with no history.
-                        if !touching[ls] {
-                            history[ls] = DVec3::ZERO;
-                        }
-                        let dist = dist2.sqrt();
-                        let delta = touch - dist;
-                        let c = ContactInput {
-                            n: d * (1.0 / dist),
-                            delta,
-                            ri: ri - 0.5 * delta,
-                            rj: rj - 0.5 * delta,
-                            r_eff: ri * rj / touch,
-                            m_eff: p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j]),
-                            v_rel: p.vel[i] - p.vel[j],
-                            w_i: p.omega[i],
-                            w_j: p.omega[j],
-                        };
-                        let pair = materials.pair(p.material[i], p.material[j]);
-                        let out = resolve(law, pair, &c, rolling, &mut history[ls], dt);
-                        touching[ls] = true;
-                        fi += out.force;
-                        ti += out.torque_i;
-                        other[ls] = OtherSide { force: -out.force, torque: out.torque_j };
-                        if delta > limit * ri.min(rj) && bad_slot == usize::MAX {
-                            bad_slot = s;
+                        let hist = if out.touching[ls] { out.history[ls] } else { DVec3::ZERO };
+                        out.touching[ls] = true;
+                        let pair = materials.pair(mat_i, p.material[j]);
+                        let l = batch.len;
+                        let v_rel = vi - p.vel[j];
+                        batch.lanes.load(l, d, dist2, (ri, rj), (mi, p.mass[j]), v_rel, (wi, p.omega[j]), hist, pair);
+                        batch.lanes.rolling_friction[l] = pair.rolling_friction;
+                        (batch.slot[l], batch.k[l]) = (ls, k);
+                        batch.len += 1;
+                        if batch.len == LANES {
+                            batch.flush(law, rolling, dt, limit, s0, &mut out, &mut bad_slot);
                         }
                     }
-                    for (w, wall) in walls.iter().enumerate() {
-                        let kw = k * per + w;
+                }
+                if batch.len > 0 {
+                    batch.lanes.pad(batch.len);
+                    batch.flush(law, rolling, dt, limit, s0, &mut out, &mut bad_slot);
+                }
+                let w0 = wall_start[i0] as usize;
+                for k in 0..out.f.len() {
+                    let i = i0 + k;
+                    let (xi, ri) = (p.pos[i], p.radius[i]);
+                    for ws in wall_start[i] as usize..wall_start[i + 1] as usize {
+                        let (lw, wall) = (ws - w0, &walls[wall_ids[ws] as usize]);
                         let dist = wall.distance(xi, t);
                         if dist >= ri {
-                            wtouch[kw] = false;
+                            wtouch[lw] = false;
                             continue;
                         }
-                        if !wtouch[kw] {
-                            whist[kw] = DVec3::ZERO;
+                        if !wtouch[lw] {
+                            whist[lw] = DVec3::ZERO;
                         }
                         let delta = ri - dist;
                         let c = ContactInput {
@@ -432,16 +489,14 @@ impl Contacts {
                             w_j: DVec3::ZERO,
                         };
                         let pair = materials.pair(p.material[i], wall.material);
-                        let out = resolve(law, pair, &c, rolling, &mut whist[kw], dt);
-                        fi += out.force;
-                        ti += out.torque_i;
-                        wtouch[kw] = true;
+                        let res = resolve(law, pair, &c, rolling, &mut whist[lw], dt);
+                        out.f[k] += res.force;
+                        out.q[k] += res.torque_i;
+                        wtouch[lw] = true;
                         if delta > limit * ri && bad_wall == usize::MAX {
-                            bad_wall = i * per + w;
+                            bad_wall = ws;
                         }
                     }
-                    f[k] = fi;
-                    q[k] = ti;
                 }
                 (bad_slot, bad_wall)
             })
@@ -459,5 +514,61 @@ impl Contacts {
                 }
             }
         });
+    }
+}
+
+/// What one task of the first pass writes: its particles' force and torque, and its slots' flags,
+/// history and second-particle share.
+struct Chunk<'a> {
+    touching: &'a mut [bool],
+    history: &'a mut [DVec3],
+    other: &'a mut [OtherSide],
+    f: &'a mut [DVec3],
+    q: &'a mut [DVec3],
+}
+
+/// Touching pairs waiting to be resolved together: their lanes, chunk-local slots and particles.
+struct Batch {
+    lanes: Lanes,
+    slot: [usize; LANES],
+    k: [usize; LANES],
+    len: usize,
+}
+
+impl Batch {
+    /// Resolves the batch and adds its results to `out` in slot order; notes the first slot (global
+    /// index, from the chunk's first slot `s0`) whose overlap exceeds `limit` times the smaller radius.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn flush<L: ForceLaw>(
+        &mut self,
+        law: L,
+        rolling: bool,
+        dt: f64,
+        limit: f64,
+        s0: usize,
+        out: &mut Chunk<'_>,
+        bad_slot: &mut usize,
+    ) {
+        let lanes = &mut self.lanes;
+        lanes.resolve(law, dt);
+        for l in 0..self.len {
+            let (ls, k) = (self.slot[l], self.k[l]);
+            let f = lane(&lanes.force, l);
+            let (mut ti, mut tj) = (lane(&lanes.torque_i, l), lane(&lanes.torque_j, l));
+            if rolling {
+                let m = lanes.rolling_torque(l, lanes.rolling_friction[l]);
+                ti -= m;
+                tj += m;
+            }
+            out.f[k] += f;
+            out.q[k] += ti;
+            out.history[ls] = lane(&lanes.hist, l);
+            out.other[ls] = OtherSide { force: -f, torque: tj };
+            if lanes.delta[l] > limit * lanes.ri[l].min(lanes.rj[l]) && *bad_slot == usize::MAX {
+                *bad_slot = s0 + ls;
+            }
+        }
+        self.len = 0;
     }
 }

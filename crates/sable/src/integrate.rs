@@ -122,18 +122,23 @@ pub struct Integrator {
 }
 
 /// Force buffers and the time drifted since the last evaluation.
+///
+/// The acceleration of particle i at the last evaluation is `base[i] + force[i] / m_i` (the contact force
+/// term only with contacts), where `base` is the position part of the field acceleration, or the constant
+/// part alone when the field does not depend on positions (no per-step pass is spent computing it). The
+/// angular acceleration is `torque[i] / I_i`. The kicks form these on the fly.
 #[derive(Debug, Clone, Default)]
 struct Buffers {
     acc: Vec<DVec3>,
-    alpha: Vec<DVec3>,
     force: Vec<DVec3>,
     torque: Vec<DVec3>,
+    /// Scratch for the explicit schemes' whole acceleration.
+    total: Vec<DVec3>,
     since_eval: f64,
 }
 
 impl Buffers {
-    /// Evaluates every force at the current state, positions being those of time `t`: translational
-    /// acceleration (position part) into `acc`, angular acceleration into `alpha`.
+    /// Evaluates every force at the current state, positions being those of time `t`.
     fn evaluate(
         &mut self,
         p: &Particles,
@@ -143,20 +148,34 @@ impl Buffers {
         t: f64,
     ) {
         let n = p.len();
-        self.acc.resize(n, DVec3::ZERO);
-        position_acceleration(&p.pos, &p.charge, field, coef, &mut self.acc);
+        if field.position_dependent() {
+            self.acc.resize(n, DVec3::ZERO);
+            position_acceleration(&p.pos, &p.charge, field, coef, &mut self.acc);
+        } else {
+            self.acc.clear();
+        }
         if let Some(c) = contacts {
-            self.alpha.resize(n, DVec3::ZERO);
             self.force.resize(n, DVec3::ZERO);
             self.torque.resize(n, DVec3::ZERO);
             c.evaluate(p, t, self.since_eval, &mut self.force, &mut self.torque);
-            let (force, torque) = (&self.force, &self.torque);
-            per_particle2(&mut self.acc, &mut self.alpha, |i, a, al| {
-                *a += force[i] * coef.inv_mass[i];
-                *al = torque[i] * coef.inv_inertia[i];
-            });
         }
         self.since_eval = 0.0;
+    }
+
+    /// The position part of the acceleration at the last evaluation, m/s².
+    fn base<'a>(&'a self, coef: &'a Coefficients) -> &'a [DVec3] {
+        if self.acc.is_empty() { &coef.const_acc } else { &self.acc }
+    }
+
+    /// Writes the whole acceleration at the last evaluation, velocity part excluded, into `out` (m/s²).
+    fn total(&self, coef: &Coefficients, out: &mut Vec<DVec3>) {
+        let base = self.base(coef);
+        out.clear();
+        if self.force.is_empty() {
+            out.extend_from_slice(base);
+        } else {
+            out.extend(base.iter().zip(&self.force).zip(&coef.inv_mass).map(|((a, f), im)| *a + *f * *im));
+        }
     }
 
     /// `x += v h`, remembering the drifted time.
@@ -165,12 +184,48 @@ impl Buffers {
         self.since_eval += h;
     }
 
-    /// Leapfrog kick of `v` (and `ω` when there are contacts) by `h`.
-    fn kick(&self, p: &mut Particles, coef: &Coefficients, rotation: bool, h: f64) {
-        kick(&mut p.vel, &self.acc, coef, h);
-        if rotation {
-            let alpha = &self.alpha;
-            per_particle(&mut p.omega, |i, w| *w += alpha[i] * h);
+    /// Leapfrog kick of `v` (and `ω` when there are contacts) by `kick_h`, then `x += v drift_h` in the
+    /// same pass over the particles (`drift_h = 0`: no drift).
+    fn kick_drift(&mut self, p: &mut Particles, coef: &Coefficients, kick_h: f64, drift_h: f64) {
+        let base = self.base(coef);
+        let (force, torque) = (&self.force[..], &self.torque[..]);
+        let (inv_mass, inv_inertia) = (&coef.inv_mass[..], &coef.inv_inertia[..]);
+        let implicit = coef.velocity_dependent;
+        let contacts = !force.is_empty();
+        let drifts = drift_h != 0.0;
+        // The choices are made once, here: each combination is its own loop.
+        macro_rules! each {
+            (|$i:ident, $x:ident, $v:ident, $w:ident| $body:block) => {
+                for_particles(&mut p.pos, &mut p.vel, &mut p.omega, |$i, $x, $v, $w| $body)
+            };
+        }
+        let kick = |i: usize, v: DVec3, a: DVec3| {
+            if implicit {
+                implicit_midpoint_kick(v, a, coef.drag_rate[i], coef.gyro[i], kick_h)
+            } else {
+                v + a * kick_h
+            }
+        };
+        match (contacts, drifts) {
+            (true, true) => each!(|i, x, v, w| {
+                *v = kick(i, *v, base[i] + force[i] * inv_mass[i]);
+                *w += torque[i] * inv_inertia[i] * kick_h;
+                *x += *v * drift_h;
+            }),
+            (true, false) => each!(|i, _x, v, w| {
+                *v = kick(i, *v, base[i] + force[i] * inv_mass[i]);
+                *w += torque[i] * inv_inertia[i] * kick_h;
+            }),
+            (false, true) => each!(|i, x, v, _w| {
+                *v = kick(i, *v, base[i]);
+                *x += *v * drift_h;
+            }),
+            (false, false) => each!(|i, _x, v, _w| {
+                *v = kick(i, *v, base[i]);
+            }),
+        }
+        if drifts {
+            self.since_eval += drift_h;
         }
     }
 }
@@ -202,7 +257,7 @@ impl Integrator {
             }
             None => w.u8(0),
         }
-        for v in [&self.buf.acc, &self.buf.alpha, &self.buf.force, &self.buf.torque] {
+        for v in [&self.buf.acc, &self.buf.force, &self.buf.torque] {
             w.vec3s(v);
         }
     }
@@ -215,8 +270,8 @@ impl Integrator {
     ) -> Result<(), crate::checkpoint::CheckpointError> {
         self.buf.since_eval = r.f64()?;
         self.acc_at_step = if r.u8()? == 1 { Some(r.u64()?) } else { None };
-        let mut arrays = Vec::with_capacity(4);
-        for _ in 0..4 {
+        let mut arrays = Vec::with_capacity(3);
+        for _ in 0..3 {
             let v = r.vec3s()?;
             if !(v.is_empty() || v.len() == n) {
                 return Err(crate::checkpoint::CheckpointError("integrator buffers: particle count differs".into()));
@@ -225,7 +280,6 @@ impl Integrator {
         }
         let mut it = arrays.into_iter();
         self.buf.acc = it.next().unwrap_or_default();
-        self.buf.alpha = it.next().unwrap_or_default();
         self.buf.force = it.next().unwrap_or_default();
         self.buf.torque = it.next().unwrap_or_default();
         Ok(())
@@ -246,14 +300,16 @@ impl Integrator {
         match self.scheme {
             Scheme::Euler | Scheme::Trapezoid => {
                 b.evaluate(p, field, coef, contacts, t);
-                add_velocity_part(&mut b.acc, &p.vel, coef);
+                let mut total = std::mem::take(&mut b.total);
+                b.total(coef, &mut total);
+                add_velocity_part(&mut total, &p.vel, coef);
                 if self.scheme == Scheme::Euler {
                     b.drift(p, h);
-                    for (v, a) in p.vel.iter_mut().zip(&b.acc) {
+                    for (v, a) in p.vel.iter_mut().zip(&total) {
                         *v += *a * h;
                     }
                 } else {
-                    for ((x, v), a) in p.pos.iter_mut().zip(p.vel.iter_mut()).zip(&b.acc) {
+                    for ((x, v), a) in p.pos.iter_mut().zip(p.vel.iter_mut()).zip(&total) {
                         let v_new = *v + *a * h;
                         *x += 0.5 * (*v + v_new) * h;
                         *v = v_new;
@@ -261,25 +317,25 @@ impl Integrator {
                     b.since_eval += h;
                 }
                 if rotation {
-                    for (w, a) in p.omega.iter_mut().zip(&b.alpha) {
-                        *w += *a * h;
+                    for ((w, q), ii) in p.omega.iter_mut().zip(&b.torque).zip(&coef.inv_inertia) {
+                        *w += *q * *ii * h;
                     }
                 }
+                // Keep the allocation for the next step.
+                b.total = total;
             }
             Scheme::LeapfrogKdk => {
                 if self.acc_at_step != Some(step_index) {
                     b.evaluate(p, field, coef, contacts.as_deref_mut(), t);
                 }
-                b.kick(p, coef, rotation, 0.5 * h);
-                b.drift(p, h);
+                b.kick_drift(p, coef, 0.5 * h, h);
                 b.evaluate(p, field, coef, contacts, t + h);
-                b.kick(p, coef, rotation, 0.5 * h);
+                b.kick_drift(p, coef, 0.5 * h, 0.0);
             }
             Scheme::LeapfrogDkd => {
                 b.drift(p, 0.5 * h);
                 b.evaluate(p, field, coef, contacts, t + 0.5 * h);
-                b.kick(p, coef, rotation, h);
-                b.drift(p, 0.5 * h);
+                b.kick_drift(p, coef, h, 0.5 * h);
             }
             Scheme::Yoshida4 => {
                 let (w1, w0) = (YOSHIDA_W1 * h, YOSHIDA_W0 * h);
@@ -287,8 +343,7 @@ impl Integrator {
                 let mut t_pos = t + 0.5 * w1;
                 for (kick_h, drift_h) in [(w1, 0.5 * (w1 + w0)), (w0, 0.5 * (w0 + w1)), (w1, 0.5 * w1)] {
                     b.evaluate(p, field, coef, contacts.as_deref_mut(), t_pos);
-                    b.kick(p, coef, rotation, kick_h);
-                    b.drift(p, drift_h);
+                    b.kick_drift(p, coef, kick_h, drift_h);
                     t_pos += drift_h;
                 }
             }
@@ -318,12 +373,20 @@ fn per_particle<F: Fn(usize, &mut DVec3) + Sync + Send>(a: &mut [DVec3], f: F) {
     }
 }
 
-/// Runs `f(i, &mut a[i], &mut b[i])` for every particle, in parallel for large systems.
-fn per_particle2<F: Fn(usize, &mut DVec3, &mut DVec3) + Sync + Send>(a: &mut [DVec3], b: &mut [DVec3], f: F) {
-    if parallel(a.len()) {
-        a.par_iter_mut().zip(b.par_iter_mut()).enumerate().with_min_len(1024).for_each(|(i, (x, y))| f(i, x, y));
+/// Runs `f(i, &mut x[i], &mut v[i], &mut w[i])` for every particle, in parallel for large systems.
+fn for_particles<F>(x: &mut [DVec3], v: &mut [DVec3], w: &mut [DVec3], f: F)
+where
+    F: Fn(usize, &mut DVec3, &mut DVec3, &mut DVec3) + Sync + Send,
+{
+    if parallel(x.len()) {
+        x.par_iter_mut()
+            .zip(v.par_iter_mut())
+            .zip(w.par_iter_mut())
+            .enumerate()
+            .with_min_len(1024)
+            .for_each(|(i, ((x, v), w))| f(i, x, v, w));
     } else {
-        a.iter_mut().zip(b.iter_mut()).enumerate().for_each(|(i, (x, y))| f(i, x, y));
+        x.iter_mut().zip(v.iter_mut()).zip(w.iter_mut()).enumerate().for_each(|(i, ((x, v), w))| f(i, x, v, w));
     }
 }
 
@@ -340,16 +403,6 @@ fn add_velocity_part(acc: &mut [DVec3], vel: &[DVec3], coef: &Coefficients) {
     for i in 0..acc.len() {
         acc[i] += velocity_acceleration(vel[i], coef.drag_rate[i], coef.gyro[i]);
     }
-}
-
-/// Leapfrog kick `v' = v + h [a + L((v + v')/2)]` for every particle (implicit midpoint on the
-/// velocity-linear part; a plain `v + a h` when there is none).
-fn kick(vel: &mut [DVec3], acc: &[DVec3], coef: &Coefficients, h: f64) {
-    if !coef.velocity_dependent {
-        per_particle(vel, |i, v| *v += acc[i] * h);
-        return;
-    }
-    per_particle(vel, |i, v| *v = implicit_midpoint_kick(*v, acc[i], coef.drag_rate[i], coef.gyro[i], h));
 }
 
 /// Solves `v' = v + h [a − γ w + w × Ω]` with `w = (v + v')/2` exactly.

@@ -19,6 +19,7 @@ pub mod exercise;
 pub mod field;
 pub mod granular;
 pub mod integrate;
+pub mod kernel;
 pub mod material;
 pub mod neighbor;
 pub mod state;

@@ -20,8 +20,6 @@ pub struct NeighborList {
     pub row_start: Vec<u32>,
     /// Column (j) of each slot, ascending within a row.
     pub cols: Vec<u32>,
-    /// Row (i) of each slot.
-    pub rows: Vec<u32>,
     /// Transpose: the slots where particle j is the column are `t_slots[t_start[j]..t_start[j + 1]]`.
     pub t_start: Vec<u32>,
     /// Slots by column, ascending.
@@ -63,7 +61,16 @@ impl NeighborList {
             return true;
         }
         let limit = 0.25 * self.skin * self.skin;
-        pos.par_iter().zip(&self.positions_at_build).any(|(x, x0)| (*x - *x0).length_squared() > limit)
+        // Blocks without an early exit inside, so the compiler vectorises them.
+        let moved_far = |(xs, x0s): (&[DVec3], &[DVec3])| {
+            xs.iter().zip(x0s).fold(false, |far, (x, x0)| far | ((*x - *x0).length_squared() > limit))
+        };
+        const BLOCK: usize = 1024;
+        if crate::integrate::parallel(pos.len()) {
+            pos.par_chunks(BLOCK).zip(self.positions_at_build.par_chunks(BLOCK)).any(moved_far)
+        } else {
+            pos.chunks(BLOCK).zip(self.positions_at_build.chunks(BLOCK)).any(moved_far)
+        }
     }
 
     /// Builds the list for particles at `pos` with radii `radius`.
@@ -74,7 +81,6 @@ impl NeighborList {
         self.positions_at_build.extend_from_slice(pos);
         self.row_start.clear();
         self.cols.clear();
-        self.rows.clear();
         if n == 0 {
             self.row_start.push(0);
             self.t_start.clear();
@@ -121,47 +127,70 @@ impl NeighborList {
             fill[c] += 1;
         }
         let skin = self.skin;
-        let rows: Vec<Vec<u32>> = (0..n)
+        // Rows are found per block of particles into one vector per block (not one per row), then
+        // concatenated: few allocations, and no second pass over the distances.
+        const BLOCK: usize = 1024;
+        let blocks: Vec<(Vec<u32>, Vec<u32>)> = (0..n.div_ceil(BLOCK))
             .into_par_iter()
-            .map(|i| {
-                let (cx, cy, cz) = cell_of(pos[i]);
-                let mut row = Vec::new();
-                for z in cz.saturating_sub(1)..=(cz + 1).min(nz - 1) {
-                    for y in cy.saturating_sub(1)..=(cy + 1).min(ny - 1) {
-                        for x in cx.saturating_sub(1)..=(cx + 1).min(nx - 1) {
-                            let c = (z * ny + y) * nx + x;
-                            for &j in &sorted[cell_start[c] as usize..cell_start[c + 1] as usize] {
+            .map(|b| {
+                let (i0, i1) = (b * BLOCK, ((b + 1) * BLOCK).min(n));
+                let mut cols = Vec::with_capacity((i1 - i0) * 8);
+                let mut lens = Vec::with_capacity(i1 - i0);
+                for i in i0..i1 {
+                    let start = cols.len();
+                    let (xi, ri) = (pos[i], radius[i]);
+                    let (cx, cy, cz) = cell_of(xi);
+                    for z in cz.saturating_sub(1)..=(cz + 1).min(nz - 1) {
+                        for y in cy.saturating_sub(1)..=(cy + 1).min(ny - 1) {
+                            let row_cells = (z * ny + y) * nx;
+                            let (c0, c1) = (row_cells + cx.saturating_sub(1), row_cells + (cx + 1).min(nx - 1));
+                            // The cells of one x-row are contiguous in the sorted order.
+                            for &j in &sorted[cell_start[c0] as usize..cell_start[c1 + 1] as usize] {
                                 let ju = j as usize;
                                 if ju > i {
-                                    let cut = radius[i] + radius[ju] + skin;
-                                    if (pos[i] - pos[ju]).length_squared() < cut * cut {
-                                        row.push(j);
+                                    let cut = ri + radius[ju] + skin;
+                                    if (xi - pos[ju]).length_squared() < cut * cut {
+                                        cols.push(j);
                                     }
                                 }
                             }
                         }
                     }
+                    cols[start..].sort_unstable();
+                    lens.push((cols.len() - start) as u32);
                 }
-                row.sort_unstable();
-                row
+                (cols, lens)
             })
             .collect();
+        let total: usize = blocks.iter().map(|b| b.0.len()).sum();
+        self.cols.reserve_exact(total);
+        self.row_start.reserve_exact(n + 1);
         self.row_start.push(0);
-        for row in &rows {
-            self.cols.extend_from_slice(row);
-            self.row_start.push(self.cols.len() as u32);
+        for (cols, lens) in blocks {
+            self.cols.extend_from_slice(&cols);
+            for len in lens {
+                let last = *self.row_start.last().unwrap_or(&0);
+                self.row_start.push(last + len);
+            }
         }
         self.index();
     }
 
-    /// Derives the row of each slot and the transpose from `row_start` and `cols`.
+    /// Every listed pair as (slot, i, j), i < j, in slot order.
+    pub fn pairs(&self) -> impl Iterator<Item = (usize, usize, usize)> + '_ {
+        (0..self.row_start.len().saturating_sub(1))
+            .flat_map(move |i| self.row(i).map(move |s| (s, i, self.cols[s] as usize)))
+    }
+
+    /// The row (first particle i) of slot `s`.
+    pub fn row_of(&self, s: usize) -> usize {
+        // The last row starting at or before s that is not empty.
+        self.row_start.partition_point(|&start| start as usize <= s) - 1
+    }
+
+    /// Derives the transpose from `row_start` and `cols`.
     fn index(&mut self) {
         let n = self.row_start.len().saturating_sub(1);
-        self.rows.clear();
-        for i in 0..n {
-            let len = (self.row_start[i + 1] - self.row_start[i]) as usize;
-            self.rows.extend(std::iter::repeat_n(i as u32, len));
-        }
         // Transpose by counting sort on the column; slots stay ascending within each column.
         self.t_start.clear();
         self.t_start.resize(n + 1, 0);
@@ -241,25 +270,36 @@ impl NeighborList {
         default: T,
         out: &mut Vec<T>,
     ) {
-        out.clear();
-        out.resize(self.cols.len(), default);
-        let n_old_rows = old_row_start.len().saturating_sub(1);
-        for i in 0..self.row_start.len().saturating_sub(1) {
-            if i >= n_old_rows {
-                break;
-            }
-            let new = self.row(i);
-            let prev = old_row_start[i] as usize..old_row_start[i + 1] as usize;
-            let (mut a, mut b) = (new.start, prev.start);
-            while a < new.end && b < prev.end {
-                match self.cols[a].cmp(&old_cols[b]) {
-                    std::cmp::Ordering::Less => a += 1,
-                    std::cmp::Ordering::Greater => b += 1,
-                    std::cmp::Ordering::Equal => {
-                        out[a] = old_values[b];
-                        a += 1;
-                        b += 1;
-                    }
+        remap_csr(&self.row_start, &self.cols, old_row_start, old_cols, old_values, default, out);
+    }
+}
+
+/// Carries per-slot values between two compressed-row tables (rows `start[i]..start[i + 1]` of columns
+/// ascending within each row): an entry (row, column) present in both keeps its value, a new one gets
+/// `default`. Rows beyond the old table's are new.
+pub fn remap_csr<T: Copy>(
+    start: &[u32],
+    cols: &[u32],
+    old_start: &[u32],
+    old_cols: &[u32],
+    old_values: &[T],
+    default: T,
+    out: &mut Vec<T>,
+) {
+    out.clear();
+    out.resize(cols.len(), default);
+    let rows = start.len().saturating_sub(1).min(old_start.len().saturating_sub(1));
+    for i in 0..rows {
+        let (mut a, end) = (start[i] as usize, start[i + 1] as usize);
+        let (mut b, old_end) = (old_start[i] as usize, old_start[i + 1] as usize);
+        while a < end && b < old_end {
+            match cols[a].cmp(&old_cols[b]) {
+                std::cmp::Ordering::Less => a += 1,
+                std::cmp::Ordering::Greater => b += 1,
+                std::cmp::Ordering::Equal => {
+                    out[a] = old_values[b];
+                    a += 1;
+                    b += 1;
                 }
             }
         }

@@ -127,6 +127,9 @@ impl System {
                 _ => None,
             }
         };
+        if all_healthy(p, domain) {
+            return self.contacts.as_ref().and_then(|c| c.violation(p, self.time)).map(Failure::Contact);
+        }
         // The failure of the smallest index, whatever the thread count.
         let first = if crate::integrate::parallel(p.len()) {
             use rayon::prelude::*;
@@ -213,4 +216,41 @@ impl System {
                 .fold(0.0, f64::max),
         )
     }
+}
+
+/// Fast test, in one branch-free pass that the compiler vectorises: every position, velocity and angular
+/// velocity finite (`x · 0` is 0 for a finite x and NaN otherwise, so the sum of them is 0 exactly when
+/// all are finite) and every position inside `domain`. False sends [`System::health`] to the slow search
+/// for the first failing particle.
+fn all_healthy(p: &Particles, domain: Option<(glam::DVec3, glam::DVec3)>) -> bool {
+    const BLOCK: usize = 1024;
+    let block = |b: usize| {
+        let r = b * BLOCK..((b + 1) * BLOCK).min(p.len());
+        let mut zero = glam::DVec3::ZERO;
+        let (mut lo, mut hi) = (glam::DVec3::INFINITY, glam::DVec3::NEG_INFINITY);
+        for i in r {
+            let (x, v, w) = (p.pos[i], p.vel[i], p.omega[i]);
+            zero += x * 0.0 + v * 0.0 + w * 0.0;
+            lo = lo.min(x);
+            hi = hi.max(x);
+        }
+        (zero, lo, hi)
+    };
+    let blocks = p.len().div_ceil(BLOCK);
+    let (zero, lo, hi) = if crate::integrate::parallel(p.len()) {
+        use rayon::prelude::*;
+        (0..blocks).into_par_iter().map(block).reduce(
+            || (glam::DVec3::ZERO, glam::DVec3::INFINITY, glam::DVec3::NEG_INFINITY),
+            |a, b| (a.0 + b.0, a.1.min(b.1), a.2.max(b.2)),
+        )
+    } else {
+        (0..blocks).map(block).fold((glam::DVec3::ZERO, glam::DVec3::INFINITY, glam::DVec3::NEG_INFINITY), |a, b| {
+            (a.0 + b.0, a.1.min(b.1), a.2.max(b.2))
+        })
+    };
+    let inside = match domain {
+        Some((dlo, dhi)) => lo.cmpge(dlo).all() && hi.cmple(dhi).all(),
+        None => true,
+    };
+    zero == glam::DVec3::ZERO && inside
 }

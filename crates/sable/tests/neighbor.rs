@@ -20,7 +20,7 @@ fn brute_force(pos: &[DVec3], radius: &[f64], skin: f64) -> BTreeSet<(u32, u32)>
 }
 
 fn listed(list: &NeighborList) -> BTreeSet<(u32, u32)> {
-    (0..list.len()).map(|s| (list.rows[s], list.cols[s])).collect()
+    list.pairs().map(|(_, i, j)| (i as u32, j as u32)).collect()
 }
 
 fn config() -> impl Strategy<Value = (Vec<DVec3>, Vec<f64>, f64)> {
@@ -44,6 +44,9 @@ proptest! {
         for i in 0..pos.len() {
             let row = &list.cols[list.row(i)];
             prop_assert!(row.windows(2).all(|w| w[0] < w[1]));
+        }
+        for (s, i, _) in list.pairs() {
+            prop_assert_eq!(list.row_of(s), i);
         }
         let mut seen = 0;
         for j in 0..pos.len() {
@@ -80,7 +83,7 @@ fn history_survives_a_rebuild() {
     let mut old = NeighborList::new(0.0005);
     old.build(&pos, &radius);
     let values: Vec<u32> = (0..old.len() as u32).map(|s| 100 + s).collect();
-    let pairs_old: Vec<(u32, u32)> = (0..old.len()).map(|s| (old.rows[s], old.cols[s])).collect();
+    let pairs_old: Vec<(u32, u32)> = old.pairs().map(|(_, i, j)| (i as u32, j as u32)).collect();
     // Particle 3 comes close to 0 and a new pair appears; the others keep their values.
     let mut moved = pos.clone();
     moved[3] = DVec3::new(-0.0019, 0.0, 0.0);
@@ -89,7 +92,7 @@ fn history_survives_a_rebuild() {
     let mut out = Vec::new();
     new.remap(&old, &values, 0, &mut out);
     for (s, value) in out.iter().enumerate() {
-        let pair = (new.rows[s], new.cols[s]);
+        let pair = (new.row_of(s) as u32, new.cols[s]);
         match pairs_old.iter().position(|p| *p == pair) {
             Some(k) => assert_eq!(*value, values[k]),
             None => assert_eq!(*value, 0, "new pair {pair:?}"),

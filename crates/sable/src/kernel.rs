@@ -1,0 +1,309 @@
+//! The batched contact kernel: [`crate::contact::resolve`] for [`LANES`] particle–particle contacts at
+//! once, over plain arrays and without branches, so that the compiler turns each operation into one
+//! vector instruction.
+//!
+//! It computes exactly what [`crate::contact::resolve`] computes (the same operations in the same order,
+//! the Coulomb test as a select), bit for bit; `tests` check it on random contacts. Rolling resistance is
+//! not in it: the caller adds it per contact from `f_n` (see [`Lanes::rolling_torque`]).
+
+use glam::DVec3;
+
+use crate::contact::{ContactInput, ForceLaw, resolve};
+use crate::material::PairParams;
+
+/// Contacts per batch: 8 doubles fill one AVX-512 register (two AVX2 registers).
+pub const LANES: usize = 8;
+
+/// Inputs and outputs of one batch, one array entry per contact (structure of arrays).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Lanes {
+    /// Centre-to-centre vector x_i − x_j, m.
+    pub dx: [f64; LANES],
+    /// y component of x_i − x_j, m.
+    pub dy: [f64; LANES],
+    /// z component of x_i − x_j, m.
+    pub dz: [f64; LANES],
+    /// |x_i − x_j|², m².
+    pub dist2: [f64; LANES],
+    /// Radius of i, m.
+    pub ri: [f64; LANES],
+    /// Radius of j, m.
+    pub rj: [f64; LANES],
+    /// Mass of i, kg.
+    pub mi: [f64; LANES],
+    /// Mass of j, kg.
+    pub mj: [f64; LANES],
+    /// Relative velocity v_i − v_j, m/s (x, y, z).
+    pub v: [[f64; LANES]; 3],
+    /// Angular velocity of i, rad/s.
+    pub wi: [[f64; LANES]; 3],
+    /// Angular velocity of j, rad/s.
+    pub wj: [[f64; LANES]; 3],
+    /// Tangential history ξ, m: read, and replaced by the updated history.
+    pub hist: [[f64; LANES]; 3],
+    /// E* of the pair, Pa.
+    pub e_star: [f64; LANES],
+    /// G* of the pair, Pa.
+    pub g_star: [f64; LANES],
+    /// β of the pair.
+    pub beta: [f64; LANES],
+    /// Friction coefficient of the pair.
+    pub friction: [f64; LANES],
+    /// √(S_t/S_n) of the pair.
+    pub damping_ratio_tn: [f64; LANES],
+    /// Rolling friction coefficient of the pair (not read by the kernel: see [`Lanes::rolling_torque`]).
+    pub rolling_friction: [f64; LANES],
+    /// Output: force on i, N.
+    pub force: [[f64; LANES]; 3],
+    /// Output: torque on i, N·m.
+    pub torque_i: [[f64; LANES]; 3],
+    /// Output: torque on j, N·m.
+    pub torque_j: [[f64; LANES]; 3],
+    /// Output: overlap δ, m.
+    pub delta: [f64; LANES],
+    /// Output: normal force f_n (signed), N.
+    pub f_n: [f64; LANES],
+}
+
+#[inline(always)]
+fn get(a: &[[f64; LANES]; 3], l: usize) -> DVec3 {
+    DVec3::new(a[0][l], a[1][l], a[2][l])
+}
+
+#[inline(always)]
+fn set(a: &mut [[f64; LANES]; 3], l: usize, v: DVec3) {
+    a[0][l] = v.x;
+    a[1][l] = v.y;
+    a[2][l] = v.z;
+}
+
+impl Lanes {
+    /// Writes lane `l` from a contact between i and j, given their centre difference `d` and its square
+    /// length, and the pair's history (zero for a new contact).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub fn load(
+        &mut self,
+        l: usize,
+        d: DVec3,
+        dist2: f64,
+        (ri, rj): (f64, f64),
+        (mi, mj): (f64, f64),
+        v_rel: DVec3,
+        (wi, wj): (DVec3, DVec3),
+        hist: DVec3,
+        pair: &PairParams,
+    ) {
+        self.dx[l] = d.x;
+        self.dy[l] = d.y;
+        self.dz[l] = d.z;
+        self.dist2[l] = dist2;
+        self.ri[l] = ri;
+        self.rj[l] = rj;
+        self.mi[l] = mi;
+        self.mj[l] = mj;
+        set(&mut self.v, l, v_rel);
+        set(&mut self.wi, l, wi);
+        set(&mut self.wj, l, wj);
+        set(&mut self.hist, l, hist);
+        self.e_star[l] = pair.e_star;
+        self.g_star[l] = pair.g_star;
+        self.beta[l] = pair.beta;
+        self.friction[l] = pair.friction;
+        self.damping_ratio_tn[l] = pair.damping_ratio_tn;
+    }
+
+    /// Fills lanes `from..LANES` with copies of lane 0, so that a partial batch computes only finite
+    /// values (their outputs are ignored).
+    pub fn pad(&mut self, from: usize) {
+        for l in from..LANES {
+            macro_rules! copy {
+                ($($f:ident),*) => { $( self.$f[l] = self.$f[0]; )* };
+            }
+            copy!(dx, dy, dz, dist2, ri, rj, mi, mj, e_star, g_star, beta, friction, damping_ratio_tn);
+            for c in 0..3 {
+                self.v[c][l] = self.v[c][0];
+                self.wi[c][l] = self.wi[c][0];
+                self.wj[c][l] = self.wj[c][0];
+                self.hist[c][l] = self.hist[c][0];
+            }
+        }
+    }
+
+    /// The pair parameters of lane `l` that the kernel reads (rolling friction is not among them).
+    fn pair(&self, l: usize) -> PairParams {
+        PairParams {
+            e_star: self.e_star[l],
+            g_star: self.g_star[l],
+            restitution: 0.0,
+            beta: self.beta[l],
+            friction: self.friction[l],
+            rolling_friction: 0.0,
+            damping_ratio_tn: self.damping_ratio_tn[l],
+        }
+    }
+
+    /// The contact geometry of lane `l`, as [`crate::contact::resolve`] takes it.
+    #[inline(always)]
+    fn input(&self, l: usize) -> ContactInput {
+        let d = DVec3::new(self.dx[l], self.dy[l], self.dz[l]);
+        let (ri, rj) = (self.ri[l], self.rj[l]);
+        let touch = ri + rj;
+        let dist = self.dist2[l].sqrt();
+        let delta = touch - dist;
+        ContactInput {
+            n: d * (1.0 / dist),
+            delta,
+            ri: ri - 0.5 * delta,
+            rj: rj - 0.5 * delta,
+            r_eff: ri * rj / touch,
+            m_eff: self.mi[l] * self.mj[l] / (self.mi[l] + self.mj[l]),
+            v_rel: get(&self.v, l),
+            w_i: get(&self.wi, l),
+            w_j: get(&self.wj, l),
+        }
+    }
+
+    /// Resolves every lane: fills `force`, `torque_i`, `torque_j`, `delta`, `f_n` and replaces `hist` by
+    /// the updated history; `dt` is the time since the previous evaluation (s).
+    #[inline(always)]
+    pub fn resolve<L: ForceLaw>(&mut self, law: L, dt: f64) {
+        for l in 0..LANES {
+            let c = self.input(l);
+            let (kn, gn, kt, gt) = law.coefficients(&self.pair(l), c.r_eff, c.m_eff, c.delta);
+            let n = c.n;
+            let vn = c.v_rel.dot(n);
+            let vc = c.v_rel - (c.ri * c.w_i + c.rj * c.w_j).cross(n);
+            let vt = vc - vc.dot(n) * n;
+            let f_n = kn * c.delta - gn * vn;
+            let hist = get(&self.hist, l);
+            let xi = hist - hist.dot(n) * n + vt * dt;
+            let ft = -kt * xi;
+            let limit = self.friction[l] * f_n.abs();
+            let spring2 = ft.length_squared();
+            // The Coulomb test as a select: both branches are computed, one is kept.
+            let slip = spring2 > limit * limit;
+            let scale = limit / spring2.sqrt();
+            let xi = DVec3::select(glam::BVec3::splat(slip), xi * scale, xi);
+            let ft = DVec3::select(glam::BVec3::splat(slip), ft * scale, ft - gt * vt);
+            set(&mut self.hist, l, xi);
+            let arm = n.cross(ft);
+            set(&mut self.force, l, f_n * n + ft);
+            set(&mut self.torque_i, l, -c.ri * arm);
+            set(&mut self.torque_j, l, -c.rj * arm);
+            self.delta[l] = c.delta;
+            self.f_n[l] = f_n;
+        }
+    }
+
+    /// The rolling resistance torque on i of lane `l` (the opposite acts on j), N·m, for rolling friction
+    /// `mu_r`, as [`crate::contact::resolve`] adds it.
+    pub fn rolling_torque(&self, l: usize, mu_r: f64) -> DVec3 {
+        let wr = get(&self.wi, l) - get(&self.wj, l);
+        let len = wr.length();
+        if mu_r > 0.0 && len > 0.0 {
+            let c = self.input(l);
+            (mu_r * c.r_eff * self.f_n[l].abs() / len) * wr
+        } else {
+            DVec3::ZERO
+        }
+    }
+}
+
+/// Resolves one lane through the scalar reference, for the tests.
+#[doc(hidden)]
+pub fn reference<L: ForceLaw>(lanes: &Lanes, l: usize, law: L, dt: f64) -> (crate::contact::ContactOutput, DVec3) {
+    let mut hist = get(&lanes.hist, l);
+    let out = resolve(law, &lanes.pair(l), &lanes.input(l), false, &mut hist, dt);
+    (out, hist)
+}
+
+/// Lane `l` of a 3-vector output of [`Lanes`].
+pub fn lane(a: &[[f64; LANES]; 3], l: usize) -> DVec3 {
+    get(a, l)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contact::{Hertz, Hooke};
+    use crate::material::{Material, MaterialTable};
+    use proptest::prelude::*;
+
+    fn v3() -> impl Strategy<Value = DVec3> {
+        (-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0).prop_map(|(x, y, z)| DVec3::new(x, y, z))
+    }
+
+    /// A random contact: radii 0.1–10 mm, overlap up to 20% of the smaller radius, velocities up to
+    /// 1 m/s, spins up to 1000 rad/s, histories up to 1e-4 m (some beyond the Coulomb limit).
+    fn contact() -> impl Strategy<Value = (DVec3, f64, f64, f64, f64, DVec3, DVec3, DVec3, DVec3, f64)> {
+        (v3(), 1e-4f64..1e-2, 1e-4f64..1e-2, 0.0f64..0.2, 0.0f64..1.0, v3(), v3(), v3(), v3(), 0.0f64..1.0)
+    }
+
+    fn fill(lanes: &mut Lanes, l: usize, c: &(DVec3, f64, f64, f64, f64, DVec3, DVec3, DVec3, DVec3, f64)) {
+        let table = MaterialTable::new(vec![Material::new("m", 5e6, 0.45, 2500.0, 0.3, 0.5)], &[]).unwrap();
+        let &(dir, ri, rj, overlap, mass_ratio, v, wi, wj, hist, _) = c;
+        let dir = if dir.length() < 1e-3 { DVec3::X } else { dir.normalize() };
+        let d = dir * (ri + rj - overlap * ri.min(rj));
+        let (mi, mj) = (crate::state::sphere_mass(2500.0, ri), crate::state::sphere_mass(2500.0, rj) * mass_ratio);
+        let mj = mj.max(1e-12);
+        lanes.load(
+            l,
+            d,
+            d.length_squared(),
+            (ri, rj),
+            (mi, mj),
+            v,
+            (wi * 1e3, wj * 1e3),
+            hist * 1e-4,
+            table.pair(0, 0),
+        );
+    }
+
+    proptest! {
+        #[test]
+        fn batch_equals_the_scalar_reference_bit_for_bit(
+            cs in prop::collection::vec(contact(), 1..=LANES),
+            dt in 1e-7f64..1e-4,
+        ) {
+            let mut lanes = Lanes::default();
+            for (l, c) in cs.iter().enumerate() {
+                fill(&mut lanes, l, c);
+            }
+            lanes.pad(cs.len());
+            let before = lanes;
+            for hooke in [false, true] {
+                let mut out = before;
+                if hooke {
+                    out.resolve(Hooke { kn: None, kt: None, characteristic_velocity: 1.0 }, dt);
+                } else {
+                    out.resolve(Hertz, dt);
+                }
+                for l in 0..cs.len() {
+                    let (r, hist) = if hooke {
+                        reference(&before, l, Hooke { kn: None, kt: None, characteristic_velocity: 1.0 }, dt)
+                    } else {
+                        reference(&before, l, Hertz, dt)
+                    };
+                    let bits = |v: DVec3| v.to_array().map(f64::to_bits);
+                    prop_assert_eq!(bits(lane(&out.force, l)), bits(r.force));
+                    prop_assert_eq!(bits(lane(&out.torque_i, l)), bits(r.torque_i));
+                    prop_assert_eq!(bits(lane(&out.torque_j, l)), bits(r.torque_j));
+                    prop_assert_eq!(bits(lane(&out.hist, l)), bits(hist));
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_sliding_contact_is_truncated_to_the_coulomb_limit() {
+        // A history far beyond μ F_n / k_t: the batch must take the slip branch.
+        let mut lanes = Lanes::default();
+        fill(&mut lanes, 0, &(DVec3::Z, 5e-4, 5e-4, 0.01, 1.0, DVec3::ZERO, DVec3::ZERO, DVec3::ZERO, DVec3::X, 0.0));
+        lanes.pad(1);
+        lanes.resolve(Hertz, 1e-6);
+        let f = lane(&lanes.force, 0);
+        let (fn_, ft) = (f.z, DVec3::new(f.x, f.y, 0.0).length());
+        assert!((ft - 0.5 * fn_.abs()).abs() <= 1e-12 * fn_.abs(), "ft {ft} vs mu fn {}", 0.5 * fn_);
+    }
+}
