@@ -319,9 +319,10 @@ impl Contacts {
         })
     }
 
-    /// Computes the contact force and torque on every particle at time `t` (s) into `force` (N) and
-    /// `torque` (N·m); `dt` is the time since the previous evaluation (the tangential history increment is
-    /// the contact points' relative tangential velocity times `dt`).
+    /// Computes the contact forces at time `t` (s): `force` (N) and `torque` (N·m) receive what each
+    /// particle's own row of the half list and its walls give it; [`Contacts::shares`] holds the rest (add
+    /// it with [`Shares::add`] or [`Contacts::add_shares`]). `dt` is the time since the previous evaluation
+    /// (the tangential history increment is the contact points' relative tangential velocity times `dt`).
     pub fn evaluate(&mut self, p: &Particles, t: f64, dt: f64, force: &mut [DVec3], torque: &mut [DVec3]) {
         let n = p.len();
         if self.list.needs_rebuild(&p.pos) {
@@ -503,17 +504,43 @@ impl Contacts {
             .reduce(|| (usize::MAX, usize::MAX), |a, b| (a.0.min(b.0), a.1.min(b.1)));
         self.bad_slot = bad_slot;
         self.bad_wall = bad_wall;
-        // Pass 2, over particles: add what the pairs where the particle is second left for it, in slot order.
-        let (other, touching) = (&self.other, &self.touching);
-        force.par_iter_mut().zip(torque.par_iter_mut()).enumerate().for_each(|(j, (f, q))| {
-            for &s in &list.t_slots[list.t_start[j] as usize..list.t_start[j + 1] as usize] {
-                let s = s as usize;
-                if touching[s] {
-                    *f += other[s].force;
-                    *q += other[s].torque;
-                }
+    }
+
+    /// What the touching pairs of the last evaluation left for their second particles.
+    pub fn shares(&self) -> Shares<'_> {
+        Shares { list: &self.list, touching: &self.touching, other: &self.other }
+    }
+
+    /// Adds the second-particle shares of the last evaluation to every particle's `force` (N) and
+    /// `torque` (N·m): after [`Contacts::evaluate`], they are then the whole contact force and torque.
+    /// (The integrator does this inside its kick instead, to save a pass over the particles.)
+    pub fn add_shares(&self, force: &mut [DVec3], torque: &mut [DVec3]) {
+        let shares = self.shares();
+        force.par_iter_mut().zip(torque.par_iter_mut()).enumerate().for_each(|(j, (f, q))| shares.add(j, f, q));
+    }
+}
+
+/// The second-particle shares of the touching pairs of one evaluation (see [`Contacts::shares`]).
+#[derive(Debug, Clone, Copy)]
+pub struct Shares<'a> {
+    list: &'a NeighborList,
+    touching: &'a [bool],
+    other: &'a [OtherSide],
+}
+
+impl Shares<'_> {
+    /// Adds to `f` (N) and `q` (N·m) what the pairs where particle `j` is second left for it, in slot
+    /// order (so the sum is the same whatever the thread count).
+    #[inline(always)]
+    pub fn add(&self, j: usize, f: &mut DVec3, q: &mut DVec3) {
+        let list = self.list;
+        for &s in &list.t_slots[list.t_start[j] as usize..list.t_start[j + 1] as usize] {
+            let s = s as usize;
+            if self.touching[s] {
+                *f += self.other[s].force;
+                *q += self.other[s].torque;
             }
-        });
+        }
     }
 }
 

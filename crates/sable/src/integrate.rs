@@ -35,7 +35,7 @@ use serde::Serialize;
 
 use crate::error::ParamError;
 use crate::field::{Coefficients, ForceField, position_acceleration, velocity_acceleration};
-use crate::granular::Contacts;
+use crate::granular::{Contacts, Shares};
 use crate::state::Particles;
 use crate::system::System;
 
@@ -134,6 +134,8 @@ struct Buffers {
     torque: Vec<DVec3>,
     /// Scratch for the explicit schemes' whole acceleration.
     total: Vec<DVec3>,
+    /// The contact forces include the second-particle shares (false right after an evaluation).
+    complete: bool,
     since_eval: f64,
 }
 
@@ -158,6 +160,7 @@ impl Buffers {
             self.force.resize(n, DVec3::ZERO);
             self.torque.resize(n, DVec3::ZERO);
             c.evaluate(p, t, self.since_eval, &mut self.force, &mut self.torque);
+            self.complete = false;
         }
         self.since_eval = 0.0;
     }
@@ -185,48 +188,102 @@ impl Buffers {
     }
 
     /// Leapfrog kick of `v` (and `ω` when there are contacts) by `kick_h`, then `x += v drift_h` in the
-    /// same pass over the particles (`drift_h = 0`: no drift).
-    fn kick_drift(&mut self, p: &mut Particles, coef: &Coefficients, kick_h: f64, drift_h: f64) {
-        let base = self.base(coef);
-        let (force, torque) = (&self.force[..], &self.torque[..]);
-        let (inv_mass, inv_inertia) = (&coef.inv_mass[..], &coef.inv_inertia[..]);
-        let implicit = coef.velocity_dependent;
-        let contacts = !force.is_empty();
-        let drifts = drift_h != 0.0;
+    /// same pass over the particles (`drift_h = 0`: no drift). The first kick after an evaluation also
+    /// completes the contact forces with the pairs' second-particle shares (see [`Contacts::shares`]) and
+    /// stores them, so the evaluation needs no pass of its own for it.
+    fn kick_drift(
+        &mut self,
+        p: &mut Particles,
+        coef: &Coefficients,
+        contacts: Option<&Contacts>,
+        kick_h: f64,
+        drift_h: f64,
+    ) {
+        let base = if self.acc.is_empty() { &coef.const_acc[..] } else { &self.acc[..] };
+        let shares = if self.complete { None } else { contacts.map(Contacts::shares) };
+        self.complete = true;
+        let k = Kick { base, coef, kick_h, drift_h };
         // The choices are made once, here: each combination is its own loop.
-        macro_rules! each {
-            (|$i:ident, $x:ident, $v:ident, $w:ident| $body:block) => {
-                for_particles(&mut p.pos, &mut p.vel, &mut p.omega, |$i, $x, $v, $w| $body)
-            };
-        }
-        let kick = |i: usize, v: DVec3, a: DVec3| {
-            if implicit {
-                implicit_midpoint_kick(v, a, coef.drag_rate[i], coef.gyro[i], kick_h)
-            } else {
-                v + a * kick_h
+        if contacts.is_some() {
+            let (x, v, w, f, q) = (&mut p.pos, &mut p.vel, &mut p.omega, &mut self.force, &mut self.torque);
+            match (shares, drift_h != 0.0) {
+                (Some(sh), true) => blocks5(x, v, w, f, q, |i0, b| k.granular::<true>(i0, b, Some(sh))),
+                (Some(sh), false) => blocks5(x, v, w, f, q, |i0, b| k.granular::<false>(i0, b, Some(sh))),
+                (None, true) => blocks5(x, v, w, f, q, |i0, b| k.granular::<true>(i0, b, None)),
+                (None, false) => blocks5(x, v, w, f, q, |i0, b| k.granular::<false>(i0, b, None)),
             }
-        };
-        match (contacts, drifts) {
-            (true, true) => each!(|i, x, v, w| {
-                *v = kick(i, *v, base[i] + force[i] * inv_mass[i]);
-                *w += torque[i] * inv_inertia[i] * kick_h;
-                *x += *v * drift_h;
-            }),
-            (true, false) => each!(|i, _x, v, w| {
-                *v = kick(i, *v, base[i] + force[i] * inv_mass[i]);
-                *w += torque[i] * inv_inertia[i] * kick_h;
-            }),
-            (false, true) => each!(|i, x, v, _w| {
-                *v = kick(i, *v, base[i]);
-                *x += *v * drift_h;
-            }),
-            (false, false) => each!(|i, _x, v, _w| {
-                *v = kick(i, *v, base[i]);
-            }),
+        } else {
+            for_particles(&mut p.pos, &mut p.vel, &mut p.omega, |i, x, v, _w| {
+                *v = k.kick(i, *v, base[i]);
+                if drift_h != 0.0 {
+                    *x += *v * drift_h;
+                }
+            });
         }
-        if drifts {
+        if drift_h != 0.0 {
             self.since_eval += drift_h;
         }
+    }
+}
+
+/// One kick (and drift) of every particle: the constants of the pass.
+struct Kick<'a> {
+    base: &'a [DVec3],
+    coef: &'a Coefficients,
+    kick_h: f64,
+    drift_h: f64,
+}
+
+/// Mutable blocks of the arrays one kick pass updates: positions, velocities, angular velocities, contact
+/// forces and torques.
+type Block5<'a> = (&'a mut [DVec3], &'a mut [DVec3], &'a mut [DVec3], &'a mut [DVec3], &'a mut [DVec3]);
+
+impl Kick<'_> {
+    /// `v + h a` or its implicit-midpoint form when the particle feels drag or a magnetic field.
+    #[inline(always)]
+    fn kick(&self, i: usize, v: DVec3, a: DVec3) -> DVec3 {
+        if self.coef.velocity_dependent {
+            implicit_midpoint_kick(v, a, self.coef.drag_rate[i], self.coef.gyro[i], self.kick_h)
+        } else {
+            v + a * self.kick_h
+        }
+    }
+
+    /// Kicks (translation and rotation) and drifts the block of particles starting at `i0`, completing
+    /// their contact forces first when `shares` is given.
+    #[inline(always)]
+    fn granular<const DRIFT: bool>(&self, i0: usize, (x, v, w, f, q): Block5<'_>, shares: Option<Shares<'_>>) {
+        let (inv_mass, inv_inertia) = (&self.coef.inv_mass[i0..], &self.coef.inv_inertia[i0..]);
+        let base = &self.base[i0..];
+        for k in 0..x.len() {
+            if let Some(sh) = &shares {
+                sh.add(i0 + k, &mut f[k], &mut q[k]);
+            }
+            v[k] = self.kick(i0 + k, v[k], base[k] + f[k] * inv_mass[k]);
+            w[k] += q[k] * inv_inertia[k] * self.kick_h;
+            if DRIFT {
+                x[k] += v[k] * self.drift_h;
+            }
+        }
+    }
+}
+
+/// Runs `body(first index, blocks)` over blocks of the five arrays, in parallel for large systems.
+fn blocks5<F>(x: &mut [DVec3], v: &mut [DVec3], w: &mut [DVec3], f: &mut [DVec3], q: &mut [DVec3], body: F)
+where
+    F: Fn(usize, Block5<'_>) + Sync + Send,
+{
+    const BLOCK: usize = 1024;
+    if parallel(x.len()) {
+        x.par_chunks_mut(BLOCK)
+            .zip(v.par_chunks_mut(BLOCK))
+            .zip(w.par_chunks_mut(BLOCK))
+            .zip(f.par_chunks_mut(BLOCK))
+            .zip(q.par_chunks_mut(BLOCK))
+            .enumerate()
+            .for_each(|(b, ((((x, v), w), f), q))| body(b * BLOCK, (x, v, w, f, q)));
+    } else {
+        body(0, (x, v, w, f, q));
     }
 }
 
@@ -279,6 +336,8 @@ impl Integrator {
             arrays.push(v);
         }
         let mut it = arrays.into_iter();
+        // What a checkpoint holds was written after a whole step: complete forces.
+        self.buf.complete = true;
         self.buf.acc = it.next().unwrap_or_default();
         self.buf.force = it.next().unwrap_or_default();
         self.buf.torque = it.next().unwrap_or_default();
@@ -299,7 +358,11 @@ impl Integrator {
         let b = &mut self.buf;
         match self.scheme {
             Scheme::Euler | Scheme::Trapezoid => {
-                b.evaluate(p, field, coef, contacts, t);
+                b.evaluate(p, field, coef, contacts.as_deref_mut(), t);
+                if let Some(c) = contacts.as_deref() {
+                    c.add_shares(&mut b.force, &mut b.torque);
+                    b.complete = true;
+                }
                 let mut total = std::mem::take(&mut b.total);
                 b.total(coef, &mut total);
                 add_velocity_part(&mut total, &p.vel, coef);
@@ -328,14 +391,14 @@ impl Integrator {
                 if self.acc_at_step != Some(step_index) {
                     b.evaluate(p, field, coef, contacts.as_deref_mut(), t);
                 }
-                b.kick_drift(p, coef, 0.5 * h, h);
-                b.evaluate(p, field, coef, contacts, t + h);
-                b.kick_drift(p, coef, 0.5 * h, 0.0);
+                b.kick_drift(p, coef, contacts.as_deref(), 0.5 * h, h);
+                b.evaluate(p, field, coef, contacts.as_deref_mut(), t + h);
+                b.kick_drift(p, coef, contacts.as_deref(), 0.5 * h, 0.0);
             }
             Scheme::LeapfrogDkd => {
                 b.drift(p, 0.5 * h);
-                b.evaluate(p, field, coef, contacts, t + 0.5 * h);
-                b.kick_drift(p, coef, h, 0.5 * h);
+                b.evaluate(p, field, coef, contacts.as_deref_mut(), t + 0.5 * h);
+                b.kick_drift(p, coef, contacts.as_deref(), h, 0.5 * h);
             }
             Scheme::Yoshida4 => {
                 let (w1, w0) = (YOSHIDA_W1 * h, YOSHIDA_W0 * h);
@@ -343,7 +406,7 @@ impl Integrator {
                 let mut t_pos = t + 0.5 * w1;
                 for (kick_h, drift_h) in [(w1, 0.5 * (w1 + w0)), (w0, 0.5 * (w0 + w1)), (w1, 0.5 * w1)] {
                     b.evaluate(p, field, coef, contacts.as_deref_mut(), t_pos);
-                    b.kick_drift(p, coef, kick_h, drift_h);
+                    b.kick_drift(p, coef, contacts.as_deref(), kick_h, drift_h);
                     t_pos += drift_h;
                 }
             }

@@ -218,39 +218,29 @@ impl System {
     }
 }
 
-/// Fast test, in one branch-free pass that the compiler vectorises: every position, velocity and angular
-/// velocity finite (`x · 0` is 0 for a finite x and NaN otherwise, so the sum of them is 0 exactly when
-/// all are finite) and every position inside `domain`. False sends [`System::health`] to the slow search
-/// for the first failing particle.
+/// Fast test, in one branch-free pass that the compiler vectorises (a boolean reduction, which unlike a
+/// floating-point one may be reordered): every position, velocity and angular velocity finite and every
+/// position inside `domain`. False sends [`System::health`] to the slow search for the first failing
+/// particle.
 fn all_healthy(p: &Particles, domain: Option<(glam::DVec3, glam::DVec3)>) -> bool {
     const BLOCK: usize = 1024;
+    let (lo, hi) = domain.unwrap_or((glam::DVec3::NEG_INFINITY, glam::DVec3::INFINITY));
+    let finite = |v: glam::DVec3| v.x.abs() < f64::INFINITY && v.y.abs() < f64::INFINITY && v.z.abs() < f64::INFINITY;
     let block = |b: usize| {
         let r = b * BLOCK..((b + 1) * BLOCK).min(p.len());
-        let mut zero = glam::DVec3::ZERO;
-        let (mut lo, mut hi) = (glam::DVec3::INFINITY, glam::DVec3::NEG_INFINITY);
-        for i in r {
-            let (x, v, w) = (p.pos[i], p.vel[i], p.omega[i]);
-            zero += x * 0.0 + v * 0.0 + w * 0.0;
-            lo = lo.min(x);
-            hi = hi.max(x);
+        let (pos, vel, omega) = (&p.pos[r.clone()], &p.vel[r.clone()], &p.omega[r]);
+        let mut ok = true;
+        for ((x, v), w) in pos.iter().zip(vel).zip(omega) {
+            let inside = x.x >= lo.x && x.y >= lo.y && x.z >= lo.z && x.x <= hi.x && x.y <= hi.y && x.z <= hi.z;
+            ok &= finite(*x) & finite(*v) & finite(*w) & inside;
         }
-        (zero, lo, hi)
+        ok
     };
     let blocks = p.len().div_ceil(BLOCK);
-    let (zero, lo, hi) = if crate::integrate::parallel(p.len()) {
+    if crate::integrate::parallel(p.len()) {
         use rayon::prelude::*;
-        (0..blocks).into_par_iter().map(block).reduce(
-            || (glam::DVec3::ZERO, glam::DVec3::INFINITY, glam::DVec3::NEG_INFINITY),
-            |a, b| (a.0 + b.0, a.1.min(b.1), a.2.max(b.2)),
-        )
+        (0..blocks).into_par_iter().all(block)
     } else {
-        (0..blocks).map(block).fold((glam::DVec3::ZERO, glam::DVec3::INFINITY, glam::DVec3::NEG_INFINITY), |a, b| {
-            (a.0 + b.0, a.1.min(b.1), a.2.max(b.2))
-        })
-    };
-    let inside = match domain {
-        Some((dlo, dhi)) => lo.cmpge(dlo).all() && hi.cmple(dhi).all(),
-        None => true,
-    };
-    zero == glam::DVec3::ZERO && inside
+        (0..blocks).all(block)
+    }
 }
