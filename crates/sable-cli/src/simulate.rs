@@ -195,7 +195,7 @@ fn stop_flag() -> Arc<AtomicBool> {
 
 fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result<(RunSummary, System), CliError> {
     let mut sys = scenario.build().map_err(|e| CliError::Input(e.to_string()))?;
-    let mut it = Integrator::new(scenario.scheme, scenario.dt)?;
+    let mut it = Integrator::new(scenario.scheme, scenario.dt)?.with_domain(scenario.domain);
     let steps = scenario.steps();
     let o = &scenario.output;
     let dir = opts.out_dir.clone();

@@ -117,6 +117,9 @@ pub struct Coefficients {
     pub gyro: Vec<DVec3>,
     /// True when some particle has a non-zero velocity-linear part (drag or magnetic force).
     pub velocity_dependent: bool,
+    /// The constant acceleration when it is the same (bit for bit) for every particle, as with gravity
+    /// alone: the step loop then reads one value instead of an array.
+    pub uniform_acc: Option<DVec3>,
 }
 
 impl Coefficients {
@@ -130,6 +133,7 @@ impl Coefficients {
             drag_rate: Vec::with_capacity(n),
             gyro: Vec::with_capacity(n),
             velocity_dependent: false,
+            uniform_acc: None,
         };
         for i in 0..n {
             let (m, r, q) = (particles.mass[i], particles.radius[i], particles.charge[i]);
@@ -153,6 +157,8 @@ impl Coefficients {
             c.gyro.push(q * field.magnetic * inv_m);
         }
         c.velocity_dependent = c.drag_rate.iter().any(|&g| g != 0.0) || c.gyro.iter().any(|w| *w != DVec3::ZERO);
+        let bits = |a: &DVec3| a.to_array().map(f64::to_bits);
+        c.uniform_acc = c.const_acc.first().filter(|a0| c.const_acc.iter().all(|a| bits(a) == bits(a0))).copied();
         c
     }
 }

@@ -516,7 +516,9 @@ impl Contacts {
     /// (The integrator does this inside its kick instead, to save a pass over the particles.)
     pub fn add_shares(&self, force: &mut [DVec3], torque: &mut [DVec3]) {
         let shares = self.shares();
-        force.par_iter_mut().zip(torque.par_iter_mut()).enumerate().for_each(|(j, (f, q))| shares.add(j, f, q));
+        force.par_iter_mut().zip(torque.par_iter_mut()).enumerate().for_each(|(j, (f, q))| {
+            shares.add(j, f, q);
+        });
     }
 }
 
@@ -530,17 +532,24 @@ pub struct Shares<'a> {
 
 impl Shares<'_> {
     /// Adds to `f` (N) and `q` (N·m) what the pairs where particle `j` is second left for it, in slot
-    /// order (so the sum is the same whatever the thread count).
+    /// order (so the sum is the same whatever the thread count). Returns whether anything was added.
     #[inline(always)]
-    pub fn add(&self, j: usize, f: &mut DVec3, q: &mut DVec3) {
+    pub fn add(&self, j: usize, f: &mut DVec3, q: &mut DVec3) -> bool {
         let list = self.list;
+        let (mut fj, mut qj, mut added) = (*f, *q, false);
         for &s in &list.t_slots[list.t_start[j] as usize..list.t_start[j + 1] as usize] {
             let s = s as usize;
             if self.touching[s] {
-                *f += self.other[s].force;
-                *q += self.other[s].torque;
+                fj += self.other[s].force;
+                qj += self.other[s].torque;
+                added = true;
             }
         }
+        // Written back only when changed: most particles of a loose system have no share.
+        if added {
+            (*f, *q) = (fj, qj);
+        }
+        added
     }
 }
 

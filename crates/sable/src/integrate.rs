@@ -119,6 +119,8 @@ pub struct Integrator {
     buf: Buffers,
     /// Step count of the system at which `buf` holds the forces of the current positions (leapfrog-kdk).
     acc_at_step: Option<u64>,
+    /// Domain (min, max corners, m) checked in the step's last pass (see [`System::health`]).
+    domain: Option<(DVec3, DVec3)>,
 }
 
 /// Force buffers and the time drifted since the last evaluation.
@@ -190,53 +192,86 @@ impl Buffers {
     /// Leapfrog kick of `v` (and `ω` when there are contacts) by `kick_h`, then `x += v drift_h` in the
     /// same pass over the particles (`drift_h = 0`: no drift). The first kick after an evaluation also
     /// completes the contact forces with the pairs' second-particle shares (see [`Contacts::shares`]) and
-    /// stores them, so the evaluation needs no pass of its own for it.
+    /// stores them, so the evaluation needs no pass of its own for it. For granular systems, returns
+    /// whether every particle ends finite and inside `domain` (checked in the same pass); `None` otherwise.
     fn kick_drift(
         &mut self,
         p: &mut Particles,
         coef: &Coefficients,
         contacts: Option<&Contacts>,
-        kick_h: f64,
-        drift_h: f64,
-    ) {
-        let base = if self.acc.is_empty() { &coef.const_acc[..] } else { &self.acc[..] };
+        (kick_h, drift_h): (f64, f64),
+        domain: Option<(DVec3, DVec3)>,
+    ) -> Option<bool> {
+        let base = match (self.acc.is_empty(), coef.uniform_acc) {
+            (true, Some(a)) => Base::Uniform(a),
+            (true, None) => Base::Each(&coef.const_acc),
+            (false, _) => Base::Each(&self.acc),
+        };
         let shares = if self.complete { None } else { contacts.map(Contacts::shares) };
         self.complete = true;
-        let k = Kick { base, coef, kick_h, drift_h };
+        let (lo, hi) = domain.unwrap_or((DVec3::NEG_INFINITY, DVec3::INFINITY));
+        let k = Kick { base, coef, kick_h, drift_h, lo, hi };
+        if drift_h != 0.0 {
+            self.since_eval += drift_h;
+        }
         // The choices are made once, here: each combination is its own loop.
         if contacts.is_some() {
             let (x, v, w, f, q) = (&mut p.pos, &mut p.vel, &mut p.omega, &mut self.force, &mut self.torque);
-            match (shares, drift_h != 0.0) {
+            Some(match (shares, drift_h != 0.0) {
                 (Some(sh), true) => blocks5(x, v, w, f, q, |i0, b| k.granular::<true>(i0, b, Some(sh))),
                 (Some(sh), false) => blocks5(x, v, w, f, q, |i0, b| k.granular::<false>(i0, b, Some(sh))),
                 (None, true) => blocks5(x, v, w, f, q, |i0, b| k.granular::<true>(i0, b, None)),
                 (None, false) => blocks5(x, v, w, f, q, |i0, b| k.granular::<false>(i0, b, None)),
-            }
+            })
         } else {
             for_particles(&mut p.pos, &mut p.vel, &mut p.omega, |i, x, v, _w| {
-                *v = k.kick(i, *v, base[i]);
+                *v = k.kick(i, *v, k.base.at(i));
                 if drift_h != 0.0 {
                     *x += *v * drift_h;
                 }
             });
+            None
         }
-        if drift_h != 0.0 {
-            self.since_eval += drift_h;
+    }
+}
+
+/// The position part of the acceleration, m/s²: one value for all particles, or one each.
+#[derive(Clone, Copy)]
+enum Base<'a> {
+    Uniform(DVec3),
+    Each(&'a [DVec3]),
+}
+
+impl Base<'_> {
+    #[inline(always)]
+    fn at(&self, i: usize) -> DVec3 {
+        match self {
+            Base::Uniform(a) => *a,
+            Base::Each(a) => a[i],
         }
     }
 }
 
 /// One kick (and drift) of every particle: the constants of the pass.
 struct Kick<'a> {
-    base: &'a [DVec3],
+    base: Base<'a>,
     coef: &'a Coefficients,
     kick_h: f64,
     drift_h: f64,
+    /// Domain corners for the health check, m.
+    lo: DVec3,
+    hi: DVec3,
 }
 
 /// Mutable blocks of the arrays one kick pass updates: positions, velocities, angular velocities, contact
 /// forces and torques.
 type Block5<'a> = (&'a mut [DVec3], &'a mut [DVec3], &'a mut [DVec3], &'a mut [DVec3], &'a mut [DVec3]);
+
+/// All three components finite.
+#[inline(always)]
+fn finite(v: DVec3) -> bool {
+    (v.x.abs() < f64::INFINITY) & (v.y.abs() < f64::INFINITY) & (v.z.abs() < f64::INFINITY)
+}
 
 impl Kick<'_> {
     /// `v + h a` or its implicit-midpoint form when the particle feels drag or a magnetic field.
@@ -250,28 +285,42 @@ impl Kick<'_> {
     }
 
     /// Kicks (translation and rotation) and drifts the block of particles starting at `i0`, completing
-    /// their contact forces first when `shares` is given.
+    /// their contact forces first when `shares` is given; returns whether the block ends healthy (finite,
+    /// inside the domain).
     #[inline(always)]
-    fn granular<const DRIFT: bool>(&self, i0: usize, (x, v, w, f, q): Block5<'_>, shares: Option<Shares<'_>>) {
-        let (inv_mass, inv_inertia) = (&self.coef.inv_mass[i0..], &self.coef.inv_inertia[i0..]);
-        let base = &self.base[i0..];
-        for k in 0..x.len() {
-            if let Some(sh) = &shares {
-                sh.add(i0 + k, &mut f[k], &mut q[k]);
+    fn granular<const DRIFT: bool>(&self, i0: usize, (x, v, w, f, q): Block5<'_>, shares: Option<Shares<'_>>) -> bool {
+        let n = x.len();
+        let (inv_mass, inv_inertia) = (&self.coef.inv_mass[i0..i0 + n], &self.coef.inv_inertia[i0..i0 + n]);
+        let (v, w, f, q) = (&mut v[..n], &mut w[..n], &mut f[..n], &mut q[..n]);
+        let (lo, hi) = (self.lo, self.hi);
+        let mut ok = true;
+        // Values stay in registers from one update to the next: re-reading an element just written
+        // (in pieces of different widths) stalls on store forwarding.
+        for k in 0..n {
+            let (mut fk, mut qk) = (f[k], q[k]);
+            if let Some(sh) = &shares
+                && sh.add(i0 + k, &mut fk, &mut qk)
+            {
+                (f[k], q[k]) = (fk, qk);
             }
-            v[k] = self.kick(i0 + k, v[k], base[k] + f[k] * inv_mass[k]);
-            w[k] += q[k] * inv_inertia[k] * self.kick_h;
+            let vk = self.kick(i0 + k, v[k], self.base.at(i0 + k) + fk * inv_mass[k]);
+            let wk = w[k] + qk * inv_inertia[k] * self.kick_h;
+            let xk = if DRIFT { x[k] + vk * self.drift_h } else { x[k] };
+            (v[k], w[k]) = (vk, wk);
             if DRIFT {
-                x[k] += v[k] * self.drift_h;
+                x[k] = xk;
             }
+            let inside = xk.cmpge(lo).all() & xk.cmple(hi).all();
+            ok &= finite(xk) & finite(vk) & finite(wk) & inside;
         }
+        ok
     }
 }
 
 /// Runs `body(first index, blocks)` over blocks of the five arrays, in parallel for large systems.
-fn blocks5<F>(x: &mut [DVec3], v: &mut [DVec3], w: &mut [DVec3], f: &mut [DVec3], q: &mut [DVec3], body: F)
+fn blocks5<F>(x: &mut [DVec3], v: &mut [DVec3], w: &mut [DVec3], f: &mut [DVec3], q: &mut [DVec3], body: F) -> bool
 where
-    F: Fn(usize, Block5<'_>) + Sync + Send,
+    F: Fn(usize, Block5<'_>) -> bool + Sync + Send,
 {
     const BLOCK: usize = 1024;
     if parallel(x.len()) {
@@ -281,9 +330,10 @@ where
             .zip(f.par_chunks_mut(BLOCK))
             .zip(q.par_chunks_mut(BLOCK))
             .enumerate()
-            .for_each(|(b, ((((x, v), w), f), q))| body(b * BLOCK, (x, v, w, f, q)));
+            .map(|(b, ((((x, v), w), f), q))| body(b * BLOCK, (x, v, w, f, q)))
+            .reduce(|| true, |a, b| a & b)
     } else {
-        body(0, (x, v, w, f, q));
+        body(0, (x, v, w, f, q))
     }
 }
 
@@ -291,7 +341,15 @@ impl Integrator {
     /// An integrator with time step `dt` (s). Fails unless `dt` is finite and positive.
     pub fn new(scheme: Scheme, dt: f64) -> Result<Self, ParamError> {
         ParamError::check_positive("time step dt", dt)?;
-        Ok(Integrator { scheme, dt, buf: Buffers::default(), acc_at_step: None })
+        Ok(Integrator { scheme, dt, buf: Buffers::default(), acc_at_step: None, domain: None })
+    }
+
+    /// Checks, in the last pass of each step, that every particle ends inside `domain` (min, max corners,
+    /// m; infinite bounds allowed) and finite, so that [`System::health`] with the same domain need not
+    /// scan the particles again.
+    pub fn with_domain(mut self, domain: Option<(DVec3, DVec3)>) -> Self {
+        self.domain = domain;
+        self
     }
 
     /// The scheme.
@@ -356,6 +414,9 @@ impl Integrator {
         let (p, field, coef, mut contacts) = sys.parts_mut();
         let rotation = contacts.is_some();
         let b = &mut self.buf;
+        let domain = self.domain;
+        // Whether the state after the step is finite and inside the domain, when the last pass found out.
+        let mut healthy = None;
         match self.scheme {
             Scheme::Euler | Scheme::Trapezoid => {
                 b.evaluate(p, field, coef, contacts.as_deref_mut(), t);
@@ -391,14 +452,14 @@ impl Integrator {
                 if self.acc_at_step != Some(step_index) {
                     b.evaluate(p, field, coef, contacts.as_deref_mut(), t);
                 }
-                b.kick_drift(p, coef, contacts.as_deref(), 0.5 * h, h);
+                b.kick_drift(p, coef, contacts.as_deref(), (0.5 * h, h), None);
                 b.evaluate(p, field, coef, contacts.as_deref_mut(), t + h);
-                b.kick_drift(p, coef, contacts.as_deref(), 0.5 * h, 0.0);
+                healthy = b.kick_drift(p, coef, contacts.as_deref(), (0.5 * h, 0.0), domain);
             }
             Scheme::LeapfrogDkd => {
                 b.drift(p, 0.5 * h);
                 b.evaluate(p, field, coef, contacts.as_deref_mut(), t + 0.5 * h);
-                b.kick_drift(p, coef, contacts.as_deref(), h, 0.5 * h);
+                healthy = b.kick_drift(p, coef, contacts.as_deref(), (h, 0.5 * h), domain);
             }
             Scheme::Yoshida4 => {
                 let (w1, w0) = (YOSHIDA_W1 * h, YOSHIDA_W0 * h);
@@ -406,11 +467,12 @@ impl Integrator {
                 let mut t_pos = t + 0.5 * w1;
                 for (kick_h, drift_h) in [(w1, 0.5 * (w1 + w0)), (w0, 0.5 * (w0 + w1)), (w1, 0.5 * w1)] {
                     b.evaluate(p, field, coef, contacts.as_deref_mut(), t_pos);
-                    b.kick_drift(p, coef, contacts.as_deref(), kick_h, drift_h);
+                    healthy = b.kick_drift(p, coef, contacts.as_deref(), (kick_h, drift_h), domain);
                     t_pos += drift_h;
                 }
             }
         }
+        sys.checked = healthy.map(|ok| (domain, ok));
         sys.steps += 1;
         sys.time += h;
         self.acc_at_step = (self.scheme == Scheme::LeapfrogKdk).then_some(sys.steps);

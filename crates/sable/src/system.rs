@@ -52,6 +52,8 @@ pub struct System {
     pub time: f64,
     /// Number of steps taken.
     pub steps: u64,
+    /// What the last step's last pass found: (domain checked, every particle finite and inside it).
+    pub(crate) checked: Option<(Option<(glam::DVec3, glam::DVec3)>, bool)>,
 }
 
 impl System {
@@ -100,7 +102,7 @@ impl System {
             ParamError::check_non_negative("moment of inertia", particles.inertia[i])?;
         }
         let coef = Coefficients::new(&particles, &field);
-        Ok(System { particles, field, coef, contacts: None, time: 0.0, steps: 0 })
+        Ok(System { particles, field, coef, contacts: None, time: 0.0, steps: 0, checked: None })
     }
 
     /// A granular system: particles in a field, touching each other and the walls through `contacts`.
@@ -127,7 +129,8 @@ impl System {
                 _ => None,
             }
         };
-        if all_healthy(p, domain) {
+        let known_healthy = self.checked == Some((domain, true));
+        if known_healthy || all_healthy(p, domain) {
             return self.contacts.as_ref().and_then(|c| c.violation(p, self.time)).map(Failure::Contact);
         }
         // The failure of the smallest index, whatever the thread count.
@@ -158,6 +161,7 @@ impl System {
         time: f64,
         contacts: Option<Contacts>,
     ) {
+        self.checked = None;
         self.particles.pos = pos;
         self.particles.vel = vel;
         self.particles.omega = omega;
