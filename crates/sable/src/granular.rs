@@ -17,6 +17,9 @@ use crate::material::MaterialTable;
 use crate::neighbor::{NeighborList, remap_csr};
 use crate::state::Particles;
 
+/// Marks a listed pair without contact.
+const NO_CONTACT: u32 = u32::MAX;
+
 /// Default Verlet skin, as a fraction of the largest particle diameter.
 pub const DEFAULT_SKIN_FRACTION: f64 = 0.5;
 
@@ -29,13 +32,6 @@ pub struct ContactStats {
     pub wall_contacts: usize,
     /// Largest overlap over the smaller radius, particle–particle and particle–wall.
     pub max_overlap_ratio: f64,
-}
-
-/// What a touching pair leaves for its second particle.
-#[derive(Debug, Clone, Copy, Default)]
-struct OtherSide {
-    force: DVec3,
-    torque: DVec3,
 }
 
 /// A contact state that signals a blow-up: an overlap beyond the limit, or a particle whose centre went
@@ -72,12 +68,17 @@ pub struct Contacts {
     materials: MaterialTable,
     walls: Vec<Wall>,
     list: NeighborList,
-    /// Per list slot: the pair touched at the last evaluation. History and output are valid only then,
-    /// so that a contact ending costs one flag, not a history reset.
-    touching: Vec<bool>,
-    history: Vec<DVec3>,
-    /// Per list slot: force and torque on the second particle of a touching pair.
-    other: Vec<OtherSide>,
+    /// Per list slot: the index of the pair's contact in `history` and `other` at the last evaluation,
+    /// or [`NO_CONTACT`]. The contacts are stored compactly, in slot order, so that the memory a step
+    /// walks grows with the contacts, not with the listed pairs (several times more).
+    contact_of: Vec<u32>,
+    /// Per contact: tangential history ξ, m.
+    history: Vec<[f64; 3]>,
+    /// The histories of the previous evaluation, read by the current one.
+    history_prev: Vec<[f64; 3]>,
+    /// Per contact: force (N) and torque (N·m) on the pair's second particle; one more entry, zero, that
+    /// the slots without contact point to.
+    other: Vec<[f64; 6]>,
     /// Candidate walls of each particle, found at each neighbour-list build (a static wall closer than
     /// radius + skin, every moving wall), in compressed-row form: particle i has the wall slots
     /// `wall_start[i]..wall_start[i + 1]`, of walls `wall_ids[..]` (ascending).
@@ -126,9 +127,10 @@ impl Contacts {
             materials,
             walls,
             list: NeighborList::new(skin),
-            touching: Vec::new(),
+            contact_of: Vec::new(),
             history: Vec::new(),
-            other: Vec::new(),
+            history_prev: Vec::new(),
+            other: vec![[0.0; 6]],
             wall_start: Vec::new(),
             wall_ids: Vec::new(),
             wall_touching: Vec::new(),
@@ -208,15 +210,18 @@ impl Contacts {
         &self.list
     }
 
-    /// Tangential history of pair slot `s` of the neighbour list, in m; meaningful only where
-    /// [`Contacts::pair_touching`] is true.
-    pub fn pair_history(&self) -> &[DVec3] {
-        &self.history
+    /// Tangential history of each pair slot of the neighbour list at the last evaluation, in m (zero
+    /// where [`Contacts::pair_touching`] is false).
+    pub fn pair_history(&self) -> Vec<DVec3> {
+        self.contact_of
+            .iter()
+            .map(|&c| if c == NO_CONTACT { DVec3::ZERO } else { DVec3::from_array(self.history[c as usize]) })
+            .collect()
     }
 
-    /// Whether the pair of each slot touched at the last evaluation.
-    pub fn pair_touching(&self) -> &[bool] {
-        &self.touching
+    /// Whether the pair of each slot of the neighbour list touched at the last evaluation.
+    pub fn pair_touching(&self) -> Vec<bool> {
+        self.contact_of.iter().map(|&c| c != NO_CONTACT).collect()
     }
 
     /// Tangential history of each (particle, candidate wall) slot, in m, in the order of
@@ -267,8 +272,8 @@ impl Contacts {
     /// Writes the contact state (for a checkpoint).
     pub(crate) fn save(&self, w: &mut crate::checkpoint::Writer) {
         self.list.save(w);
-        w.bools(&self.touching);
-        w.vec3s(&self.history);
+        w.bools(&self.pair_touching());
+        w.vec3s(&self.pair_history());
         w.u32s(&self.wall_start);
         w.u32s(&self.wall_ids);
         w.bools(&self.wall_touching);
@@ -304,11 +309,20 @@ impl Contacts {
         if wall_touching.len() != wall_history.len() || wall_touching.len() != wall_ids.len() {
             return Err(bad("wall history length differs"));
         }
+        let mut contact_of = vec![NO_CONTACT; touching.len()];
+        let mut compact = Vec::new();
+        for (s, (&t, h)) in touching.iter().zip(&history).enumerate() {
+            if t {
+                contact_of[s] = compact.len() as u32;
+                compact.push(h.to_array());
+            }
+        }
         Ok(Contacts {
             list,
-            touching,
-            history,
-            other: Vec::new(),
+            contact_of,
+            history: compact,
+            history_prev: Vec::new(),
+            other: vec![[0.0; 6]],
             wall_start,
             wall_ids,
             wall_touching,
@@ -330,10 +344,10 @@ impl Contacts {
             let old_rows = std::mem::take(&mut self.list.row_start);
             let old_cols = std::mem::take(&mut self.list.cols);
             self.list.build(&p.pos, &p.radius);
-            self.list.remap_rows(&old_rows, &old_cols, &self.history, DVec3::ZERO, &mut self.scratch);
-            std::mem::swap(&mut self.history, &mut self.scratch);
-            self.list.remap_rows(&old_rows, &old_cols, &self.touching, false, &mut self.scratch_flags);
-            std::mem::swap(&mut self.touching, &mut self.scratch_flags);
+            // The contacts stay where they are; only the slots pointing to them move.
+            let mut contact_of = Vec::new();
+            self.list.remap_rows(&old_rows, &old_cols, &self.contact_of, NO_CONTACT, &mut contact_of);
+            self.contact_of = contact_of;
             drop((old_rows, old_cols));
             self.build_wall_slots(p, t);
             self.scratch = Vec::new();
@@ -341,8 +355,7 @@ impl Contacts {
         } else if self.wall_start.len() != n + 1 {
             self.build_wall_slots(p, t);
         }
-        self.other.resize(self.list.len(), OtherSide::default());
-        self.touching.resize(self.list.len(), false);
+        self.contact_of.resize(self.list.len(), NO_CONTACT);
         let rolling = self.model.rolling;
         // The law is chosen once here; the loops below are monomorphised for it.
         match self.model.law {
@@ -393,75 +406,99 @@ impl Contacts {
         let (list, materials, walls) = (&self.list, &self.materials, &self.walls);
         let (wall_start, wall_ids) = (&self.wall_start, &self.wall_ids);
         let limit = self.max_overlap;
-        // Pass 1, over chunks of particles: each particle resolves the pairs of its own row and its walls,
-        // adding what acts on itself, and leaves in the slot what acts on the other particle. Rows are
-        // contiguous, so the per-slot arrays split at chunk boundaries (a vector of n/256 slice tuples per
-        // evaluation: the only allocation of a step).
-        let mut parts = Vec::with_capacity(n / CHUNK + 1);
+        let n_chunks = n.div_ceil(CHUNK);
+        // Chunk c writes its contacts from its first slot on: the contact arrays have one entry per slot,
+        // of which only the first `contacts of the chunk` of each chunk are used (and so resident in
+        // memory, as the arrays are allocated zeroed and untouched pages cost nothing).
+        std::mem::swap(&mut self.history, &mut self.history_prev);
+        if self.history.len() != list.len() {
+            self.history = vec![[0.0; 3]; list.len()];
+        }
+        if self.other.len() != list.len() + 1 {
+            self.other = vec![[0.0; 6]; list.len() + 1];
+        }
+        // Each particle resolves the pairs of its own row and its walls, adding what acts on itself, and
+        // leaves in the contact what acts on the other particle. Rows are contiguous, so the per-slot arrays
+        // split at chunk boundaries (a vector of n/256 entries per evaluation: the only allocation of a
+        // step).
+        let mut parts = Vec::with_capacity(n_chunks);
         {
-            let (mut t_rest, mut h_rest, mut o_rest) =
-                (&mut self.touching[..], &mut self.history[..], &mut self.other[..]);
+            let mut c_rest = &mut self.contact_of[..];
+            let (mut h_rest, mut o_rest) = (&mut self.history[..], &mut self.other[..list.len()]);
             let (mut f_rest, mut q_rest) = (&mut force[..], &mut torque[..]);
             let (mut wh_rest, mut wt_rest) = (&mut self.wall_history[..], &mut self.wall_touching[..]);
-            let mut i0 = 0;
-            while i0 < n {
-                let i1 = (i0 + CHUNK).min(n);
+            for c in 0..n_chunks {
+                let (i0, i1) = (c * CHUNK, ((c + 1) * CHUNK).min(n));
                 let slots = (list.row_start[i1] - list.row_start[i0]) as usize;
                 let wall_slots = (wall_start[i1] - wall_start[i0]) as usize;
-                let (tc, tr) = std::mem::take(&mut t_rest).split_at_mut(slots);
+                let (cc, cr) = std::mem::take(&mut c_rest).split_at_mut(slots);
                 let (hc, hr) = std::mem::take(&mut h_rest).split_at_mut(slots);
                 let (oc, or) = std::mem::take(&mut o_rest).split_at_mut(slots);
                 let (fc, fr) = std::mem::take(&mut f_rest).split_at_mut(i1 - i0);
                 let (qc, qr) = std::mem::take(&mut q_rest).split_at_mut(i1 - i0);
                 let (whc, whr) = std::mem::take(&mut wh_rest).split_at_mut(wall_slots);
                 let (wtc, wtr) = std::mem::take(&mut wt_rest).split_at_mut(wall_slots);
-                (t_rest, h_rest, o_rest, f_rest, q_rest, wh_rest, wt_rest) = (tr, hr, or, fr, qr, whr, wtr);
-                parts.push((i0, Chunk { touching: tc, history: hc, other: oc, f: fc, q: qc }, whc, wtc));
-                i0 = i1;
+                (c_rest, h_rest, o_rest, f_rest, q_rest, wh_rest, wt_rest) = (cr, hr, or, fr, qr, whr, wtr);
+                let first_contact = list.row_start[i0];
+                parts.push((
+                    i0,
+                    Chunk { contact_of: cc, history: hc, other: oc, f: fc, q: qc, first_contact },
+                    whc,
+                    wtc,
+                ));
             }
         }
+        let history_prev = &self.history_prev;
         let (bad_slot, bad_wall) = parts
             .into_par_iter()
             .map(|(i0, mut out, whist, wtouch)| {
                 let s0 = list.row_start[i0] as usize;
+                debug_assert_eq!(out.first_contact as usize, s0);
                 let (mut bad_slot, mut bad_wall) = (usize::MAX, usize::MAX);
                 out.f.fill(DVec3::ZERO);
                 out.q.fill(DVec3::ZERO);
                 // Touching pairs are gathered into batches of LANES, resolved together, and their results
                 // added in slot order, so each particle sums its contacts in the same order as one by one.
                 let mut batch = Batch { lanes: Lanes::default(), slot: [0; LANES], k: [0; LANES], len: 0 };
+                let mut m = 0;
                 for k in 0..out.f.len() {
                     let i = i0 + k;
                     let (xi, ri, mi, vi, wi, mat_i) =
                         (p.pos[i], p.radius[i], p.mass[i], p.vel[i], p.omega[i], p.material[i]);
                     for s in list.row(i) {
-                        let (ls, j) = (s - s0, list.cols[s] as usize);
+                        let ls = s - s0;
+                        let j = list.cols[s] as usize;
                         let d = xi - p.pos[j];
-                        let rj = p.radius[j];
-                        let dist2 = d.length_squared();
+                        let (rj, dist2) = (p.radius[j], d.length_squared());
                         let touch = ri + rj;
+                        let prev = out.contact_of[ls];
                         if dist2 >= touch * touch {
-                            out.touching[ls] = false;
+                            out.contact_of[ls] = NO_CONTACT;
                             continue;
                         }
                         // A new contact starts with no history.
-                        let hist = if out.touching[ls] { out.history[ls] } else { DVec3::ZERO };
-                        out.touching[ls] = true;
+                        let hist = if prev == NO_CONTACT {
+                            DVec3::ZERO
+                        } else {
+                            DVec3::from_array(history_prev[prev as usize])
+                        };
+                        out.contact_of[ls] = out.first_contact + m as u32;
                         let pair = materials.pair(mat_i, p.material[j]);
                         let l = batch.len;
                         let v_rel = vi - p.vel[j];
                         batch.lanes.load(l, d, dist2, (ri, rj), (mi, p.mass[j]), v_rel, (wi, p.omega[j]), hist, pair);
                         batch.lanes.rolling_friction[l] = pair.rolling_friction;
-                        (batch.slot[l], batch.k[l]) = (ls, k);
+                        (batch.slot[l], batch.k[l]) = (s, k);
                         batch.len += 1;
+                        m += 1;
                         if batch.len == LANES {
-                            batch.flush(law, rolling, dt, limit, s0, &mut out, &mut bad_slot);
+                            batch.flush(law, rolling, dt, limit, m, &mut out, &mut bad_slot);
                         }
                     }
                 }
                 if batch.len > 0 {
                     batch.lanes.pad(batch.len);
-                    batch.flush(law, rolling, dt, limit, s0, &mut out, &mut bad_slot);
+                    batch.flush(law, rolling, dt, limit, m, &mut out, &mut bad_slot);
                 }
                 let w0 = wall_start[i0] as usize;
                 for k in 0..out.f.len() {
@@ -508,7 +545,7 @@ impl Contacts {
 
     /// What the touching pairs of the last evaluation left for their second particles.
     pub fn shares(&self) -> Shares<'_> {
-        Shares { list: &self.list, touching: &self.touching, other: &self.other }
+        Shares { list: &self.list, contact_of: &self.contact_of, other: &self.other }
     }
 
     /// Adds the second-particle shares of the last evaluation to every particle's `force` (N) and
@@ -526,8 +563,8 @@ impl Contacts {
 #[derive(Debug, Clone, Copy)]
 pub struct Shares<'a> {
     list: &'a NeighborList,
-    touching: &'a [bool],
-    other: &'a [OtherSide],
+    contact_of: &'a [u32],
+    other: &'a [[f64; 6]],
 }
 
 impl Shares<'_> {
@@ -539,9 +576,11 @@ impl Shares<'_> {
         let (mut fj, mut qj, mut added) = (*f, *q, false);
         for &s in &list.t_slots[list.t_start[j] as usize..list.t_start[j + 1] as usize] {
             let s = s as usize;
-            if self.touching[s] {
-                fj += self.other[s].force;
-                qj += self.other[s].torque;
+            let c = self.contact_of[s];
+            if c != NO_CONTACT {
+                let share = &self.other[c as usize];
+                fj += DVec3::new(share[0], share[1], share[2]);
+                qj += DVec3::new(share[3], share[4], share[5]);
                 added = true;
             }
         }
@@ -553,17 +592,19 @@ impl Shares<'_> {
     }
 }
 
-/// What one task of the first pass writes: its particles' force and torque, and its slots' flags,
-/// history and second-particle share.
+/// What one task of the second phase writes: its particles' force and torque, its slots' contact
+/// indices, and its contacts' history and second-particle share.
 struct Chunk<'a> {
-    touching: &'a mut [bool],
-    history: &'a mut [DVec3],
-    other: &'a mut [OtherSide],
+    contact_of: &'a mut [u32],
+    history: &'a mut [[f64; 3]],
+    other: &'a mut [[f64; 6]],
     f: &'a mut [DVec3],
     q: &'a mut [DVec3],
+    /// Index of the chunk's first contact in the whole compact arrays.
+    first_contact: u32,
 }
 
-/// Touching pairs waiting to be resolved together: their lanes, chunk-local slots and particles.
+/// Touching pairs waiting to be resolved together: their lanes, slots and chunk-local particles.
 struct Batch {
     lanes: Lanes,
     slot: [usize; LANES],
@@ -572,8 +613,9 @@ struct Batch {
 }
 
 impl Batch {
-    /// Resolves the batch and adds its results to `out` in slot order; notes the first slot (global
-    /// index, from the chunk's first slot `s0`) whose overlap exceeds `limit` times the smaller radius.
+    /// Resolves the batch, whose contacts are the last ones before the chunk-local contact index `end`,
+    /// and adds its results to `out` in slot order; notes the first slot whose overlap exceeds `limit`
+    /// times the smaller radius.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn flush<L: ForceLaw>(
@@ -582,14 +624,15 @@ impl Batch {
         rolling: bool,
         dt: f64,
         limit: f64,
-        s0: usize,
+        end: usize,
         out: &mut Chunk<'_>,
         bad_slot: &mut usize,
     ) {
         let lanes = &mut self.lanes;
         lanes.resolve(law, dt);
+        let first = end - self.len;
         for l in 0..self.len {
-            let (ls, k) = (self.slot[l], self.k[l]);
+            let (c, k) = (first + l, self.k[l]);
             let f = lane(&lanes.force, l);
             let (mut ti, mut tj) = (lane(&lanes.torque_i, l), lane(&lanes.torque_j, l));
             if rolling {
@@ -599,10 +642,11 @@ impl Batch {
             }
             out.f[k] += f;
             out.q[k] += ti;
-            out.history[ls] = lane(&lanes.hist, l);
-            out.other[ls] = OtherSide { force: -f, torque: tj };
+            out.history[c] = lane(&lanes.hist, l).to_array();
+            let f = -f;
+            out.other[c] = [f.x, f.y, f.z, tj.x, tj.y, tj.z];
             if lanes.delta[l] > limit * lanes.ri[l].min(lanes.rj[l]) && *bad_slot == usize::MAX {
-                *bad_slot = s0 + ls;
+                *bad_slot = self.slot[l];
             }
         }
         self.len = 0;

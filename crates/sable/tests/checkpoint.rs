@@ -51,7 +51,7 @@ fn assert_same(a: &System, b: &System) {
         c.pair_history()
             .iter()
             .zip(c.pair_touching())
-            .filter(|(_, t)| **t)
+            .filter(|(_, t)| *t)
             .map(|(h, _)| h.to_array().map(f64::to_bits))
             .collect()
     };

@@ -71,7 +71,7 @@ fn ten_thousand_particles_end_identical_with_1_and_2_threads() {
         assert!(bits(&pa.vel) == bits(&pb.vel), "{scheme}: velocities differ");
         assert!(bits(&pa.omega) == bits(&pb.omega), "{scheme}: angular velocities differ");
         let (ca, cb) = (a.contacts().unwrap(), b.contacts().unwrap());
-        assert!(bits(ca.pair_history()) == bits(cb.pair_history()), "{scheme}: contact history differs");
+        assert!(bits(&ca.pair_history()) == bits(&cb.pair_history()), "{scheme}: contact history differs");
         assert!(ca.pair_touching() == cb.pair_touching(), "{scheme}: contacts differ");
         assert!(bits(ca.wall_history()) == bits(cb.wall_history()), "{scheme}: wall history differs");
         assert!(ca.wall_touching() == cb.wall_touching(), "{scheme}: wall contacts differ");
