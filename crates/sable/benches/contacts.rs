@@ -1,13 +1,14 @@
-//! Micro-benchmarks of the hot parts of a granular step: the contact evaluation (both passes, Hertz–
-//! Mindlin with history and walls) and the neighbour-list build, on a dense FCC packing like the shared
-//! benchmark's (R = 0.5 mm spheres touching their neighbours), 1 thread.
+//! Micro-benchmarks of the hot parts of a granular step: a whole step (contacts with Hertz–Mindlin with
+//! history and walls, integration), the batched contact kernel alone, and the neighbour-list build, on a
+//! dense FCC packing like the shared benchmark's (R = 0.5 mm spheres touching their neighbours), 1 thread.
 //!
 //!     cargo bench -p sable --bench contacts
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use glam::DVec3;
-use sable::contact::{ContactLaw, ContactModel, Wall};
+use sable::contact::{ContactLaw, ContactModel, Hertz, Wall};
 use sable::granular::Contacts;
+use sable::kernel::{LANES, Lanes};
 use sable::material::{Material, MaterialTable};
 use sable::neighbor::NeighborList;
 use sable::state::sphere_mass;
@@ -56,6 +57,23 @@ fn benches(c: &mut Criterion) {
     pool.install(|| it.step(&mut sys));
     let mut g = c.benchmark_group("dense 10k, 1 thread");
     g.bench_function("granular step (leapfrog-dkd)", |b| b.iter(|| pool.install(|| it.step(&mut sys))));
+    // The batched force kernel alone: 8 Hertz–Mindlin contacts with history, as a step resolves them.
+    let mut lanes = Lanes::default();
+    let table = MaterialTable::new(vec![Material::new("bench", 5e6, 0.45, 2500.0, 0.3, 0.5)], &[]).unwrap();
+    let (r, m) = (0.5e-3, sphere_mass(2500.0, 0.5e-3));
+    for l in 0..LANES {
+        let d = DVec3::new(1.0, 0.1 * l as f64, -0.05 * l as f64).normalize() * (2.0 * r - 1e-6 * (l + 1) as f64);
+        let v = DVec3::new(0.01, -0.02 * l as f64, 0.003);
+        let hist = DVec3::new(1e-7, 0.0, 2e-8 * l as f64);
+        lanes.load(l, d, d.length_squared(), (r, r), (m, m), v, (DVec3::X, DVec3::Y), hist, table.pair(0, 0));
+    }
+    g.bench_function("contact kernel, 8 contacts (Hertz-Mindlin)", |b| {
+        b.iter(|| {
+            let mut batch = std::hint::black_box(lanes);
+            batch.resolve(Hertz, 5e-6);
+            std::hint::black_box(batch.force[0][0])
+        })
+    });
     let (p, _) = fcc(10_000);
     let mut list = NeighborList::new(0.5e-3);
     g.bench_function("neighbour list build", |b| b.iter(|| pool.install(|| list.build(&p.pos, &p.radius))));

@@ -406,6 +406,7 @@ impl Contacts {
         let (list, materials, walls) = (&self.list, &self.materials, &self.walls);
         let (wall_start, wall_ids) = (&self.wall_start, &self.wall_ids);
         let limit = self.max_overlap;
+        let one_material = materials.materials().len() == 1;
         let n_chunks = n.div_ceil(CHUNK);
         // Chunk c writes its contacts from its first slot on: the contact arrays have one entry per slot,
         // of which only the first `contacts of the chunk` of each chunk are used (and so resident in
@@ -460,6 +461,12 @@ impl Contacts {
                 // Touching pairs are gathered into batches of LANES, resolved together, and their results
                 // added in slot order, so each particle sums its contacts in the same order as one by one.
                 let mut batch = Batch { lanes: Lanes::default(), slot: [0; LANES], k: [0; LANES], len: 0 };
+                // With one material every pair has the same parameters: set once.
+                if one_material {
+                    for l in 0..LANES {
+                        batch.lanes.set_pair(l, materials.pair(0, 0));
+                    }
+                }
                 let mut m = 0;
                 for k in 0..out.f.len() {
                     let i = i0 + k;
@@ -483,11 +490,12 @@ impl Contacts {
                             DVec3::from_array(history_prev[prev as usize])
                         };
                         out.contact_of[ls] = out.first_contact + m as u32;
-                        let pair = materials.pair(mat_i, p.material[j]);
                         let l = batch.len;
                         let v_rel = vi - p.vel[j];
-                        batch.lanes.load(l, d, dist2, (ri, rj), (mi, p.mass[j]), v_rel, (wi, p.omega[j]), hist, pair);
-                        batch.lanes.rolling_friction[l] = pair.rolling_friction;
+                        batch.lanes.load_state(l, d, dist2, (ri, rj), (mi, p.mass[j]), v_rel, (wi, p.omega[j]), hist);
+                        if !one_material {
+                            batch.lanes.set_pair(l, materials.pair(mat_i, p.material[j]));
+                        }
                         (batch.slot[l], batch.k[l]) = (s, k);
                         batch.len += 1;
                         m += 1;

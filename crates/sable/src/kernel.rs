@@ -87,12 +87,41 @@ impl Lanes {
         l: usize,
         d: DVec3,
         dist2: f64,
+        radii: (f64, f64),
+        masses: (f64, f64),
+        v_rel: DVec3,
+        spins: (DVec3, DVec3),
+        hist: DVec3,
+        pair: &PairParams,
+    ) {
+        self.load_state(l, d, dist2, radii, masses, v_rel, spins, hist);
+        self.set_pair(l, pair);
+    }
+
+    /// Writes the pair parameters of lane `l` (for a single pair of materials, once for all lanes).
+    #[inline(always)]
+    pub fn set_pair(&mut self, l: usize, pair: &PairParams) {
+        self.e_star[l] = pair.e_star;
+        self.g_star[l] = pair.g_star;
+        self.beta[l] = pair.beta;
+        self.friction[l] = pair.friction;
+        self.damping_ratio_tn[l] = pair.damping_ratio_tn;
+        self.rolling_friction[l] = pair.rolling_friction;
+    }
+
+    /// [`Lanes::load`] without the pair parameters, which stay as set by [`Lanes::set_pair`].
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub fn load_state(
+        &mut self,
+        l: usize,
+        d: DVec3,
+        dist2: f64,
         (ri, rj): (f64, f64),
         (mi, mj): (f64, f64),
         v_rel: DVec3,
         (wi, wj): (DVec3, DVec3),
         hist: DVec3,
-        pair: &PairParams,
     ) {
         self.dx[l] = d.x;
         self.dy[l] = d.y;
@@ -106,11 +135,6 @@ impl Lanes {
         set(&mut self.wi, l, wi);
         set(&mut self.wj, l, wj);
         set(&mut self.hist, l, hist);
-        self.e_star[l] = pair.e_star;
-        self.g_star[l] = pair.g_star;
-        self.beta[l] = pair.beta;
-        self.friction[l] = pair.friction;
-        self.damping_ratio_tn[l] = pair.damping_ratio_tn;
     }
 
     /// Fills lanes `from..LANES` with copies of lane 0, so that a partial batch computes only finite
