@@ -95,6 +95,8 @@ pub struct Contacts {
     bad_slot: usize,
     /// Smallest wall slot beyond the limit or behind the wall (`usize::MAX`: none).
     bad_wall: usize,
+    /// The neighbour list's rebuild test, done by [`Contacts::drift`] for the next evaluation.
+    rebuild_due: Option<bool>,
 }
 
 impl Contacts {
@@ -140,7 +142,15 @@ impl Contacts {
             max_overlap: DEFAULT_MAX_OVERLAP,
             bad_slot: usize::MAX,
             bad_wall: usize::MAX,
+            rebuild_due: None,
         })
+    }
+
+    /// Drifts the particles, `x += v h` (`h` in s), and does the neighbour list's rebuild test on the new
+    /// positions in the same pass, for the next [`Contacts::evaluate`] (which must come before any other
+    /// change of the positions).
+    pub fn drift(&mut self, pos: &mut [DVec3], vel: &[DVec3], h: f64) {
+        self.rebuild_due = Some(self.list.drift(pos, vel, h));
     }
 
     /// Sets the overlap limit (fraction of the smaller radius, > 0) beyond which [`Contacts::violation`]
@@ -339,7 +349,9 @@ impl Contacts {
     /// (the tangential history increment is the contact points' relative tangential velocity times `dt`).
     pub fn evaluate(&mut self, p: &Particles, t: f64, dt: f64, force: &mut [DVec3], torque: &mut [DVec3]) {
         let n = p.len();
-        if self.list.needs_rebuild(&p.pos) {
+        let rebuild = self.rebuild_due.take().unwrap_or_else(|| self.list.needs_rebuild(&p.pos));
+        debug_assert_eq!(rebuild, self.list.needs_rebuild(&p.pos), "stale rebuild test");
+        if rebuild {
             // Keep only what the history merge needs of the old list, and free the merge buffers after.
             let old_rows = std::mem::take(&mut self.list.row_start);
             let old_cols = std::mem::take(&mut self.list.cols);

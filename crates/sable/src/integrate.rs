@@ -183,9 +183,13 @@ impl Buffers {
         }
     }
 
-    /// `x += v h`, remembering the drifted time.
-    fn drift(&mut self, p: &mut Particles, h: f64) {
-        drift(&mut p.pos, &p.vel, h);
+    /// `x += v h`, remembering the drifted time. With contacts, the neighbour list's rebuild test is
+    /// done in the same pass (see [`Contacts::drift`]).
+    fn drift(&mut self, p: &mut Particles, contacts: Option<&mut Contacts>, h: f64) {
+        match contacts {
+            Some(c) => c.drift(&mut p.pos, &p.vel, h),
+            None => drift(&mut p.pos, &p.vel, h),
+        }
         self.since_eval += h;
     }
 
@@ -428,7 +432,7 @@ impl Integrator {
                 b.total(coef, &mut total);
                 add_velocity_part(&mut total, &p.vel, coef);
                 if self.scheme == Scheme::Euler {
-                    b.drift(p, h);
+                    b.drift(p, None, h);
                     for (v, a) in p.vel.iter_mut().zip(&total) {
                         *v += *a * h;
                     }
@@ -457,13 +461,13 @@ impl Integrator {
                 healthy = b.kick_drift(p, coef, contacts.as_deref(), (0.5 * h, 0.0), domain);
             }
             Scheme::LeapfrogDkd => {
-                b.drift(p, 0.5 * h);
+                b.drift(p, contacts.as_deref_mut(), 0.5 * h);
                 b.evaluate(p, field, coef, contacts.as_deref_mut(), t + 0.5 * h);
                 healthy = b.kick_drift(p, coef, contacts.as_deref(), (h, 0.5 * h), domain);
             }
             Scheme::Yoshida4 => {
                 let (w1, w0) = (YOSHIDA_W1 * h, YOSHIDA_W0 * h);
-                b.drift(p, 0.5 * w1);
+                b.drift(p, contacts.as_deref_mut(), 0.5 * w1);
                 let mut t_pos = t + 0.5 * w1;
                 for (kick_h, drift_h) in [(w1, 0.5 * (w1 + w0)), (w0, 0.5 * (w0 + w1)), (w1, 0.5 * w1)] {
                     b.evaluate(p, field, coef, contacts.as_deref_mut(), t_pos);

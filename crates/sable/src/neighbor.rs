@@ -73,6 +73,35 @@ impl NeighborList {
         }
     }
 
+    /// Drifts the particles, `x += v h` (`h` in s), and returns [`NeighborList::needs_rebuild`] for the new
+    /// positions, in one pass.
+    pub fn drift(&self, pos: &mut [DVec3], vel: &[DVec3], h: f64) -> bool {
+        if self.builds == 0 || pos.len() != self.positions_at_build.len() {
+            pos.iter_mut().zip(vel).for_each(|(x, v)| *x += *v * h);
+            return true;
+        }
+        let limit = 0.25 * self.skin * self.skin;
+        const BLOCK: usize = 1024;
+        let block = |(xs, (vs, x0s)): (&mut [DVec3], (&[DVec3], &[DVec3]))| {
+            let mut far = false;
+            for ((x, v), x0) in xs.iter_mut().zip(vs).zip(x0s) {
+                let moved = *x + *v * h;
+                *x = moved;
+                far |= (moved - *x0).length_squared() > limit;
+            }
+            far
+        };
+        let x0 = &self.positions_at_build[..];
+        if crate::integrate::parallel(pos.len()) {
+            pos.par_chunks_mut(BLOCK)
+                .zip(vel.par_chunks(BLOCK).zip(x0.par_chunks(BLOCK)))
+                .map(block)
+                .reduce(|| false, |a, b| a | b)
+        } else {
+            block((pos, (vel, x0)))
+        }
+    }
+
     /// Builds the list for particles at `pos` with radii `radius`.
     pub fn build(&mut self, pos: &[DVec3], radius: &[f64]) {
         let n = pos.len();
