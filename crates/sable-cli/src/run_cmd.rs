@@ -261,6 +261,7 @@ pub fn bench(a: BenchArgs) -> Result<(), CliError> {
             "rotational_energy": r.rotational_energy,
             "contacts_per_particle": r.contacts_per_particle,
             "neighbor_builds": r.neighbor_builds,
+            "neighbors_per_particle": r.neighbors_per_particle,
         });
         println!("{}", serde_json::to_string_pretty(&doc).map_err(|e| CliError::Output(e.to_string()))?);
     } else {

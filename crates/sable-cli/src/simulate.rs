@@ -65,6 +65,8 @@ pub struct RunSummary {
     pub max_overlap_ratio: f64,
     /// Neighbour-list builds.
     pub neighbor_builds: u64,
+    /// Pairs in the neighbour list per particle (half list), at the end.
+    pub neighbors_per_particle: f64,
 }
 
 struct Series {
@@ -364,6 +366,7 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
         wall_contacts: stats.wall_contacts,
         max_overlap_ratio: stats.max_overlap_ratio,
         neighbor_builds: sys.contacts().map_or(0, |c| c.neighbor_list().builds()),
+        neighbors_per_particle: sys.contacts().map_or(0.0, |c| c.neighbor_list().len() as f64 / n.max(1) as f64),
     };
     Ok((summary, sys))
 }
