@@ -48,7 +48,7 @@ pub struct SimulationSection {
     pub dt: f64,
     /// End time, s.
     pub t_end: f64,
-    /// Verlet skin, m (default: half the largest particle diameter).
+    /// Verlet skin, m (default: 0.2 times the largest particle diameter).
     pub skin: Option<f64>,
     /// Largest expected impact speed for the time-step advice, m/s.
     pub impact_speed: Option<f64>,

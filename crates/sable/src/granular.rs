@@ -1,11 +1,23 @@
 //! The granular part of a system: materials, contact law, walls, neighbour list and contact history, and
 //! the evaluation of contact forces and torques.
 //!
-//! **Determinism.** The forces are the same bit for bit whatever the number of threads. Pass 1, over chunks
-//! of particles: each particle resolves the pairs of its own row of the half list in slot order, then its
-//! walls in order, summing what acts on itself, and leaves in each touching slot what acts on the pair's
-//! second particle. Pass 2, over particles: each adds what was left for it, in slot order (the transposed
-//! index of the list). No atomics and no reduction whose order depends on the scheduling.
+//! **One evaluation.** Over chunks of 256 particles, in parallel: each particle scans the pairs of its own
+//! row of the half list in slot order; the touching ones are gathered into batches of
+//! [`crate::kernel::LANES`] and resolved together by the vector kernel ([`crate::kernel`], bit for bit
+//! [`crate::contact::resolve`]); each particle adds its pairs' forces in slot order, then those of its
+//! candidate walls in order, and every contact leaves the force and torque on its second particle in
+//! the contact arrays. The integrator's kick then completes each particle's force with what the pairs
+//! where it is second left for it, in slot order ([`Shares`], through the transposed index of the list).
+//!
+//! **Storage.** Per list slot, only the column and the index of the pair's contact (or none); the
+//! contacts themselves (tangential history, second-particle share) are stored compactly, chunk by chunk,
+//! in slot order, and the history is carried from one evaluation to the next through that index (and
+//! across list rebuilds by remapping the indices only). Wall contacts: each particle's candidate walls
+//! are found at each list build, with a flag and a history per candidate.
+//!
+//! **Determinism.** The forces are the same bit for bit whatever the number of threads: every sum has an
+//! order fixed by the list alone (the chunks are fixed too), with no atomics and no reduction whose order
+//! depends on the scheduling.
 
 use glam::DVec3;
 use rayon::prelude::*;
@@ -21,7 +33,7 @@ use crate::state::Particles;
 const NO_CONTACT: u32 = u32::MAX;
 
 /// Default Verlet skin, as a fraction of the largest particle diameter.
-pub const DEFAULT_SKIN_FRACTION: f64 = 0.5;
+pub const DEFAULT_SKIN_FRACTION: f64 = 0.2;
 
 /// Contact statistics at the last force evaluation.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
