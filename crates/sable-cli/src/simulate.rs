@@ -237,7 +237,7 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
                 && step.is_multiple_of(k)
             {
                 let name = format!("particles_{step:09}.vtp");
-                vtk::write_vtp(&d.join(&name), sys, it.contact_forces())?;
+                vtk::write_vtp(&d.join(&name), sys, &it.contact_forces())?;
                 pvd.push((sys.time, name));
                 vtk::write_pvd(&d.join("particles.pvd"), pvd)?;
             }

@@ -356,10 +356,19 @@ impl Contacts {
     }
 
     /// Computes the contact forces at time `t` (s): `force` (N) and `torque` (N·m) receive what each
-    /// particle's own row of the half list and its walls give it; [`Contacts::shares`] holds the rest (add
+    /// particle's own row of the half list and its walls give it, for the particles where `has` is set
+    /// true (for the others they are zero and left unwritten); [`Contacts::shares`] holds the rest (add
     /// it with [`Shares::add`] or [`Contacts::add_shares`]). `dt` is the time since the previous evaluation
     /// (the tangential history increment is the contact points' relative tangential velocity times `dt`).
-    pub fn evaluate(&mut self, p: &Particles, t: f64, dt: f64, force: &mut [DVec3], torque: &mut [DVec3]) {
+    pub fn evaluate(
+        &mut self,
+        p: &Particles,
+        t: f64,
+        dt: f64,
+        force: &mut [DVec3],
+        torque: &mut [DVec3],
+        has: &mut [bool],
+    ) {
         let n = p.len();
         let rebuild = self.rebuild_due.take().unwrap_or_else(|| self.list.needs_rebuild(&p.pos));
         debug_assert_eq!(rebuild, self.list.needs_rebuild(&p.pos), "stale rebuild test");
@@ -383,9 +392,9 @@ impl Contacts {
         let rolling = self.model.rolling;
         // The law is chosen once here; the loops below are monomorphised for it.
         match self.model.law {
-            ContactLaw::HertzMindlin => self.run(Hertz, rolling, p, t, dt, force, torque),
+            ContactLaw::HertzMindlin => self.run(Hertz, rolling, p, (t, dt), force, torque, has),
             ContactLaw::Hooke { kn, kt, characteristic_velocity } => {
-                self.run(Hooke { kn, kt, characteristic_velocity }, rolling, p, t, dt, force, torque)
+                self.run(Hooke { kn, kt, characteristic_velocity }, rolling, p, (t, dt), force, torque, has)
             }
         }
     }
@@ -419,10 +428,10 @@ impl Contacts {
         law: L,
         rolling: bool,
         p: &Particles,
-        t: f64,
-        dt: f64,
+        (t, dt): (f64, f64),
         force: &mut [DVec3],
         torque: &mut [DVec3],
+        has: &mut [bool],
     ) {
         /// Particles per parallel task of the first pass.
         const CHUNK: usize = 256;
@@ -450,7 +459,7 @@ impl Contacts {
         {
             let mut c_rest = &mut self.contact_of[..];
             let (mut h_rest, mut o_rest) = (&mut self.history[..], &mut self.other[..list.len()]);
-            let (mut f_rest, mut q_rest) = (&mut force[..], &mut torque[..]);
+            let (mut f_rest, mut q_rest, mut has_rest) = (&mut force[..], &mut torque[..], &mut has[..]);
             let (mut wh_rest, mut wt_rest) = (&mut self.wall_history[..], &mut self.wall_touching[..]);
             for c in 0..n_chunks {
                 let (i0, i1) = (c * CHUNK, ((c + 1) * CHUNK).min(n));
@@ -461,13 +470,15 @@ impl Contacts {
                 let (oc, or) = std::mem::take(&mut o_rest).split_at_mut(slots);
                 let (fc, fr) = std::mem::take(&mut f_rest).split_at_mut(i1 - i0);
                 let (qc, qr) = std::mem::take(&mut q_rest).split_at_mut(i1 - i0);
+                let (hasc, hasr) = std::mem::take(&mut has_rest).split_at_mut(i1 - i0);
+                has_rest = hasr;
                 let (whc, whr) = std::mem::take(&mut wh_rest).split_at_mut(wall_slots);
                 let (wtc, wtr) = std::mem::take(&mut wt_rest).split_at_mut(wall_slots);
                 (c_rest, h_rest, o_rest, f_rest, q_rest, wh_rest, wt_rest) = (cr, hr, or, fr, qr, whr, wtr);
                 let first_contact = list.row_start[i0];
                 parts.push((
                     i0,
-                    Chunk { contact_of: cc, history: hc, other: oc, f: fc, q: qc, first_contact },
+                    Chunk { contact_of: cc, history: hc, other: oc, f: fc, q: qc, has: hasc, first_contact },
                     whc,
                     wtc,
                 ));
@@ -480,8 +491,8 @@ impl Contacts {
                 let s0 = list.row_start[i0] as usize;
                 debug_assert_eq!(out.first_contact as usize, s0);
                 let (mut bad_slot, mut bad_wall) = (usize::MAX, usize::MAX);
-                out.f.fill(DVec3::ZERO);
-                out.q.fill(DVec3::ZERO);
+                // Force and torque are written (from zero) only for particles with a contact.
+                out.has.fill(false);
                 // Touching pairs are gathered into batches of LANES, resolved together, and their results
                 // added in slot order, so each particle sums its contacts in the same order as one by one.
                 let mut batch = Batch { lanes: Lanes::default(), slot: [0; LANES], k: [0; LANES], len: 0 };
@@ -514,6 +525,7 @@ impl Contacts {
                             DVec3::from_array(history_prev[prev as usize])
                         };
                         out.contact_of[ls] = out.first_contact + m as u32;
+                        out.start(k);
                         let l = batch.len;
                         let v_rel = vi - p.vel[j];
                         batch.lanes.load_state(l, d, dist2, (ri, rj), (mi, p.mass[j]), v_rel, (wi, p.omega[j]), hist);
@@ -560,6 +572,7 @@ impl Contacts {
                         };
                         let pair = materials.pair(p.material[i], wall.material);
                         let res = resolve(law, pair, &c, rolling, &mut whist[lw], dt);
+                        out.start(k);
                         out.f[k] += res.force;
                         out.q[k] += res.torque_i;
                         wtouch[lw] = true;
@@ -581,13 +594,19 @@ impl Contacts {
     }
 
     /// Adds the second-particle shares of the last evaluation to every particle's `force` (N) and
-    /// `torque` (N·m): after [`Contacts::evaluate`], they are then the whole contact force and torque.
+    /// `torque` (N·m), where `has` says which hold values (the others count as zero, and get values when
+    /// shares are added): after [`Contacts::evaluate`], they are then the whole contact force and torque.
     /// (The integrator does this inside its kick instead, to save a pass over the particles.)
-    pub fn add_shares(&self, force: &mut [DVec3], torque: &mut [DVec3]) {
+    pub fn add_shares(&self, force: &mut [DVec3], torque: &mut [DVec3], has: &mut [bool]) {
         let shares = self.shares();
-        force.par_iter_mut().zip(torque.par_iter_mut()).enumerate().for_each(|(j, (f, q))| {
-            shares.add(j, f, q);
-        });
+        force.par_iter_mut().zip(torque.par_iter_mut()).zip(has.par_iter_mut()).enumerate().for_each(
+            |(j, ((f, q), has))| {
+                let (mut fj, mut qj) = if *has { (*f, *q) } else { (DVec3::ZERO, DVec3::ZERO) };
+                if shares.add(j, &mut fj, &mut qj) {
+                    (*f, *q, *has) = (fj, qj, true);
+                }
+            },
+        );
     }
 }
 
@@ -632,8 +651,20 @@ struct Chunk<'a> {
     other: &'a mut [[f64; 6]],
     f: &'a mut [DVec3],
     q: &'a mut [DVec3],
+    /// Per particle: `f` and `q` hold its force and torque (false: zero, not written).
+    has: &'a mut [bool],
     /// Index of the chunk's first contact in the whole compact arrays.
     first_contact: u32,
+}
+
+impl Chunk<'_> {
+    /// Makes particle `k`'s force and torque zero before its first contact adds to them.
+    #[inline(always)]
+    fn start(&mut self, k: usize) {
+        if !self.has[k] {
+            (self.has[k], self.f[k], self.q[k]) = (true, DVec3::ZERO, DVec3::ZERO);
+        }
+    }
 }
 
 /// Touching pairs waiting to be resolved together: their lanes, slots and chunk-local particles.

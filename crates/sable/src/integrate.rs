@@ -138,6 +138,9 @@ struct Buffers {
     total: Vec<DVec3>,
     /// The contact forces include the second-particle shares (false right after an evaluation).
     complete: bool,
+    /// Per particle: `force` and `torque` hold its contact force and torque; where false they are zero
+    /// (and not stored: most particles of a loose system touch nothing).
+    has_force: Vec<bool>,
     since_eval: f64,
 }
 
@@ -161,10 +164,16 @@ impl Buffers {
         if let Some(c) = contacts {
             self.force.resize(n, DVec3::ZERO);
             self.torque.resize(n, DVec3::ZERO);
-            c.evaluate(p, t, self.since_eval, &mut self.force, &mut self.torque);
+            self.has_force.resize(n, false);
+            c.evaluate(p, t, self.since_eval, &mut self.force, &mut self.torque, &mut self.has_force);
             self.complete = false;
         }
         self.since_eval = 0.0;
+    }
+
+    /// `values` (forces or torques) with zero where the particle has no contact force.
+    fn masked(&self, values: &[DVec3]) -> Vec<DVec3> {
+        values.iter().zip(&self.has_force).map(|(v, &has)| if has { *v } else { DVec3::ZERO }).collect()
     }
 
     /// The position part of the acceleration at the last evaluation, m/s².
@@ -179,7 +188,8 @@ impl Buffers {
         if self.force.is_empty() {
             out.extend_from_slice(base);
         } else {
-            out.extend(base.iter().zip(&self.force).zip(&coef.inv_mass).map(|((a, f), im)| *a + *f * *im));
+            let force = self.masked(&self.force);
+            out.extend(base.iter().zip(&force).zip(&coef.inv_mass).map(|((a, f), im)| *a + *f * *im));
         }
     }
 
@@ -220,12 +230,13 @@ impl Buffers {
         }
         // The choices are made once, here: each combination is its own loop.
         if contacts.is_some() {
-            let (x, v, w, f, q) = (&mut p.pos, &mut p.vel, &mut p.omega, &mut self.force, &mut self.torque);
+            let a = (&mut p.pos[..], &mut p.vel[..], &mut p.omega[..], &mut self.force[..], &mut self.torque[..]);
+            let has = &mut self.has_force[..];
             Some(match (shares, drift_h != 0.0) {
-                (Some(sh), true) => blocks5(x, v, w, f, q, |i0, b| k.granular::<true>(i0, b, Some(sh))),
-                (Some(sh), false) => blocks5(x, v, w, f, q, |i0, b| k.granular::<false>(i0, b, Some(sh))),
-                (None, true) => blocks5(x, v, w, f, q, |i0, b| k.granular::<true>(i0, b, None)),
-                (None, false) => blocks5(x, v, w, f, q, |i0, b| k.granular::<false>(i0, b, None)),
+                (Some(sh), true) => blocks(a, has, |i0, b| k.granular::<true>(i0, b, Some(sh))),
+                (Some(sh), false) => blocks(a, has, |i0, b| k.granular::<false>(i0, b, Some(sh))),
+                (None, true) => blocks(a, has, |i0, b| k.granular::<true>(i0, b, None)),
+                (None, false) => blocks(a, has, |i0, b| k.granular::<false>(i0, b, None)),
             })
         } else {
             for_particles(&mut p.pos, &mut p.vel, &mut p.omega, |i, x, v, _w| {
@@ -292,23 +303,36 @@ impl Kick<'_> {
     /// their contact forces first when `shares` is given; returns whether the block ends healthy (finite,
     /// inside the domain).
     #[inline(always)]
-    fn granular<const DRIFT: bool>(&self, i0: usize, (x, v, w, f, q): Block5<'_>, shares: Option<Shares<'_>>) -> bool {
+    fn granular<const DRIFT: bool>(
+        &self,
+        i0: usize,
+        ((x, v, w, f, q), has): (Block5<'_>, &mut [bool]),
+        shares: Option<Shares<'_>>,
+    ) -> bool {
         let n = x.len();
         let (inv_mass, inv_inertia) = (&self.coef.inv_mass[i0..i0 + n], &self.coef.inv_inertia[i0..i0 + n]);
-        let (v, w, f, q) = (&mut v[..n], &mut w[..n], &mut f[..n], &mut q[..n]);
+        let (v, w, f, q, has) = (&mut v[..n], &mut w[..n], &mut f[..n], &mut q[..n], &mut has[..n]);
         let (lo, hi) = (self.lo, self.hi);
         let mut ok = true;
         // Values stay in registers from one update to the next: re-reading an element just written
         // (in pieces of different widths) stalls on store forwarding.
         for k in 0..n {
-            let (mut fk, mut qk) = (f[k], q[k]);
+            let mut touched = has[k];
+            let (mut fk, mut qk) = if touched { (f[k], q[k]) } else { (DVec3::ZERO, DVec3::ZERO) };
             if let Some(sh) = &shares
                 && sh.add(i0 + k, &mut fk, &mut qk)
             {
-                (f[k], q[k]) = (fk, qk);
+                (f[k], q[k], has[k]) = (fk, qk, true);
+                touched = true;
             }
-            let vk = self.kick(i0 + k, v[k], self.base.at(i0 + k) + fk * inv_mass[k]);
-            let wk = w[k] + qk * inv_inertia[k] * self.kick_h;
+            // A particle without contact force is kicked by the field alone (no force, mass or spin
+            // update to read).
+            let (vk, wk) = if touched {
+                let vk = self.kick(i0 + k, v[k], self.base.at(i0 + k) + fk * inv_mass[k]);
+                (vk, w[k] + qk * inv_inertia[k] * self.kick_h)
+            } else {
+                (self.kick(i0 + k, v[k], self.base.at(i0 + k)), w[k])
+            };
             let xk = if DRIFT { x[k] + vk * self.drift_h } else { x[k] };
             (v[k], w[k]) = (vk, wk);
             if DRIFT {
@@ -321,10 +345,10 @@ impl Kick<'_> {
     }
 }
 
-/// Runs `body(first index, blocks)` over blocks of the five arrays, in parallel for large systems.
-fn blocks5<F>(x: &mut [DVec3], v: &mut [DVec3], w: &mut [DVec3], f: &mut [DVec3], q: &mut [DVec3], body: F) -> bool
+/// Runs `body(first index, blocks)` over blocks of the arrays, in parallel for large systems.
+fn blocks<F>((x, v, w, f, q): Block5<'_>, has: &mut [bool], body: F) -> bool
 where
-    F: Fn(usize, Block5<'_>) -> bool + Sync + Send,
+    F: Fn(usize, (Block5<'_>, &mut [bool])) -> bool + Sync + Send,
 {
     const BLOCK: usize = 1024;
     if parallel(x.len()) {
@@ -333,11 +357,12 @@ where
             .zip(w.par_chunks_mut(BLOCK))
             .zip(f.par_chunks_mut(BLOCK))
             .zip(q.par_chunks_mut(BLOCK))
+            .zip(has.par_chunks_mut(BLOCK))
             .enumerate()
-            .map(|(b, ((((x, v), w), f), q))| body(b * BLOCK, (x, v, w, f, q)))
+            .map(|(b, (((((x, v), w), f), q), has))| body(b * BLOCK, ((x, v, w, f, q), has)))
             .reduce(|| true, |a, b| a & b)
     } else {
-        body(0, (x, v, w, f, q))
+        body(0, ((x, v, w, f, q), has))
     }
 }
 
@@ -376,9 +401,9 @@ impl Integrator {
             }
             None => w.u8(0),
         }
-        for v in [&self.buf.acc, &self.buf.force, &self.buf.torque] {
-            w.vec3s(v);
-        }
+        w.vec3s(&self.buf.acc);
+        w.vec3s(&self.contact_forces());
+        w.vec3s(&self.buf.masked(&self.buf.torque));
     }
 
     /// Reads the state written by `save` for `n` particles.
@@ -403,12 +428,18 @@ impl Integrator {
         self.buf.acc = it.next().unwrap_or_default();
         self.buf.force = it.next().unwrap_or_default();
         self.buf.torque = it.next().unwrap_or_default();
+        if self.buf.force.len() != self.buf.torque.len() {
+            return Err(crate::checkpoint::CheckpointError("integrator buffers: force and torque differ".into()));
+        }
+        // As the uninterrupted run: a particle with no contact force takes the field-only kick.
+        self.buf.has_force =
+            self.buf.force.iter().zip(&self.buf.torque).map(|(f, q)| *f != DVec3::ZERO || *q != DVec3::ZERO).collect();
         Ok(())
     }
 
     /// Contact force on each particle at the last force evaluation, in N (empty without contacts).
-    pub fn contact_forces(&self) -> &[DVec3] {
-        &self.buf.force
+    pub fn contact_forces(&self) -> Vec<DVec3> {
+        self.buf.masked(&self.buf.force)
     }
 
     /// Advances `sys` by one time step.
@@ -425,7 +456,7 @@ impl Integrator {
             Scheme::Euler | Scheme::Trapezoid => {
                 b.evaluate(p, field, coef, contacts.as_deref_mut(), t);
                 if let Some(c) = contacts.as_deref() {
-                    c.add_shares(&mut b.force, &mut b.torque);
+                    c.add_shares(&mut b.force, &mut b.torque, &mut b.has_force);
                     b.complete = true;
                 }
                 let mut total = std::mem::take(&mut b.total);
@@ -445,7 +476,7 @@ impl Integrator {
                     b.since_eval += h;
                 }
                 if rotation {
-                    for ((w, q), ii) in p.omega.iter_mut().zip(&b.torque).zip(&coef.inv_inertia) {
+                    for ((w, q), ii) in p.omega.iter_mut().zip(&b.masked(&b.torque)).zip(&coef.inv_inertia) {
                         *w += *q * *ii * h;
                     }
                 }
