@@ -505,8 +505,8 @@ impl Contacts {
                 let mut m = 0;
                 for k in 0..out.f.len() {
                     let i = i0 + k;
-                    let (xi, ri, mi, vi, wi, mat_i) =
-                        (p.pos[i], p.radius[i], p.mass[i], p.vel[i], p.omega[i], p.material[i]);
+                    // What only a touching pair needs of i is read there (a loose system touches little).
+                    let (xi, ri) = (p.pos[i], p.radius[i]);
                     for s in list.row(i) {
                         let ls = s - s0;
                         let j = list.cols[s] as usize;
@@ -527,10 +527,11 @@ impl Contacts {
                         out.contact_of[ls] = out.first_contact + m as u32;
                         out.start(k);
                         let l = batch.len;
-                        let v_rel = vi - p.vel[j];
-                        batch.lanes.load_state(l, d, dist2, (ri, rj), (mi, p.mass[j]), v_rel, (wi, p.omega[j]), hist);
+                        let v_rel = p.vel[i] - p.vel[j];
+                        let (masses, spins) = ((p.mass[i], p.mass[j]), (p.omega[i], p.omega[j]));
+                        batch.lanes.load_state(l, d, dist2, (ri, rj), masses, v_rel, spins, hist);
                         if !one_material {
-                            batch.lanes.set_pair(l, materials.pair(mat_i, p.material[j]));
+                            batch.lanes.set_pair(l, materials.pair(p.material[i], p.material[j]));
                         }
                         (batch.slot[l], batch.k[l]) = (s, k);
                         batch.len += 1;

@@ -329,12 +329,14 @@ impl Kick<'_> {
             // update to read).
             let (vk, wk) = if touched {
                 let vk = self.kick(i0 + k, v[k], self.base.at(i0 + k) + fk * inv_mass[k]);
-                (vk, w[k] + qk * inv_inertia[k] * self.kick_h)
+                let wk = w[k] + qk * inv_inertia[k] * self.kick_h;
+                w[k] = wk;
+                (vk, wk)
             } else {
                 (self.kick(i0 + k, v[k], self.base.at(i0 + k)), w[k])
             };
             let xk = if DRIFT { x[k] + vk * self.drift_h } else { x[k] };
-            (v[k], w[k]) = (vk, wk);
+            v[k] = vk;
             if DRIFT {
                 x[k] = xk;
             }
