@@ -282,12 +282,6 @@ struct Kick<'a> {
 /// forces and torques.
 type Block5<'a> = (&'a mut [DVec3], &'a mut [DVec3], &'a mut [DVec3], &'a mut [DVec3], &'a mut [DVec3]);
 
-/// All three components finite.
-#[inline(always)]
-fn finite(v: DVec3) -> bool {
-    (v.x.abs() < f64::INFINITY) & (v.y.abs() < f64::INFINITY) & (v.z.abs() < f64::INFINITY)
-}
-
 impl Kick<'_> {
     /// `v + h a` or its implicit-midpoint form when the particle feels drag or a magnetic field.
     #[inline(always)]
@@ -313,7 +307,8 @@ impl Kick<'_> {
         let (inv_mass, inv_inertia) = (&self.coef.inv_mass[i0..i0 + n], &self.coef.inv_inertia[i0..i0 + n]);
         let (v, w, f, q, has) = (&mut v[..n], &mut w[..n], &mut f[..n], &mut q[..n], &mut has[..n]);
         let (lo, hi) = (self.lo, self.hi);
-        let mut ok = true;
+        const SIGN: u64 = 1 << 63;
+        let (mut nonfinite, mut outside) = (0u64, 0u64);
         // Values stay in registers from one update to the next: re-reading an element just written
         // (in pieces of different widths) stalls on store forwarding.
         for k in 0..n {
@@ -340,10 +335,17 @@ impl Kick<'_> {
             if DRIFT {
                 x[k] = xk;
             }
-            let inside = xk.cmpge(lo).all() & xk.cmple(hi).all();
-            ok &= finite(xk) & finite(vk) & finite(wk) & inside;
+            // Health in integer operations, which the compiler may reorder and vectorise (no mask per
+            // particle): s − s is +0 exactly when s = x + v + ω is finite (an overflow of the sum is a
+            // false alarm, which the exact check of `System::health` then clears); x − lo and hi − x have
+            // no sign bit inside the domain.
+            let s = xk + vk + wk;
+            let (z, below, above) = (s - s, xk - lo, hi - xk);
+            nonfinite |= z.x.to_bits() | z.y.to_bits() | z.z.to_bits();
+            outside |= below.x.to_bits() | below.y.to_bits() | below.z.to_bits();
+            outside |= above.x.to_bits() | above.y.to_bits() | above.z.to_bits();
         }
-        ok
+        nonfinite == 0 && outside & SIGN == 0
     }
 }
 
