@@ -336,16 +336,16 @@ impl Kick<'_> {
                 x[k] = xk;
             }
             // Health in integer operations, which the compiler may reorder and vectorise (no mask per
-            // particle): s − s is +0 exactly when s = x + v + ω is finite (an overflow of the sum is a
-            // false alarm, which the exact check of `System::health` then clears); x − lo and hi − x have
-            // no sign bit inside the domain.
+            // particle): s · 0 is ±0 exactly when s = x + v + ω is finite, NaN otherwise (an overflow of
+            // the sum is a false alarm, which the exact check of `System::health` then clears); x − lo
+            // and hi − x have no sign bit inside the domain.
             let s = xk + vk + wk;
-            let (z, below, above) = (s - s, xk - lo, hi - xk);
+            let (z, below, above) = (s * 0.0, xk - lo, hi - xk);
             nonfinite |= z.x.to_bits() | z.y.to_bits() | z.z.to_bits();
             outside |= below.x.to_bits() | below.y.to_bits() | below.z.to_bits();
             outside |= above.x.to_bits() | above.y.to_bits() | above.z.to_bits();
         }
-        nonfinite == 0 && outside & SIGN == 0
+        nonfinite & !SIGN == 0 && outside & SIGN == 0
     }
 }
 

@@ -440,3 +440,37 @@ fn health_reports_non_finite_states_and_particles_out_of_the_domain() {
     let sys = System::new(q, ForceField::default()).unwrap();
     assert!(matches!(sys.health(shifted), Some(Failure::OutOfDomain { i: 0, .. })));
 }
+
+#[test]
+fn health_checked_in_the_step_finds_what_the_full_scan_finds() {
+    use sable::Failure;
+    let glass = || vec![Material::new("glass", 7e10, 0.25, 2500.0, 0.9, 0.3)];
+    let domain = Some((DVec3::splat(-0.1), DVec3::splat(0.1)));
+    // Two free spheres: one flies out of the domain within 10 steps of 1 ms.
+    let spheres = [
+        sphere(DVec3::ZERO, DVec3::ZERO, 1e-3, 2500.0, 0),
+        sphere(DVec3::new(0.05, 0.0, 0.0), DVec3::new(9.0, 0.0, 0.0), 1e-3, 2500.0, 0),
+    ];
+    for scheme in [Scheme::LeapfrogDkd, Scheme::LeapfrogKdk, Scheme::Yoshida4] {
+        let mut sys = system(&spheres, glass(), vec![], ContactLaw::HertzMindlin, DVec3::ZERO);
+        let mut it = Integrator::new(scheme, 1e-3).unwrap().with_domain(domain);
+        let mut steps = 0;
+        while sys.health(domain).is_none() {
+            it.step(&mut sys);
+            steps += 1;
+            assert!(steps < 100, "{scheme}: the sphere never left");
+        }
+        // x = 0.05 + 9 t: 0.095 after 5 steps, 0.104 after 6.
+        assert_eq!(steps, 6, "{scheme}");
+        assert!(matches!(sys.health(domain), Some(Failure::OutOfDomain { i: 1, .. })), "{scheme}");
+        // Another domain than the one checked in the step: the full scan answers.
+        assert_eq!(sys.health(Some((DVec3::splat(-1.0), DVec3::splat(1.0)))), None, "{scheme}");
+    }
+    // Huge but finite values whose sum overflows: the step's quick test raises a false alarm, which the
+    // exact check clears.
+    let spheres = [sphere(DVec3::new(1.0e308, 0.0, 0.0), DVec3::new(1.0e308, 0.0, 0.0), 1e-3, 2500.0, 0)];
+    let mut sys = system(&spheres, glass(), vec![], ContactLaw::HertzMindlin, DVec3::ZERO);
+    let mut it = Integrator::new(Scheme::LeapfrogDkd, 1e-300).unwrap();
+    it.step(&mut sys);
+    assert_eq!(sys.health(None), None);
+}
