@@ -99,8 +99,6 @@ pub struct Contacts {
     /// Per wall slot, as for pairs.
     wall_touching: Vec<bool>,
     wall_history: Vec<DVec3>,
-    scratch: Vec<DVec3>,
-    scratch_flags: Vec<bool>,
     /// Overlap limit (fraction of the smaller radius) beyond which the state is flagged.
     max_overlap: f64,
     /// Smallest slot whose overlap exceeded the limit at the last evaluation (`usize::MAX`: none).
@@ -149,8 +147,6 @@ impl Contacts {
             wall_ids: Vec::new(),
             wall_touching: Vec::new(),
             wall_history: Vec::new(),
-            scratch: Vec::new(),
-            scratch_flags: Vec::new(),
             max_overlap: DEFAULT_MAX_OVERLAP,
             bad_slot: usize::MAX,
             bad_wall: usize::MAX,
@@ -349,8 +345,6 @@ impl Contacts {
             wall_ids,
             wall_touching,
             wall_history,
-            scratch: Vec::new(),
-            scratch_flags: Vec::new(),
             ..self.clone()
         })
     }
@@ -373,7 +367,7 @@ impl Contacts {
         let rebuild = self.rebuild_due.take().unwrap_or_else(|| self.list.needs_rebuild(&p.pos));
         debug_assert_eq!(rebuild, self.list.needs_rebuild(&p.pos), "stale rebuild test");
         if rebuild {
-            // Keep only what the history merge needs of the old list, and free the merge buffers after.
+            // Keep only what the merge of the contact indices needs of the old list.
             let old_rows = std::mem::take(&mut self.list.row_start);
             let old_cols = std::mem::take(&mut self.list.cols);
             self.list.build(&p.pos, &p.radius);
@@ -383,8 +377,6 @@ impl Contacts {
             self.contact_of = contact_of;
             drop((old_rows, old_cols));
             self.build_wall_slots(p, t);
-            self.scratch = Vec::new();
-            self.scratch_flags = Vec::new();
         } else if self.wall_start.len() != n + 1 {
             self.build_wall_slots(p, t);
         }
@@ -416,10 +408,10 @@ impl Contacts {
             self.wall_start.push(self.wall_ids.len() as u32);
         }
         let (start, ids) = (&self.wall_start, &self.wall_ids);
-        remap_csr(start, ids, &old_start, &old_ids, &self.wall_history, DVec3::ZERO, &mut self.scratch);
-        std::mem::swap(&mut self.wall_history, &mut self.scratch);
-        remap_csr(start, ids, &old_start, &old_ids, &self.wall_touching, false, &mut self.scratch_flags);
-        std::mem::swap(&mut self.wall_touching, &mut self.scratch_flags);
+        let (mut history, mut touching) = (Vec::new(), Vec::new());
+        remap_csr(start, ids, &old_start, &old_ids, &self.wall_history, DVec3::ZERO, &mut history);
+        remap_csr(start, ids, &old_start, &old_ids, &self.wall_touching, false, &mut touching);
+        (self.wall_history, self.wall_touching) = (history, touching);
     }
 
     #[allow(clippy::too_many_arguments)]
