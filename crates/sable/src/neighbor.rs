@@ -156,6 +156,15 @@ impl NeighborList {
             fill[c] += 1;
         }
         let skin = self.skin;
+        // Positions and radii in cell order: the candidates of one x-row of cells are then read as one
+        // contiguous run instead of gathered from the particle arrays.
+        let sorted_xr: Vec<[f64; 4]> = sorted
+            .iter()
+            .map(|&j| {
+                let x = pos[j as usize];
+                [x.x, x.y, x.z, radius[j as usize]]
+            })
+            .collect();
         // Rows are found per block of particles into one vector per block (not one per row), then
         // concatenated: few allocations, and no second pass over the distances.
         const BLOCK: usize = 1024;
@@ -174,13 +183,12 @@ impl NeighborList {
                             let row_cells = (z * ny + y) * nx;
                             let (c0, c1) = (row_cells + cx.saturating_sub(1), row_cells + (cx + 1).min(nx - 1));
                             // The cells of one x-row are contiguous in the sorted order.
-                            for &j in &sorted[cell_start[c0] as usize..cell_start[c1 + 1] as usize] {
-                                let ju = j as usize;
-                                if ju > i {
-                                    let cut = ri + radius[ju] + skin;
-                                    if (xi - pos[ju]).length_squared() < cut * cut {
-                                        cols.push(j);
-                                    }
+                            let run = cell_start[c0] as usize..cell_start[c1 + 1] as usize;
+                            for (&j, xr) in sorted[run.clone()].iter().zip(&sorted_xr[run]) {
+                                let d = xi - DVec3::new(xr[0], xr[1], xr[2]);
+                                let cut = ri + xr[3] + skin;
+                                if j as usize > i && d.length_squared() < cut * cut {
+                                    cols.push(j);
                                 }
                             }
                         }
