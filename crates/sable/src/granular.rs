@@ -467,13 +467,7 @@ impl Contacts {
                 let (whc, whr) = std::mem::take(&mut wh_rest).split_at_mut(wall_slots);
                 let (wtc, wtr) = std::mem::take(&mut wt_rest).split_at_mut(wall_slots);
                 (c_rest, h_rest, o_rest, f_rest, q_rest, wh_rest, wt_rest) = (cr, hr, or, fr, qr, whr, wtr);
-                let first_contact = list.row_start[i0];
-                parts.push((
-                    i0,
-                    Chunk { contact_of: cc, history: hc, other: oc, f: fc, q: qc, has: hasc, first_contact },
-                    whc,
-                    wtc,
-                ));
+                parts.push((i0, Chunk { contact_of: cc, history: hc, other: oc, f: fc, q: qc, has: hasc }, whc, wtc));
             }
         }
         let history_prev = &self.history_prev;
@@ -481,7 +475,6 @@ impl Contacts {
             .into_par_iter()
             .map(|(i0, mut out, whist, wtouch)| {
                 let s0 = list.row_start[i0] as usize;
-                debug_assert_eq!(out.first_contact as usize, s0);
                 let (mut bad_slot, mut bad_wall) = (usize::MAX, usize::MAX);
                 // Force and torque are written (from zero) only for particles with a contact.
                 out.has.fill(false);
@@ -516,7 +509,8 @@ impl Contacts {
                         } else {
                             DVec3::from_array(history_prev[prev as usize])
                         };
-                        out.contact_of[ls] = out.first_contact + m as u32;
+                        // The chunk's contacts start at its first slot (see above).
+                        out.contact_of[ls] = (s0 + m) as u32;
                         out.start(k);
                         let l = batch.len;
                         let v_rel = p.vel[i] - p.vel[j];
@@ -646,8 +640,6 @@ struct Chunk<'a> {
     q: &'a mut [DVec3],
     /// Per particle: `f` and `q` hold its force and torque (false: zero, not written).
     has: &'a mut [bool],
-    /// Index of the chunk's first contact in the whole compact arrays.
-    first_contact: u32,
 }
 
 impl Chunk<'_> {

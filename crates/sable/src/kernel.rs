@@ -8,7 +8,7 @@
 
 use glam::DVec3;
 
-use crate::contact::{ContactInput, ForceLaw, resolve};
+use crate::contact::{ContactInput, ForceLaw};
 use crate::material::PairParams;
 
 /// Contacts per batch: 8 doubles fill one AVX-512 register (two AVX2 registers).
@@ -17,12 +17,8 @@ pub const LANES: usize = 8;
 /// Inputs and outputs of one batch, one array entry per contact (structure of arrays).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Lanes {
-    /// Centre-to-centre vector x_i − x_j, m.
-    pub dx: [f64; LANES],
-    /// y component of x_i − x_j, m.
-    pub dy: [f64; LANES],
-    /// z component of x_i − x_j, m.
-    pub dz: [f64; LANES],
+    /// Centre-to-centre vector x_i − x_j, m (x, y, z).
+    pub d: [[f64; LANES]; 3],
     /// |x_i − x_j|², m².
     pub dist2: [f64; LANES],
     /// Radius of i, m.
@@ -65,8 +61,9 @@ pub struct Lanes {
     pub f_n: [f64; LANES],
 }
 
+/// Lane `l` of a 3-vector field of [`Lanes`].
 #[inline(always)]
-fn get(a: &[[f64; LANES]; 3], l: usize) -> DVec3 {
+pub fn lane(a: &[[f64; LANES]; 3], l: usize) -> DVec3 {
     DVec3::new(a[0][l], a[1][l], a[2][l])
 }
 
@@ -123,9 +120,7 @@ impl Lanes {
         (wi, wj): (DVec3, DVec3),
         hist: DVec3,
     ) {
-        self.dx[l] = d.x;
-        self.dy[l] = d.y;
-        self.dz[l] = d.z;
+        set(&mut self.d, l, d);
         self.dist2[l] = dist2;
         self.ri[l] = ri;
         self.rj[l] = rj;
@@ -144,8 +139,9 @@ impl Lanes {
             macro_rules! copy {
                 ($($f:ident),*) => { $( self.$f[l] = self.$f[0]; )* };
             }
-            copy!(dx, dy, dz, dist2, ri, rj, mi, mj, e_star, g_star, beta, friction, damping_ratio_tn);
+            copy!(dist2, ri, rj, mi, mj, e_star, g_star, beta, friction, damping_ratio_tn, rolling_friction);
             for c in 0..3 {
+                self.d[c][l] = self.d[c][0];
                 self.v[c][l] = self.v[c][0];
                 self.wi[c][l] = self.wi[c][0];
                 self.wj[c][l] = self.wj[c][0];
@@ -170,7 +166,7 @@ impl Lanes {
     /// The contact geometry of lane `l`, as [`crate::contact::resolve`] takes it.
     #[inline(always)]
     fn input(&self, l: usize) -> ContactInput {
-        let d = DVec3::new(self.dx[l], self.dy[l], self.dz[l]);
+        let d = lane(&self.d, l);
         let (ri, rj) = (self.ri[l], self.rj[l]);
         let touch = ri + rj;
         let dist = self.dist2[l].sqrt();
@@ -182,9 +178,9 @@ impl Lanes {
             rj: rj - 0.5 * delta,
             r_eff: ri * rj / touch,
             m_eff: self.mi[l] * self.mj[l] / (self.mi[l] + self.mj[l]),
-            v_rel: get(&self.v, l),
-            w_i: get(&self.wi, l),
-            w_j: get(&self.wj, l),
+            v_rel: lane(&self.v, l),
+            w_i: lane(&self.wi, l),
+            w_j: lane(&self.wj, l),
         }
     }
 
@@ -200,7 +196,7 @@ impl Lanes {
             let vc = c.v_rel - (c.ri * c.w_i + c.rj * c.w_j).cross(n);
             let vt = vc - vc.dot(n) * n;
             let f_n = kn * c.delta - gn * vn;
-            let hist = get(&self.hist, l);
+            let hist = lane(&self.hist, l);
             let xi = hist - hist.dot(n) * n + vt * dt;
             let ft = -kt * xi;
             let limit = self.friction[l] * f_n.abs();
@@ -223,7 +219,7 @@ impl Lanes {
     /// The rolling resistance torque on i of lane `l` (the opposite acts on j), N·m, for rolling friction
     /// `mu_r`, as [`crate::contact::resolve`] adds it.
     pub fn rolling_torque(&self, l: usize, mu_r: f64) -> DVec3 {
-        let wr = get(&self.wi, l) - get(&self.wj, l);
+        let wr = lane(&self.wi, l) - lane(&self.wj, l);
         let len = wr.length();
         if mu_r > 0.0 && len > 0.0 {
             let c = self.input(l);
@@ -235,16 +231,11 @@ impl Lanes {
 }
 
 /// Resolves one lane through the scalar reference, for the tests.
-#[doc(hidden)]
-pub fn reference<L: ForceLaw>(lanes: &Lanes, l: usize, law: L, dt: f64) -> (crate::contact::ContactOutput, DVec3) {
-    let mut hist = get(&lanes.hist, l);
-    let out = resolve(law, &lanes.pair(l), &lanes.input(l), false, &mut hist, dt);
+#[cfg(test)]
+fn reference<L: ForceLaw>(lanes: &Lanes, l: usize, law: L, dt: f64) -> (crate::contact::ContactOutput, DVec3) {
+    let mut hist = lane(&lanes.hist, l);
+    let out = crate::contact::resolve(law, &lanes.pair(l), &lanes.input(l), false, &mut hist, dt);
     (out, hist)
-}
-
-/// Lane `l` of a 3-vector output of [`Lanes`].
-pub fn lane(a: &[[f64; LANES]; 3], l: usize) -> DVec3 {
-    get(a, l)
 }
 
 #[cfg(test)]
