@@ -1,13 +1,14 @@
 //! The granular part of a system: materials, contact law, walls, neighbour list and contact history, and
 //! the evaluation of contact forces and torques.
 //!
-//! **One evaluation.** Over chunks of 256 particles, in parallel: each particle scans the pairs of its own
-//! row of the half list in slot order; the touching ones are gathered into batches of
-//! [`crate::kernel::LANES`] and resolved together by the vector kernel ([`crate::kernel`], bit for bit
-//! [`crate::contact::resolve`]); each particle adds its pairs' forces in slot order, then those of its
-//! candidate walls in order, and every contact leaves the force and torque on its second particle in
-//! the contact arrays. The integrator's kick then completes each particle's force with what the pairs
-//! where it is second left for it, in slot order ([`Shares`], through the transposed index of the list).
+//! **One evaluation.** Over chunks of particles ([`chunk_len`], a function of the particle count alone),
+//! in parallel: each particle scans the pairs of its own row of the half list in slot order; the touching
+//! ones are gathered into batches of [`crate::kernel::LANES`] and resolved together by the vector kernel
+//! ([`crate::kernel`], bit for bit [`crate::contact::resolve`]); the batch's forces are added in slot order,
+//! to the first particle and, when it is in the same chunk, to the second; each particle then adds those
+//! of its candidate walls in order. A contact whose second particle is in a later chunk leaves its share
+//! in the contact arrays, and the integrator's kick adds those shares, in slot order ([`Shares`], through a
+//! transposed index of the crossing slots).
 //!
 //! **Storage.** Per list slot, only the column and the index of the pair's contact (or none); the
 //! contacts themselves (tangential history, second-particle share) are stored compactly, chunk by chunk,
@@ -28,6 +29,13 @@ use crate::kernel::{LANES, Lanes, lane};
 use crate::material::MaterialTable;
 use crate::neighbor::{NeighborList, remap_csr};
 use crate::state::Particles;
+
+/// Particles per parallel task of a contact evaluation, for `n` particles: a function of `n` alone, so
+/// that the sums do not depend on the thread count. Long enough that most pairs lie within one chunk
+/// (their second particle's share is then added directly), short enough to share the work.
+pub(crate) fn chunk_len(n: usize) -> usize {
+    (n / 16).next_power_of_two().clamp(256, 4096)
+}
 
 /// Marks a listed pair without contact.
 const NO_CONTACT: u32 = u32::MAX;
@@ -88,9 +96,14 @@ pub struct Contacts {
     history: Vec<[f64; 3]>,
     /// The histories of the previous evaluation, read by the current one.
     history_prev: Vec<[f64; 3]>,
-    /// Per contact: force (N) and torque (N·m) on the pair's second particle; one more entry, zero, that
-    /// the slots without contact point to.
+    /// Per contact whose particles lie in different chunks (see [`chunk_len`]): force (N) and torque
+    /// (N·m) on the pair's second particle, which the kick adds (a pair within one chunk adds them
+    /// directly); one more entry, unused.
     other: Vec<[f64; 6]>,
+    /// The slots whose pair crosses chunks, by second particle: particle j is second in the slots
+    /// `cross_slots[cross_start[j]..cross_start[j + 1]]` (ascending).
+    cross_start: Vec<u32>,
+    cross_slots: Vec<u32>,
     /// Candidate walls of each particle, found at each neighbour-list build (a static wall closer than
     /// radius + skin, every moving wall), in compressed-row form: particle i has the wall slots
     /// `wall_start[i]..wall_start[i + 1]`, of walls `wall_ids[..]` (ascending).
@@ -143,6 +156,8 @@ impl Contacts {
             history: Vec::new(),
             history_prev: Vec::new(),
             other: vec![[0.0; 6]],
+            cross_start: Vec::new(),
+            cross_slots: Vec::new(),
             wall_start: Vec::new(),
             wall_ids: Vec::new(),
             wall_touching: Vec::new(),
@@ -335,7 +350,7 @@ impl Contacts {
                 compact.push(h.to_array());
             }
         }
-        Ok(Contacts {
+        let mut contacts = Contacts {
             list,
             contact_of,
             history: compact,
@@ -346,7 +361,33 @@ impl Contacts {
             wall_touching,
             wall_history,
             ..self.clone()
-        })
+        };
+        contacts.index_crossing();
+        Ok(contacts)
+    }
+
+    /// Finds the slots whose pair crosses chunks, by second particle (a counting sort of those slots on
+    /// their column, so that each particle's stay ascending).
+    fn index_crossing(&mut self) {
+        let list = &self.list;
+        let n = list.row_start.len().saturating_sub(1);
+        let chunk = chunk_len(n);
+        let crossing = |(s, i, j): (usize, usize, usize)| (i / chunk != j / chunk).then_some((s, j));
+        self.cross_start.clear();
+        self.cross_start.resize(n + 1, 0);
+        for (_, j) in list.pairs().filter_map(crossing) {
+            self.cross_start[j + 1] += 1;
+        }
+        for j in 0..n {
+            self.cross_start[j + 1] += self.cross_start[j];
+        }
+        let mut fill = self.cross_start.clone();
+        self.cross_slots.clear();
+        self.cross_slots.resize(self.cross_start[n] as usize, 0);
+        for (s, j) in list.pairs().filter_map(crossing) {
+            self.cross_slots[fill[j] as usize] = s as u32;
+            fill[j] += 1;
+        }
     }
 
     /// Computes the contact forces at time `t` (s): `force` (N) and `torque` (N·m) receive what each
@@ -376,6 +417,7 @@ impl Contacts {
             self.list.remap_rows(&old_rows, &old_cols, &self.contact_of, NO_CONTACT, &mut contact_of);
             self.contact_of = contact_of;
             drop((old_rows, old_cols));
+            self.index_crossing();
             self.build_wall_slots(p, t);
         } else if self.wall_start.len() != n + 1 {
             self.build_wall_slots(p, t);
@@ -425,14 +467,13 @@ impl Contacts {
         torque: &mut [DVec3],
         has: &mut [bool],
     ) {
-        /// Particles per parallel task of the first pass.
-        const CHUNK: usize = 256;
         let n = p.len();
+        let chunk = chunk_len(n);
         let (list, materials, walls) = (&self.list, &self.materials, &self.walls);
         let (wall_start, wall_ids) = (&self.wall_start, &self.wall_ids);
         let limit = self.max_overlap;
         let one_material = materials.materials().len() == 1;
-        let n_chunks = n.div_ceil(CHUNK);
+        let n_chunks = n.div_ceil(chunk);
         // Chunk c writes its contacts from its first slot on: the contact arrays have one entry per slot,
         // of which only the first `contacts of the chunk` of each chunk are used (and so resident in
         // memory, as the arrays are allocated zeroed and untouched pages cost nothing).
@@ -454,7 +495,7 @@ impl Contacts {
             let (mut f_rest, mut q_rest, mut has_rest) = (&mut force[..], &mut torque[..], &mut has[..]);
             let (mut wh_rest, mut wt_rest) = (&mut self.wall_history[..], &mut self.wall_touching[..]);
             for c in 0..n_chunks {
-                let (i0, i1) = (c * CHUNK, ((c + 1) * CHUNK).min(n));
+                let (i0, i1) = (c * chunk, ((c + 1) * chunk).min(n));
                 let slots = (list.row_start[i1] - list.row_start[i0]) as usize;
                 let wall_slots = (wall_start[i1] - wall_start[i0]) as usize;
                 let (cc, cr) = std::mem::take(&mut c_rest).split_at_mut(slots);
@@ -480,7 +521,9 @@ impl Contacts {
                 out.has.fill(false);
                 // Touching pairs are gathered into batches of LANES, resolved together, and their results
                 // added in slot order, so each particle sums its contacts in the same order as one by one.
-                let mut batch = Batch { lanes: Lanes::default(), slot: [0; LANES], k: [0; LANES], len: 0 };
+                let mut batch =
+                    Batch { lanes: Lanes::default(), slot: [0; LANES], k: [0; LANES], kj: [0; LANES], len: 0 };
+                let i1 = i0 + out.f.len();
                 // With one material every pair has the same parameters: set once.
                 if one_material {
                     for l in 0..LANES {
@@ -519,7 +562,9 @@ impl Contacts {
                         if !one_material {
                             batch.lanes.set_pair(l, materials.pair(p.material[i], p.material[j]));
                         }
-                        (batch.slot[l], batch.k[l]) = (s, k);
+                        // The second particle's share goes straight to it when it is in this chunk.
+                        let kj = if j < i1 { j - i0 } else { usize::MAX };
+                        (batch.slot[l], batch.k[l], batch.kj[l]) = (s, k, kj);
                         batch.len += 1;
                         m += 1;
                         if batch.len == LANES {
@@ -577,7 +622,7 @@ impl Contacts {
 
     /// What the touching pairs of the last evaluation left for their second particles.
     pub fn shares(&self) -> Shares<'_> {
-        Shares { list: &self.list, contact_of: &self.contact_of, other: &self.other }
+        Shares { start: &self.cross_start, slots: &self.cross_slots, contact_of: &self.contact_of, other: &self.other }
     }
 
     /// Adds the second-particle shares of the last evaluation to every particle's `force` (N) and
@@ -600,7 +645,8 @@ impl Contacts {
 /// The second-particle shares of the touching pairs of one evaluation (see [`Contacts::shares`]).
 #[derive(Debug, Clone, Copy)]
 pub struct Shares<'a> {
-    list: &'a NeighborList,
+    start: &'a [u32],
+    slots: &'a [u32],
     contact_of: &'a [u32],
     other: &'a [[f64; 6]],
 }
@@ -610,9 +656,8 @@ impl Shares<'_> {
     /// order (so the sum is the same whatever the thread count). Returns whether anything was added.
     #[inline(always)]
     pub fn add(&self, j: usize, f: &mut DVec3, q: &mut DVec3) -> bool {
-        let list = self.list;
         let (mut fj, mut qj, mut added) = (*f, *q, false);
-        for &s in &list.t_slots[list.t_start[j] as usize..list.t_start[j + 1] as usize] {
+        for &s in &self.slots[self.start[j] as usize..self.start[j + 1] as usize] {
             let s = s as usize;
             let c = self.contact_of[s];
             if c != NO_CONTACT {
@@ -657,6 +702,8 @@ struct Batch {
     lanes: Lanes,
     slot: [usize; LANES],
     k: [usize; LANES],
+    /// Chunk-local index of the second particle, or `usize::MAX` when it is in another chunk.
+    kj: [usize; LANES],
     len: usize,
 }
 
@@ -691,8 +738,14 @@ impl Batch {
             out.f[k] += f;
             out.q[k] += ti;
             out.history[c] = lane(&lanes.hist, l).to_array();
-            let f = -f;
-            out.other[c] = [f.x, f.y, f.z, tj.x, tj.y, tj.z];
+            let (f, kj) = (-f, self.kj[l]);
+            if kj != usize::MAX {
+                out.start(kj);
+                out.f[kj] += f;
+                out.q[kj] += tj;
+            } else {
+                out.other[c] = [f.x, f.y, f.z, tj.x, tj.y, tj.z];
+            }
             if lanes.delta[l] > limit * lanes.ri[l].min(lanes.rj[l]) && *bad_slot == usize::MAX {
                 *bad_slot = self.slot[l];
             }
