@@ -531,21 +531,35 @@ impl Contacts {
                     }
                 }
                 let mut m = 0;
-                for k in 0..out.f.len() {
-                    let i = i0 + k;
-                    // What only a touching pair needs of i is read there (a loose system touches little).
-                    let (xi, ri) = (p.pos[i], p.radius[i]);
-                    for s in list.row(i) {
-                        let ls = s - s0;
-                        let j = list.cols[s] as usize;
-                        let d = xi - p.pos[j];
-                        let (rj, dist2) = (p.radius[j], d.length_squared());
-                        let touch = ri + rj;
-                        let prev = out.contact_of[ls];
-                        if dist2 >= touch * touch {
+                // Each group of rows is scanned without a branch on the distance test: every pair is
+                // written to the staging area and only the touching ones are kept (the index moves on by
+                // one or zero). Whether a pair touches follows no pattern a branch predictor can learn.
+                let mut stage: Vec<Staged> = Vec::new();
+                for g0 in (0..out.f.len()).step_by(GROUP) {
+                    let g1 = (g0 + GROUP).min(out.f.len());
+                    let (gs0, gs1) = (list.row_start[i0 + g0] as usize, list.row_start[i0 + g1] as usize);
+                    if stage.len() <= gs1 - gs0 {
+                        stage.resize(gs1 - gs0 + 1, Staged::default());
+                    }
+                    let mut touching = 0;
+                    for k in g0..g1 {
+                        let i = i0 + k;
+                        let (xi, ri) = (p.pos[i], p.radius[i]);
+                        for s in list.row(i) {
+                            let ls = s - s0;
+                            let j = list.cols[s] as usize;
+                            let d = xi - p.pos[j];
+                            let (rj, dist2) = (p.radius[j], d.length_squared());
+                            let touch = ri + rj;
+                            let prev = out.contact_of[ls];
                             out.contact_of[ls] = NO_CONTACT;
-                            continue;
+                            stage[touching] = Staged { d, dist2, s: s as u32, k: k as u32, prev };
+                            touching += usize::from(dist2 < touch * touch);
                         }
+                    }
+                    for st in &stage[..touching] {
+                        let (s, k, prev) = (st.s as usize, st.k as usize, st.prev);
+                        let (i, j) = (i0 + k, list.cols[s] as usize);
                         // A new contact starts with no history.
                         let hist = if prev == NO_CONTACT {
                             DVec3::ZERO
@@ -553,12 +567,13 @@ impl Contacts {
                             DVec3::from_array(history_prev[prev as usize])
                         };
                         // The chunk's contacts start at its first slot (see above).
-                        out.contact_of[ls] = (s0 + m) as u32;
+                        out.contact_of[s - s0] = (s0 + m) as u32;
                         out.start(k);
                         let l = batch.len;
                         let v_rel = p.vel[i] - p.vel[j];
                         let (masses, spins) = ((p.mass[i], p.mass[j]), (p.omega[i], p.omega[j]));
-                        batch.lanes.load_state(l, d, dist2, (ri, rj), masses, v_rel, spins, hist);
+                        let radii = (p.radius[i], p.radius[j]);
+                        batch.lanes.load_state(l, st.d, st.dist2, radii, masses, v_rel, spins, hist);
                         if !one_material {
                             batch.lanes.set_pair(l, materials.pair(p.material[i], p.material[j]));
                         }
@@ -695,6 +710,20 @@ impl Chunk<'_> {
             (self.has[k], self.f[k], self.q[k]) = (true, DVec3::ZERO, DVec3::ZERO);
         }
     }
+}
+
+/// Particles whose rows are scanned together before their touching pairs are resolved.
+const GROUP: usize = 8;
+
+/// A listed pair as the row scan leaves it: centre difference x_i − x_j (m) and its square (m²), slot,
+/// chunk-local first particle, and the pair's contact index at the previous evaluation.
+#[derive(Debug, Clone, Copy, Default)]
+struct Staged {
+    d: DVec3,
+    dist2: f64,
+    s: u32,
+    k: u32,
+    prev: u32,
 }
 
 /// Touching pairs waiting to be resolved together: their lanes, slots and chunk-local particles.
