@@ -350,6 +350,8 @@ impl Contacts {
                 compact.push(h.to_array());
             }
         }
+        // The zero history new contacts read (see `run`).
+        compact.push([0.0; 3]);
         let mut contacts = Contacts {
             list,
             contact_of,
@@ -477,9 +479,13 @@ impl Contacts {
         // Chunk c writes its contacts from its first slot on: the contact arrays have one entry per slot,
         // of which only the first `contacts of the chunk` of each chunk are used (and so resident in
         // memory, as the arrays are allocated zeroed and untouched pages cost nothing).
+        // One more entry than slots, never written: the zero history a new contact reads.
         std::mem::swap(&mut self.history, &mut self.history_prev);
-        if self.history.len() != list.len() {
-            self.history = vec![[0.0; 3]; list.len()];
+        if self.history_prev.is_empty() {
+            self.history_prev.push([0.0; 3]);
+        }
+        if self.history.len() != list.len() + 1 {
+            self.history = vec![[0.0; 3]; list.len() + 1];
         }
         if self.other.len() != list.len() + 1 {
             self.other = vec![[0.0; 6]; list.len() + 1];
@@ -512,6 +518,7 @@ impl Contacts {
             }
         }
         let history_prev = &self.history_prev;
+        let no_history = history_prev.len() - 1;
         let (bad_slot, bad_wall) = parts
             .into_par_iter()
             .map(|(i0, mut out, whist, wtouch)| {
@@ -560,12 +567,8 @@ impl Contacts {
                     for st in &stage[..touching] {
                         let (s, k, prev) = (st.s as usize, st.k as usize, st.prev);
                         let (i, j) = (i0 + k, list.cols[s] as usize);
-                        // A new contact starts with no history.
-                        let hist = if prev == NO_CONTACT {
-                            DVec3::ZERO
-                        } else {
-                            DVec3::from_array(history_prev[prev as usize])
-                        };
+                        // A new contact starts with no history (the last entry, zero).
+                        let hist = DVec3::from_array(history_prev[(prev as usize).min(no_history)]);
                         // The chunk's contacts start at its first slot (see above).
                         out.contact_of[s - s0] = (s0 + m) as u32;
                         out.start(k);
