@@ -176,6 +176,12 @@ impl Contacts {
         self.rebuild_due = Some(self.list.drift(pos, vel, h));
     }
 
+    /// Records the neighbour list's rebuild test for the positions of the next [`Contacts::evaluate`],
+    /// done by the caller (against [`NeighborList::rebuild_reference`]) while it moved the particles there.
+    pub fn set_rebuild_due(&mut self, due: bool) {
+        self.rebuild_due = Some(due);
+    }
+
     /// Sets the overlap limit (fraction of the smaller radius, > 0) beyond which [`Contacts::violation`]
     /// reports the state.
     pub fn with_max_overlap(mut self, limit: f64) -> Result<Self, ParamError> {

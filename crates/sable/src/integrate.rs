@@ -119,6 +119,8 @@ pub struct Integrator {
     buf: Buffers,
     /// Step count of the system at which `buf` holds the forces of the current positions (leapfrog-kdk).
     acc_at_step: Option<u64>,
+    /// Step count of the system at which `buf.ahead` holds its next evaluation positions (leapfrog-dkd).
+    ahead_at_step: Option<u64>,
     /// Domain (min, max corners, m) checked in the step's last pass (see [`System::health`]).
     domain: Option<(DVec3, DVec3)>,
 }
@@ -142,6 +144,11 @@ struct Buffers {
     /// (and not stored: most particles of a loose system touch nothing).
     has_force: Vec<bool>,
     since_eval: f64,
+    /// leapfrog-dkd with contacts: the positions of the next evaluation, `x + v Δt/2`, left by the last
+    /// kick (which drifts every particle on by that much in the same pass), and whether some particle
+    /// there moved more than half the skin since the neighbour list's build.
+    ahead: Vec<DVec3>,
+    ahead_far: bool,
 }
 
 impl Buffers {
@@ -208,6 +215,10 @@ impl Buffers {
     /// completes the contact forces with the pairs' second-particle shares (see [`Contacts::shares`]) and
     /// stores them, so the evaluation needs no pass of its own for it. For granular systems, returns
     /// whether every particle ends finite and inside `domain` (checked in the same pass); `None` otherwise.
+    ///
+    /// With `look_ahead` (leapfrog-dkd with contacts), the pass also drifts each particle by `drift_h`
+    /// once more and leaves those positions in `ahead`, with the neighbour list's rebuild test on them in
+    /// `ahead_far`: the next step's first drift is then done (see [`Integrator::step`]).
     fn kick_drift(
         &mut self,
         p: &mut Particles,
@@ -215,6 +226,7 @@ impl Buffers {
         contacts: Option<&Contacts>,
         (kick_h, drift_h): (f64, f64),
         domain: Option<(DVec3, DVec3)>,
+        look_ahead: bool,
     ) -> Option<bool> {
         let base = match (self.acc.is_empty(), coef.uniform_acc) {
             (true, Some(a)) => Base::Uniform(a),
@@ -224,20 +236,38 @@ impl Buffers {
         let shares = if self.complete { None } else { contacts.map(Contacts::shares) };
         self.complete = true;
         let (lo, hi) = domain.unwrap_or((DVec3::NEG_INFINITY, DVec3::INFINITY));
-        let k = Kick { base, coef, kick_h, drift_h, lo, hi };
+        // The rebuild test of the look-ahead positions, against the list's build positions.
+        let reference = contacts.filter(|_| look_ahead).and_then(|c| c.neighbor_list().rebuild_reference(p.len()));
+        let look_ahead = reference.is_some();
+        let (x0, limit) = reference.unwrap_or((&[], 0.0));
+        let k = Kick { base, coef, kick_h, drift_h, lo, hi, x0, limit };
         if drift_h != 0.0 {
             self.since_eval += drift_h;
         }
         // The choices are made once, here: each combination is its own loop.
         if contacts.is_some() {
+            if look_ahead {
+                self.ahead.resize(p.len(), DVec3::ZERO);
+            }
+            let ahead = if look_ahead { &mut self.ahead[..] } else { &mut [][..] };
             let a = (&mut p.pos[..], &mut p.vel[..], &mut p.omega[..], &mut self.force[..], &mut self.torque[..]);
             let has = &mut self.has_force[..];
-            Some(match (shares, drift_h != 0.0) {
-                (Some(sh), true) => blocks(a, has, |i0, b| k.granular::<true>(i0, b, Some(sh))),
-                (Some(sh), false) => blocks(a, has, |i0, b| k.granular::<false>(i0, b, Some(sh))),
-                (None, true) => blocks(a, has, |i0, b| k.granular::<true>(i0, b, None)),
-                (None, false) => blocks(a, has, |i0, b| k.granular::<false>(i0, b, None)),
-            })
+            let (ok, far) = match (shares, drift_h != 0.0, look_ahead) {
+                (Some(sh), _, true) => blocks(a, has, ahead, |i0, b| k.granular::<true, true>(i0, b, Some(sh))),
+                (None, _, true) => blocks(a, has, ahead, |i0, b| k.granular::<true, true>(i0, b, None)),
+                (Some(sh), true, _) => blocks(a, has, ahead, |i0, b| k.granular::<true, false>(i0, b, Some(sh))),
+                (Some(sh), false, _) => blocks(a, has, ahead, |i0, b| k.granular::<false, false>(i0, b, Some(sh))),
+                (None, true, _) => blocks(a, has, ahead, |i0, b| k.granular::<true, false>(i0, b, None)),
+                (None, false, _) => blocks(a, has, ahead, |i0, b| k.granular::<false, false>(i0, b, None)),
+            };
+            self.ahead_far = far;
+            if look_ahead {
+                // `ahead` now holds x_{n+1} and `pos` the look-ahead positions: swap them back.
+                std::mem::swap(&mut p.pos, &mut self.ahead);
+            } else {
+                self.ahead.clear();
+            }
+            Some(ok)
         } else {
             for_particles(&mut p.pos, &mut p.vel, &mut p.omega, |i, x, v, _w| {
                 *v = k.kick(i, *v, k.base.at(i));
@@ -276,6 +306,9 @@ struct Kick<'a> {
     /// Domain corners for the health check, m.
     lo: DVec3,
     hi: DVec3,
+    /// Look-ahead only: the neighbour list's build positions (m) and its squared displacement limit (m²).
+    x0: &'a [DVec3],
+    limit: f64,
 }
 
 /// Mutable blocks of the arrays one kick pass updates: positions, velocities, angular velocities, contact
@@ -295,18 +328,21 @@ impl Kick<'_> {
 
     /// Kicks (translation and rotation) and drifts the block of particles starting at `i0`, completing
     /// their contact forces first when `shares` is given; returns whether the block ends healthy (finite,
-    /// inside the domain).
+    /// inside the domain) and, with `AHEAD`, whether a look-ahead position is beyond the rebuild limit.
+    /// With `AHEAD`, the drifted positions go to `ahead` and `x` receives them drifted once more.
     #[inline(always)]
-    fn granular<const DRIFT: bool>(
+    fn granular<const DRIFT: bool, const AHEAD: bool>(
         &self,
         i0: usize,
-        ((x, v, w, f, q), has): (Block5<'_>, &mut [bool]),
+        ((x, v, w, f, q), has, ahead): (Block5<'_>, &mut [bool], &mut [DVec3]),
         shares: Option<Shares<'_>>,
-    ) -> bool {
+    ) -> (bool, bool) {
         let n = x.len();
         let (inv_mass, inv_inertia) = (&self.coef.inv_mass[i0..i0 + n], &self.coef.inv_inertia[i0..i0 + n]);
         let (v, w, f, q, has) = (&mut v[..n], &mut w[..n], &mut f[..n], &mut q[..n], &mut has[..n]);
         let (lo, hi) = (self.lo, self.hi);
+        let (ahead, x0) = if AHEAD { (&mut ahead[..n], &self.x0[i0..i0 + n]) } else { (&mut [][..], &[][..]) };
+        let mut far = false;
         const SIGN: u64 = 1 << 63;
         let (mut nonfinite, mut outside) = (0u64, 0u64);
         // Values stay in registers from one update to the next: re-reading an element just written
@@ -332,7 +368,11 @@ impl Kick<'_> {
             };
             let xk = if DRIFT { x[k] + vk * self.drift_h } else { x[k] };
             v[k] = vk;
-            if DRIFT {
+            if AHEAD {
+                let next = xk + vk * self.drift_h;
+                (ahead[k], x[k]) = (xk, next);
+                far |= (next - x0[k]).length_squared() > self.limit;
+            } else if DRIFT {
                 x[k] = xk;
             }
             // Health in integer operations, which the compiler may reorder and vectorise (no mask per
@@ -345,28 +385,36 @@ impl Kick<'_> {
             outside |= below.x.to_bits() | below.y.to_bits() | below.z.to_bits();
             outside |= above.x.to_bits() | above.y.to_bits() | above.z.to_bits();
         }
-        nonfinite & !SIGN == 0 && outside & SIGN == 0
+        (nonfinite & !SIGN == 0 && outside & SIGN == 0, far)
     }
 }
 
-/// Runs `body(first index, blocks)` over blocks of the arrays, in parallel for large systems.
-fn blocks<F>((x, v, w, f, q): Block5<'_>, has: &mut [bool], body: F) -> bool
+/// Runs `body(first index, blocks)` over blocks of the arrays, in parallel for large systems, and
+/// returns whether every block returned true (first) and whether any did (second). `ahead` is empty or
+/// as long as the others.
+fn blocks<F>((x, v, w, f, q): Block5<'_>, has: &mut [bool], ahead: &mut [DVec3], body: F) -> (bool, bool)
 where
-    F: Fn(usize, (Block5<'_>, &mut [bool])) -> bool + Sync + Send,
+    F: Fn(usize, (Block5<'_>, &mut [bool], &mut [DVec3])) -> (bool, bool) + Sync + Send,
 {
     const BLOCK: usize = 1024;
+    let reduce = |a: (bool, bool), b: (bool, bool)| (a.0 & b.0, a.1 | b.1);
     if parallel(x.len()) {
+        // An empty `ahead` gives each block an empty slice.
+        let ahead_block = if ahead.is_empty() { 0 } else { BLOCK };
+        let mut ahead_blocks: Vec<&mut [DVec3]> = ahead.chunks_mut(ahead_block.max(1)).collect();
+        ahead_blocks.resize_with(x.len().div_ceil(BLOCK), || &mut []);
         x.par_chunks_mut(BLOCK)
             .zip(v.par_chunks_mut(BLOCK))
             .zip(w.par_chunks_mut(BLOCK))
             .zip(f.par_chunks_mut(BLOCK))
             .zip(q.par_chunks_mut(BLOCK))
             .zip(has.par_chunks_mut(BLOCK))
+            .zip(ahead_blocks.into_par_iter())
             .enumerate()
-            .map(|(b, (((((x, v), w), f), q), has))| body(b * BLOCK, ((x, v, w, f, q), has)))
-            .reduce(|| true, |a, b| a & b)
+            .map(|(b, ((((((x, v), w), f), q), has), ahead))| body(b * BLOCK, ((x, v, w, f, q), has, ahead)))
+            .reduce(|| (true, false), reduce)
     } else {
-        body(0, ((x, v, w, f, q), has))
+        body(0, ((x, v, w, f, q), has, ahead))
     }
 }
 
@@ -374,7 +422,7 @@ impl Integrator {
     /// An integrator with time step `dt` (s). Fails unless `dt` is finite and positive.
     pub fn new(scheme: Scheme, dt: f64) -> Result<Self, ParamError> {
         ParamError::check_positive("time step dt", dt)?;
-        Ok(Integrator { scheme, dt, buf: Buffers::default(), acc_at_step: None, domain: None })
+        Ok(Integrator { scheme, dt, buf: Buffers::default(), acc_at_step: None, ahead_at_step: None, domain: None })
     }
 
     /// Checks, in the last pass of each step, that every particle ends inside `domain` (min, max corners,
@@ -418,6 +466,8 @@ impl Integrator {
     ) -> Result<(), crate::checkpoint::CheckpointError> {
         self.buf.since_eval = r.f64()?;
         self.acc_at_step = if r.u8()? == 1 { Some(r.u64()?) } else { None };
+        // Derived state, not saved: the first step after a restart drifts from the saved positions.
+        (self.ahead_at_step, self.buf.ahead) = (None, Vec::new());
         let mut arrays = Vec::with_capacity(3);
         for _ in 0..3 {
             let v = r.vec3s()?;
@@ -456,6 +506,8 @@ impl Integrator {
         let domain = self.domain;
         // Whether the state after the step is finite and inside the domain, when the last pass found out.
         let mut healthy = None;
+        // Whether the buffers hold the next step's first drift (leapfrog-dkd with contacts).
+        let mut ahead = false;
         match self.scheme {
             Scheme::Euler | Scheme::Trapezoid => {
                 b.evaluate(p, field, coef, contacts.as_deref_mut(), t);
@@ -491,14 +543,24 @@ impl Integrator {
                 if self.acc_at_step != Some(step_index) {
                     b.evaluate(p, field, coef, contacts.as_deref_mut(), t);
                 }
-                b.kick_drift(p, coef, contacts.as_deref(), (0.5 * h, h), None);
+                b.kick_drift(p, coef, contacts.as_deref(), (0.5 * h, h), None, false);
                 b.evaluate(p, field, coef, contacts.as_deref_mut(), t + h);
-                healthy = b.kick_drift(p, coef, contacts.as_deref(), (0.5 * h, 0.0), domain);
+                healthy = b.kick_drift(p, coef, contacts.as_deref(), (0.5 * h, 0.0), domain, false);
             }
             Scheme::LeapfrogDkd => {
-                b.drift(p, contacts.as_deref_mut(), 0.5 * h);
+                // The last step's kick already drifted the particles to x_{n+½} (in `ahead`) and did the
+                // rebuild test there, unless the state is new to this integrator.
+                match contacts.as_deref_mut() {
+                    Some(c) if self.ahead_at_step == Some(step_index) && b.ahead.len() == p.len() => {
+                        std::mem::swap(&mut p.pos, &mut b.ahead);
+                        b.since_eval += 0.5 * h;
+                        c.set_rebuild_due(b.ahead_far);
+                    }
+                    c => b.drift(p, c, 0.5 * h),
+                }
                 b.evaluate(p, field, coef, contacts.as_deref_mut(), t + 0.5 * h);
-                healthy = b.kick_drift(p, coef, contacts.as_deref(), (h, 0.5 * h), domain);
+                healthy = b.kick_drift(p, coef, contacts.as_deref(), (h, 0.5 * h), domain, true);
+                ahead = !b.ahead.is_empty();
             }
             Scheme::Yoshida4 => {
                 let (w1, w0) = (YOSHIDA_W1 * h, YOSHIDA_W0 * h);
@@ -506,7 +568,7 @@ impl Integrator {
                 let mut t_pos = t + 0.5 * w1;
                 for (kick_h, drift_h) in [(w1, 0.5 * (w1 + w0)), (w0, 0.5 * (w0 + w1)), (w1, 0.5 * w1)] {
                     b.evaluate(p, field, coef, contacts.as_deref_mut(), t_pos);
-                    healthy = b.kick_drift(p, coef, contacts.as_deref(), (kick_h, drift_h), domain);
+                    healthy = b.kick_drift(p, coef, contacts.as_deref(), (kick_h, drift_h), domain, false);
                     t_pos += drift_h;
                 }
             }
@@ -515,6 +577,7 @@ impl Integrator {
         sys.steps += 1;
         sys.time += h;
         self.acc_at_step = (self.scheme == Scheme::LeapfrogKdk).then_some(sys.steps);
+        self.ahead_at_step = ahead.then_some(sys.steps);
     }
 }
 

@@ -73,6 +73,14 @@ impl NeighborList {
         }
     }
 
+    /// The positions of the last build (m) and the squared displacement (m²) beyond which a particle
+    /// calls for a rebuild, for `n` particles; `None` when the list must be rebuilt anyway (never built,
+    /// another particle count).
+    pub fn rebuild_reference(&self, n: usize) -> Option<(&[DVec3], f64)> {
+        (self.builds > 0 && n == self.positions_at_build.len())
+            .then_some((&self.positions_at_build[..], 0.25 * self.skin * self.skin))
+    }
+
     /// Drifts the particles, `x += v h` (`h` in s), and returns [`NeighborList::needs_rebuild`] for the new
     /// positions, in one pass.
     pub fn drift(&self, pos: &mut [DVec3], vel: &[DVec3], h: f64) -> bool {
