@@ -558,14 +558,13 @@ impl Contacts {
                     for k in g0..g1 {
                         let i = i0 + k;
                         let (xi, ri) = (p.pos[i], p.radius[i]);
-                        for s in list.row(i) {
-                            let ls = s - s0;
-                            let j = list.cols[s] as usize;
-                            let d = xi - p.pos[j];
-                            let (rj, dist2) = (p.radius[j], d.length_squared());
+                        let row = list.row(i);
+                        let slots = row.clone().zip(&list.cols[row.clone()]);
+                        for ((s, &j), c) in slots.zip(&mut out.contact_of[row.start - s0..row.end - s0]) {
+                            let d = xi - p.pos[j as usize];
+                            let (rj, dist2) = (p.radius[j as usize], d.length_squared());
                             let touch = ri + rj;
-                            let prev = out.contact_of[ls];
-                            out.contact_of[ls] = NO_CONTACT;
+                            let prev = std::mem::replace(c, NO_CONTACT);
                             stage[touching] = Staged { d, dist2, s: s as u32, k: k as u32, prev };
                             touching += usize::from(dist2 < touch * touch);
                         }
