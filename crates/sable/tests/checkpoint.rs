@@ -59,6 +59,8 @@ fn assert_same(a: &System, b: &System) {
     assert!(bits(ca.wall_history()) == bits(cb.wall_history()), "wall history differs");
 }
 
+/// Also checks, for leapfrog-dkd, that the step whose first drift the previous kick did ahead (the
+/// uninterrupted run) equals the step that drifts from the saved positions (the first one resumed).
 #[test]
 fn resumed_run_equals_the_uninterrupted_run_bit_for_bit() {
     for scheme in [Scheme::LeapfrogDkd, Scheme::LeapfrogKdk, Scheme::Euler, Scheme::Yoshida4] {
