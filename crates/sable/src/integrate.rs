@@ -496,6 +496,11 @@ impl Integrator {
         self.buf.masked(&self.buf.force)
     }
 
+    /// Contact torque on each particle at the last force evaluation, in N·m (empty without contacts).
+    pub fn contact_torques(&self) -> Vec<DVec3> {
+        self.buf.masked(&self.buf.torque)
+    }
+
     /// Advances `sys` by one time step.
     pub fn step(&mut self, sys: &mut System) {
         let h = self.dt;

@@ -474,3 +474,47 @@ fn health_checked_in_the_step_finds_what_the_full_scan_finds() {
     it.step(&mut sys);
     assert_eq!(sys.health(None), None);
 }
+
+/// Newton's third law across the whole system: with no walls and no field, the contact forces sum to zero
+/// and so do their moments about the origin (torques plus x × F). A compressed lattice of 4096 spheres is
+/// split into several chunks, so pairs whose second particle lies in another chunk (whose share the kick
+/// adds) are many; losing or doubling one would show here.
+#[test]
+fn contact_forces_and_moments_sum_to_zero_over_many_chunks() {
+    let (n_side, r) = (16usize, 0.5e-3);
+    let mut seed = 7u64;
+    let mut rand = move || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    let mut spheres = Vec::new();
+    for k in 0..n_side {
+        for j in 0..n_side {
+            for i in 0..n_side {
+                let pos = DVec3::new(i as f64, j as f64, k as f64) * 0.985e-3;
+                let ri = r * (1.0 + 0.02 * rand());
+                let mut s = sphere(pos, DVec3::new(rand(), rand(), rand()) * 0.1, ri, 2500.0, 0);
+                s.omega = DVec3::new(rand(), rand(), rand()) * 100.0;
+                spheres.push(s);
+            }
+        }
+    }
+    let mat = Material::new("glass", 5e6, 0.45, 2500.0, 0.3, 0.5);
+    let mut sys = system(&spheres, vec![mat], vec![], ContactLaw::HertzMindlin, DVec3::ZERO);
+    let mut it = Integrator::new(Scheme::LeapfrogDkd, 1e-6).unwrap();
+    for _ in 0..20 {
+        it.step(&mut sys);
+    }
+    let forces = it.contact_forces();
+    let torques = it.contact_torques();
+    let p = sys.particles();
+    assert!(sys.contact_stats().pair_contacts > 2 * p.len(), "{} contacts", sys.contact_stats().pair_contacts);
+    let scale: f64 = forces.iter().map(|f| f.length()).sum();
+    let total: DVec3 = forces.iter().copied().sum();
+    assert!(total.length() < 1e-12 * scale, "net force {total} against {scale}");
+    // The forces were evaluated at the mid-step positions x − v Δt/2 (leapfrog-dkd).
+    let h = 0.5 * it.dt();
+    let moment: DVec3 = (0..p.len()).map(|i| torques[i] + (p.pos[i] - p.vel[i] * h).cross(forces[i])).sum();
+    let moment_scale: f64 = (0..p.len()).map(|i| torques[i].length() + p.pos[i].length() * forces[i].length()).sum();
+    assert!(moment.length() < 1e-10 * moment_scale, "net moment {moment} against {moment_scale}");
+}
