@@ -101,6 +101,11 @@ const YOSHIDA_W0: f64 = 1.0 - 2.0 * YOSHIDA_W1;
 /// Advances a [`System`] by fixed time steps with one [`Scheme`]. Holds the force buffers, so a step
 /// allocates nothing (except when the neighbour list is rebuilt).
 ///
+/// With contacts, leapfrog-dkd makes two passes over the particles per step: the contact evaluation, and
+/// one kick that also drifts to `x_{n+1}` and on to the next evaluation point `x_{n+3/2}` (kept aside with
+/// the neighbour list's rebuild test there, and swapped in by the next step; a step that finds no such
+/// positions for its state, as after a restart, drifts from `x_n` itself, to the same bits).
+///
 /// Rotation (granular systems) follows the same staggering as translation: `ω` is kicked with the
 /// torque wherever `v` is kicked with the force. Contact forces are evaluated with the positions of the
 /// evaluation point and the velocities and angular velocities held at that moment, and the tangential
