@@ -104,6 +104,8 @@ pub struct Contacts {
     /// `cross_slots[cross_start[j]..cross_start[j + 1]]` (ascending).
     cross_start: Vec<u32>,
     cross_slots: Vec<u32>,
+    /// The row (first particle) of each list slot.
+    slot_row: Vec<u32>,
     /// Candidate walls of each particle, found at each neighbour-list build (a static wall closer than
     /// radius + skin, every moving wall), in compressed-row form: particle i has the wall slots
     /// `wall_start[i]..wall_start[i + 1]`, of walls `wall_ids[..]` (ascending).
@@ -158,6 +160,7 @@ impl Contacts {
             other: vec![[0.0; 6]],
             cross_start: Vec::new(),
             cross_slots: Vec::new(),
+            slot_row: Vec::new(),
             wall_start: Vec::new(),
             wall_ids: Vec::new(),
             wall_touching: Vec::new(),
@@ -389,6 +392,8 @@ impl Contacts {
         for j in 0..n {
             self.cross_start[j + 1] += self.cross_start[j];
         }
+        self.slot_row.clear();
+        self.slot_row.extend(list.pairs().map(|(_, i, _)| i as u32));
         let mut fill = self.cross_start.clone();
         self.cross_slots.clear();
         self.cross_slots.resize(self.cross_start[n] as usize, 0);
@@ -523,6 +528,7 @@ impl Contacts {
                 parts.push((i0, Chunk { contact_of: cc, history: hc, other: oc, f: fc, q: qc, has: hasc }, whc, wtc));
             }
         }
+        let slot_row = &self.slot_row;
         let history_prev = &self.history_prev;
         let no_history = history_prev.len() - 1;
         let (bad_slot, bad_wall) = parts
@@ -555,19 +561,15 @@ impl Contacts {
                         stage.resize(gs1 - gs0 + 1, Staged::default());
                     }
                     let mut touching = 0;
-                    for k in g0..g1 {
-                        let i = i0 + k;
-                        let (xi, ri) = (p.pos[i], p.radius[i]);
-                        let row = list.row(i);
-                        let slots = row.clone().zip(&list.cols[row.clone()]);
-                        for ((s, &j), c) in slots.zip(&mut out.contact_of[row.start - s0..row.end - s0]) {
-                            let d = xi - p.pos[j as usize];
-                            let (rj, dist2) = (p.radius[j as usize], d.length_squared());
-                            let touch = ri + rj;
-                            let prev = std::mem::replace(c, NO_CONTACT);
-                            stage[touching] = Staged { d, dist2, s: s as u32, k: k as u32, prev };
-                            touching += usize::from(dist2 < touch * touch);
-                        }
+                    // One flat loop over the group's slots (empty rows cost nothing).
+                    let slots = (gs0..gs1).zip(&list.cols[gs0..gs1]).zip(&slot_row[gs0..gs1]);
+                    for (((s, &j), &i), c) in slots.zip(&mut out.contact_of[gs0 - s0..gs1 - s0]) {
+                        let (i, j) = (i as usize, j as usize);
+                        let d = p.pos[i] - p.pos[j];
+                        let (touch, dist2) = (p.radius[i] + p.radius[j], d.length_squared());
+                        let prev = std::mem::replace(c, NO_CONTACT);
+                        stage[touching] = Staged { d, dist2, s: s as u32, k: (i - i0) as u32, prev };
+                        touching += usize::from(dist2 < touch * touch);
                     }
                     for st in &stage[..touching] {
                         let (s, k, prev) = (st.s as usize, st.k as usize, st.prev);
