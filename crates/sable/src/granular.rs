@@ -111,6 +111,8 @@ pub struct Contacts {
     /// `wall_start[i]..wall_start[i + 1]`, of walls `wall_ids[..]` (ascending).
     wall_start: Vec<u32>,
     wall_ids: Vec<u32>,
+    /// The particle of each wall slot.
+    wall_particle: Vec<u32>,
     /// Per wall slot, as for pairs.
     wall_touching: Vec<bool>,
     wall_history: Vec<DVec3>,
@@ -163,6 +165,7 @@ impl Contacts {
             slot_row: Vec::new(),
             wall_start: Vec::new(),
             wall_ids: Vec::new(),
+            wall_particle: Vec::new(),
             wall_touching: Vec::new(),
             wall_history: Vec::new(),
             max_overlap: DEFAULT_MAX_OVERLAP,
@@ -374,6 +377,7 @@ impl Contacts {
             ..self.clone()
         };
         contacts.index_crossing();
+        contacts.index_wall_particles();
         Ok(contacts)
     }
 
@@ -462,11 +466,20 @@ impl Contacts {
             }
             self.wall_start.push(self.wall_ids.len() as u32);
         }
+        self.index_wall_particles();
         let (start, ids) = (&self.wall_start, &self.wall_ids);
         let (mut history, mut touching) = (Vec::new(), Vec::new());
         remap_csr(start, ids, &old_start, &old_ids, &self.wall_history, DVec3::ZERO, &mut history);
         remap_csr(start, ids, &old_start, &old_ids, &self.wall_touching, false, &mut touching);
         (self.wall_history, self.wall_touching) = (history, touching);
+    }
+
+    /// Finds the particle of each wall slot.
+    fn index_wall_particles(&mut self) {
+        self.wall_particle.clear();
+        for (i, w) in self.wall_start.windows(2).enumerate() {
+            self.wall_particle.extend(std::iter::repeat_n(i as u32, (w[1] - w[0]) as usize));
+        }
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -483,7 +496,7 @@ impl Contacts {
         let n = p.len();
         let chunk = chunk_len(n);
         let (list, materials, walls) = (&self.list, &self.materials, &self.walls);
-        let (wall_start, wall_ids) = (&self.wall_start, &self.wall_ids);
+        let (wall_start, wall_ids, wall_particle) = (&self.wall_start, &self.wall_ids, &self.wall_particle);
         let limit = self.max_overlap;
         let one_material = materials.materials().len() == 1;
         let n_chunks = n.div_ceil(chunk);
@@ -601,41 +614,41 @@ impl Contacts {
                     batch.lanes.pad(batch.len);
                     batch.flush(law, rolling, dt, limit, m, &mut out, &mut bad_slot);
                 }
-                let w0 = wall_start[i0] as usize;
-                for k in 0..out.f.len() {
-                    let i = i0 + k;
-                    let (xi, ri) = (p.pos[i], p.radius[i]);
-                    for ws in wall_start[i] as usize..wall_start[i + 1] as usize {
-                        let (lw, wall) = (ws - w0, &walls[wall_ids[ws] as usize]);
-                        let dist = wall.distance(xi, t);
-                        if dist >= ri {
-                            wtouch[lw] = false;
-                            continue;
-                        }
-                        if !wtouch[lw] {
-                            whist[lw] = DVec3::ZERO;
-                        }
-                        let delta = ri - dist;
-                        let c = ContactInput {
-                            n: wall.normal,
-                            delta,
-                            ri: ri - 0.5 * delta,
-                            rj: 0.0,
-                            r_eff: ri,
-                            m_eff: p.mass[i],
-                            v_rel: p.vel[i] - wall.velocity,
-                            w_i: p.omega[i],
-                            w_j: DVec3::ZERO,
-                        };
-                        let pair = materials.pair(p.material[i], wall.material);
-                        let res = resolve(law, pair, &c, rolling, &mut whist[lw], dt);
-                        out.start(k);
-                        out.f[k] += res.force;
-                        out.q[k] += res.torque_i;
-                        wtouch[lw] = true;
-                        if delta > limit * ri && bad_wall == usize::MAX {
-                            bad_wall = ws;
-                        }
+                // The chunk's wall slots in one loop (particles without a candidate wall cost nothing),
+                // each particle's in order, after all its pairs.
+                let (w0, w1) = (wall_start[i0] as usize, wall_start[i1] as usize);
+                for ws in w0..w1 {
+                    let i = wall_particle[ws] as usize;
+                    let (k, xi, ri) = (i - i0, p.pos[i], p.radius[i]);
+                    let (lw, wall) = (ws - w0, &walls[wall_ids[ws] as usize]);
+                    let dist = wall.distance(xi, t);
+                    if dist >= ri {
+                        wtouch[lw] = false;
+                        continue;
+                    }
+                    if !wtouch[lw] {
+                        whist[lw] = DVec3::ZERO;
+                    }
+                    let delta = ri - dist;
+                    let c = ContactInput {
+                        n: wall.normal,
+                        delta,
+                        ri: ri - 0.5 * delta,
+                        rj: 0.0,
+                        r_eff: ri,
+                        m_eff: p.mass[i],
+                        v_rel: p.vel[i] - wall.velocity,
+                        w_i: p.omega[i],
+                        w_j: DVec3::ZERO,
+                    };
+                    let pair = materials.pair(p.material[i], wall.material);
+                    let res = resolve(law, pair, &c, rolling, &mut whist[lw], dt);
+                    out.start(k);
+                    out.f[k] += res.force;
+                    out.q[k] += res.torque_i;
+                    wtouch[lw] = true;
+                    if delta > limit * ri && bad_wall == usize::MAX {
+                        bad_wall = ws;
                     }
                 }
                 (bad_slot, bad_wall)
