@@ -10,11 +10,12 @@
 //! in the contact arrays, and the integrator's kick adds those shares, in slot order ([`Shares`], through a
 //! transposed index of the crossing slots).
 //!
-//! **Storage.** Per list slot, only the column and the index of the pair's contact (or none); the
+//! **Storage.** Per list slot, only the column, the row (so that a scan needs no loop per row) and the
+//! index of the pair's contact (or none); the
 //! contacts themselves (tangential history, second-particle share) are stored compactly, chunk by chunk,
 //! in slot order, and the history is carried from one evaluation to the next through that index (and
 //! across list rebuilds by remapping the indices only). Wall contacts: each particle's candidate walls
-//! are found at each list build, with a flag and a history per candidate.
+//! are found at each list build, with its particle, a flag and a history per candidate.
 //!
 //! **Determinism.** The forces are the same bit for bit whatever the number of threads: every sum has an
 //! order fixed by the list alone (the chunks are fixed too), with no atomics and no reduction whose order
