@@ -1,7 +1,7 @@
 //! The granular part of a system: materials, contact law, walls, neighbour list and contact history, and
 //! the evaluation of contact forces and torques.
 //!
-//! **One evaluation.** Over chunks of particles ([`chunk_len`], a function of the particle count alone),
+//! **One evaluation.** Over chunks of particles (`chunk_len`, a function of the particle count alone),
 //! in parallel: each particle scans the pairs of its own row of the half list in slot order; the touching
 //! ones are gathered into batches of [`crate::kernel::LANES`] and resolved together by the vector kernel
 //! ([`crate::kernel`], bit for bit [`crate::contact::resolve`]); the batch's forces are added in slot order,
