@@ -12,7 +12,7 @@ use rayon::prelude::*;
 /// Most cells a grid may have; beyond it the cells grow (particles spread very far apart).
 const MAX_CELLS: usize = 1 << 24;
 
-/// A half Verlet list in compressed-row form, with its transpose.
+/// A half Verlet list in compressed-row form.
 #[derive(Debug, Clone, Default)]
 pub struct NeighborList {
     skin: f64,
@@ -20,10 +20,6 @@ pub struct NeighborList {
     pub row_start: Vec<u32>,
     /// Column (j) of each slot, ascending within a row.
     pub cols: Vec<u32>,
-    /// Transpose: the slots where particle j is the column are `t_slots[t_start[j]..t_start[j + 1]]`.
-    pub t_start: Vec<u32>,
-    /// Slots by column, ascending.
-    pub t_slots: Vec<u32>,
     positions_at_build: Vec<DVec3>,
     builds: u64,
 }
@@ -120,9 +116,6 @@ impl NeighborList {
         self.cols.clear();
         if n == 0 {
             self.row_start.push(0);
-            self.t_start.clear();
-            self.t_start.push(0);
-            self.t_slots.clear();
             return;
         }
         let r_max = radius.iter().copied().fold(0.0, f64::max);
@@ -218,7 +211,6 @@ impl NeighborList {
                 self.row_start.push(last + len);
             }
         }
-        self.index();
     }
 
     /// Every listed pair as (slot, i, j), i < j, in slot order.
@@ -231,27 +223,6 @@ impl NeighborList {
     pub fn row_of(&self, s: usize) -> usize {
         // The last row starting at or before s that is not empty.
         self.row_start.partition_point(|&start| start as usize <= s) - 1
-    }
-
-    /// Derives the transpose from `row_start` and `cols`.
-    fn index(&mut self) {
-        let n = self.row_start.len().saturating_sub(1);
-        // Transpose by counting sort on the column; slots stay ascending within each column.
-        self.t_start.clear();
-        self.t_start.resize(n + 1, 0);
-        for &j in &self.cols {
-            self.t_start[j as usize + 1] += 1;
-        }
-        for j in 0..n {
-            self.t_start[j + 1] += self.t_start[j];
-        }
-        let mut fill = self.t_start.clone();
-        self.t_slots.clear();
-        self.t_slots.resize(self.cols.len(), 0);
-        for (s, &j) in self.cols.iter().enumerate() {
-            self.t_slots[fill[j as usize] as usize] = s as u32;
-            fill[j as usize] += 1;
-        }
     }
 
     /// Writes the list as built (for a checkpoint).
@@ -289,9 +260,7 @@ impl NeighborList {
                 return Err(bad("column out of range"));
             }
         }
-        let mut list = NeighborList { skin, row_start, cols, positions_at_build, builds, ..Default::default() };
-        list.index();
-        Ok(list)
+        Ok(NeighborList { skin, row_start, cols, positions_at_build, builds })
     }
 
     /// The slots of row `i`.

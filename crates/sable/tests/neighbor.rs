@@ -40,7 +40,7 @@ proptest! {
         let mut list = NeighborList::new(skin);
         list.build(&pos, &radius);
         prop_assert_eq!(listed(&list), brute_force(&pos, &radius, skin));
-        // Rows sorted, transpose consistent.
+        // Rows sorted, and each slot's row found back.
         for i in 0..pos.len() {
             let row = &list.cols[list.row(i)];
             prop_assert!(row.windows(2).all(|w| w[0] < w[1]));
@@ -48,14 +48,6 @@ proptest! {
         for (s, i, _) in list.pairs() {
             prop_assert_eq!(list.row_of(s), i);
         }
-        let mut seen = 0;
-        for j in 0..pos.len() {
-            for &s in &list.t_slots[list.t_start[j] as usize..list.t_start[j + 1] as usize] {
-                prop_assert_eq!(list.cols[s as usize] as usize, j);
-                seen += 1;
-            }
-        }
-        prop_assert_eq!(seen, list.len());
     }
 
     #[test]
