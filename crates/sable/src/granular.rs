@@ -28,7 +28,7 @@ use crate::contact::{ContactInput, ContactLaw, ContactModel, ForceLaw, Hertz, Ho
 use crate::error::ParamError;
 use crate::kernel::{LANES, Lanes, lane};
 use crate::material::MaterialTable;
-use crate::neighbor::{NeighborList, remap_csr};
+use crate::neighbor::{NeighborList, csr_rows, remap_csr};
 use crate::state::Particles;
 
 /// Particles per parallel task of a contact evaluation, for `n` particles: a function of `n` alone, so
@@ -99,20 +99,18 @@ pub struct Contacts {
     history_prev: Vec<[f64; 3]>,
     /// Per contact whose particles lie in different chunks (see [`chunk_len`]): force (N) and torque
     /// (N·m) on the pair's second particle, which the kick adds (a pair within one chunk adds them
-    /// directly); one more entry, unused.
+    /// directly).
     other: Vec<[f64; 6]>,
     /// The slots whose pair crosses chunks, by second particle: particle j is second in the slots
     /// `cross_slots[cross_start[j]..cross_start[j + 1]]` (ascending).
     cross_start: Vec<u32>,
     cross_slots: Vec<u32>,
-    /// The row (first particle) of each list slot.
-    slot_row: Vec<u32>,
     /// Candidate walls of each particle, found at each neighbour-list build (a static wall closer than
     /// radius + skin, every moving wall), in compressed-row form: particle i has the wall slots
     /// `wall_start[i]..wall_start[i + 1]`, of walls `wall_ids[..]` (ascending).
     wall_start: Vec<u32>,
     wall_ids: Vec<u32>,
-    /// The particle of each wall slot.
+    /// The particle of each wall slot (derived from `wall_start`).
     wall_particle: Vec<u32>,
     /// Per wall slot, as for pairs.
     wall_touching: Vec<bool>,
@@ -160,10 +158,9 @@ impl Contacts {
             contact_of: Vec::new(),
             history: Vec::new(),
             history_prev: Vec::new(),
-            other: vec![[0.0; 6]],
+            other: Vec::new(),
             cross_start: Vec::new(),
             cross_slots: Vec::new(),
-            slot_row: Vec::new(),
             wall_start: Vec::new(),
             wall_ids: Vec::new(),
             wall_particle: Vec::new(),
@@ -370,7 +367,7 @@ impl Contacts {
             contact_of,
             history: compact,
             history_prev: Vec::new(),
-            other: vec![[0.0; 6]],
+            other: Vec::new(),
             wall_start,
             wall_ids,
             wall_touching,
@@ -378,7 +375,7 @@ impl Contacts {
             ..self.clone()
         };
         contacts.index_crossing();
-        contacts.index_wall_particles();
+        contacts.wall_particle = csr_rows(&contacts.wall_start);
         Ok(contacts)
     }
 
@@ -397,8 +394,6 @@ impl Contacts {
         for j in 0..n {
             self.cross_start[j + 1] += self.cross_start[j];
         }
-        self.slot_row.clear();
-        self.slot_row.extend(list.pairs().map(|(_, i, _)| i as u32));
         let mut fill = self.cross_start.clone();
         self.cross_slots.clear();
         self.cross_slots.resize(self.cross_start[n] as usize, 0);
@@ -467,20 +462,12 @@ impl Contacts {
             }
             self.wall_start.push(self.wall_ids.len() as u32);
         }
-        self.index_wall_particles();
+        self.wall_particle = csr_rows(&self.wall_start);
         let (start, ids) = (&self.wall_start, &self.wall_ids);
         let (mut history, mut touching) = (Vec::new(), Vec::new());
         remap_csr(start, ids, &old_start, &old_ids, &self.wall_history, DVec3::ZERO, &mut history);
         remap_csr(start, ids, &old_start, &old_ids, &self.wall_touching, false, &mut touching);
         (self.wall_history, self.wall_touching) = (history, touching);
-    }
-
-    /// Finds the particle of each wall slot.
-    fn index_wall_particles(&mut self) {
-        self.wall_particle.clear();
-        for (i, w) in self.wall_start.windows(2).enumerate() {
-            self.wall_particle.extend(std::iter::repeat_n(i as u32, (w[1] - w[0]) as usize));
-        }
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -512,17 +499,17 @@ impl Contacts {
         if self.history.len() != list.len() + 1 {
             self.history = vec![[0.0; 3]; list.len() + 1];
         }
-        if self.other.len() != list.len() + 1 {
-            self.other = vec![[0.0; 6]; list.len() + 1];
+        if self.other.len() != list.len() {
+            self.other = vec![[0.0; 6]; list.len()];
         }
         // Each particle resolves the pairs of its own row and its walls, adding what acts on itself, and
         // leaves in the contact what acts on the other particle. Rows are contiguous, so the per-slot arrays
-        // split at chunk boundaries (a vector of n/256 entries per evaluation: the only allocation of a
-        // step).
+        // split at chunk boundaries (a vector of one entry per chunk, allocated per evaluation, as is each
+        // chunk's staging buffer below).
         let mut parts = Vec::with_capacity(n_chunks);
         {
             let mut c_rest = &mut self.contact_of[..];
-            let (mut h_rest, mut o_rest) = (&mut self.history[..], &mut self.other[..list.len()]);
+            let (mut h_rest, mut o_rest) = (&mut self.history[..], &mut self.other[..]);
             let (mut f_rest, mut q_rest, mut has_rest) = (&mut force[..], &mut torque[..], &mut has[..]);
             let (mut wh_rest, mut wt_rest) = (&mut self.wall_history[..], &mut self.wall_touching[..]);
             for c in 0..n_chunks {
@@ -542,7 +529,7 @@ impl Contacts {
                 parts.push((i0, Chunk { contact_of: cc, history: hc, other: oc, f: fc, q: qc, has: hasc }, whc, wtc));
             }
         }
-        let slot_row = &self.slot_row;
+        let slot_row = list.rows();
         let history_prev = &self.history_prev;
         let no_history = history_prev.len() - 1;
         let (bad_slot, bad_wall) = parts

@@ -99,7 +99,8 @@ const YOSHIDA_W1: f64 = 1.351_207_191_959_657_6;
 const YOSHIDA_W0: f64 = 1.0 - 2.0 * YOSHIDA_W1;
 
 /// Advances a [`System`] by fixed time steps with one [`Scheme`]. Holds the force buffers, so a step
-/// allocates nothing (except when the neighbour list is rebuilt).
+/// allocates nothing per particle: with contacts, only small vectors of one entry per block of particles
+/// (and a staging buffer per block of the contact pass), besides the neighbour-list rebuilds.
 ///
 /// With contacts, leapfrog-dkd makes two passes over the particles per step: the contact evaluation, and
 /// one kick that also drifts to `x_{n+1}` and on to the next evaluation point `x_{n+3/2}` (kept aside with

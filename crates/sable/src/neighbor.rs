@@ -20,6 +20,8 @@ pub struct NeighborList {
     pub row_start: Vec<u32>,
     /// Column (j) of each slot, ascending within a row.
     pub cols: Vec<u32>,
+    /// Row (i) of each slot (derived from `row_start`), so that a scan over slots needs no loop per row.
+    rows: Vec<u32>,
     positions_at_build: Vec<DVec3>,
     builds: u64,
 }
@@ -53,19 +55,18 @@ impl NeighborList {
     /// True when the list must be rebuilt for positions `pos`: never built, another particle count, or a
     /// particle moved more than half the skin since the build.
     pub fn needs_rebuild(&self, pos: &[DVec3]) -> bool {
-        if self.builds == 0 || pos.len() != self.positions_at_build.len() {
+        let Some((x0, limit)) = self.rebuild_reference(pos.len()) else {
             return true;
-        }
-        let limit = 0.25 * self.skin * self.skin;
+        };
         // Blocks without an early exit inside, so the compiler vectorises them.
         let moved_far = |(xs, x0s): (&[DVec3], &[DVec3])| {
             xs.iter().zip(x0s).fold(false, |far, (x, x0)| far | ((*x - *x0).length_squared() > limit))
         };
         const BLOCK: usize = 1024;
         if crate::integrate::parallel(pos.len()) {
-            pos.par_chunks(BLOCK).zip(self.positions_at_build.par_chunks(BLOCK)).any(moved_far)
+            pos.par_chunks(BLOCK).zip(x0.par_chunks(BLOCK)).any(moved_far)
         } else {
-            pos.chunks(BLOCK).zip(self.positions_at_build.chunks(BLOCK)).any(moved_far)
+            pos.chunks(BLOCK).zip(x0.chunks(BLOCK)).any(moved_far)
         }
     }
 
@@ -80,11 +81,10 @@ impl NeighborList {
     /// Drifts the particles, `x += v h` (`h` in s), and returns [`NeighborList::needs_rebuild`] for the new
     /// positions, in one pass.
     pub fn drift(&self, pos: &mut [DVec3], vel: &[DVec3], h: f64) -> bool {
-        if self.builds == 0 || pos.len() != self.positions_at_build.len() {
+        let Some((x0, limit)) = self.rebuild_reference(pos.len()) else {
             pos.iter_mut().zip(vel).for_each(|(x, v)| *x += *v * h);
             return true;
-        }
-        let limit = 0.25 * self.skin * self.skin;
+        };
         const BLOCK: usize = 1024;
         let block = |(xs, (vs, x0s)): (&mut [DVec3], (&[DVec3], &[DVec3]))| {
             let mut far = false;
@@ -95,7 +95,6 @@ impl NeighborList {
             }
             far
         };
-        let x0 = &self.positions_at_build[..];
         if crate::integrate::parallel(pos.len()) {
             pos.par_chunks_mut(BLOCK)
                 .zip(vel.par_chunks(BLOCK).zip(x0.par_chunks(BLOCK)))
@@ -116,6 +115,7 @@ impl NeighborList {
         self.cols.clear();
         if n == 0 {
             self.row_start.push(0);
+            self.rows.clear();
             return;
         }
         let r_max = radius.iter().copied().fold(0.0, f64::max);
@@ -211,18 +211,22 @@ impl NeighborList {
                 self.row_start.push(last + len);
             }
         }
+        self.rows = csr_rows(&self.row_start);
     }
 
     /// Every listed pair as (slot, i, j), i < j, in slot order.
     pub fn pairs(&self) -> impl Iterator<Item = (usize, usize, usize)> + '_ {
-        (0..self.row_start.len().saturating_sub(1))
-            .flat_map(move |i| self.row(i).map(move |s| (s, i, self.cols[s] as usize)))
+        self.rows.iter().zip(&self.cols).enumerate().map(|(s, (&i, &j))| (s, i as usize, j as usize))
     }
 
     /// The row (first particle i) of slot `s`.
     pub fn row_of(&self, s: usize) -> usize {
-        // The last row starting at or before s that is not empty.
-        self.row_start.partition_point(|&start| start as usize <= s) - 1
+        self.rows[s] as usize
+    }
+
+    /// The row (first particle i) of every slot.
+    pub fn rows(&self) -> &[u32] {
+        &self.rows
     }
 
     /// Writes the list as built (for a checkpoint).
@@ -260,7 +264,10 @@ impl NeighborList {
                 return Err(bad("column out of range"));
             }
         }
-        Ok(NeighborList { skin, row_start, cols, positions_at_build, builds })
+        // Without a build, nothing of the rows is meaningful (the next evaluation builds the list).
+        let (row_start, cols) = if builds > 0 { (row_start, cols) } else { (Vec::new(), Vec::new()) };
+        let rows = csr_rows(&row_start);
+        Ok(NeighborList { skin, row_start, cols, rows, positions_at_build, builds })
     }
 
     /// The slots of row `i`.
@@ -286,6 +293,16 @@ impl NeighborList {
     ) {
         remap_csr(&self.row_start, &self.cols, old_row_start, old_cols, old_values, default, out);
     }
+}
+
+/// The row of each entry of a compressed-row table whose row `i` holds the entries
+/// `start[i]..start[i + 1]` (`start` ascending).
+pub fn csr_rows(start: &[u32]) -> Vec<u32> {
+    let mut rows = Vec::with_capacity(start.last().map_or(0, |&e| e as usize));
+    for (i, w) in start.windows(2).enumerate() {
+        rows.extend(std::iter::repeat_n(i as u32, (w[1] - w[0]) as usize));
+    }
+    rows
 }
 
 /// Carries per-slot values between two compressed-row tables (rows `start[i]..start[i + 1]` of columns
