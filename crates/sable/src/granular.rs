@@ -26,7 +26,7 @@ use rayon::prelude::*;
 
 use crate::contact::{ContactInput, ContactLaw, ContactModel, ForceLaw, Hertz, Hooke, Wall, resolve};
 use crate::error::ParamError;
-use crate::kernel::{LANES, Lanes, lane};
+use crate::kernel::{LANES, Lanes, Sources, lane};
 use crate::material::MaterialTable;
 use crate::neighbor::{NeighborList, csr_rows, remap_csr};
 use crate::state::Particles;
@@ -530,8 +530,15 @@ impl Contacts {
             }
         }
         let slot_row = list.rows();
-        let history_prev = &self.history_prev;
-        let no_history = history_prev.len() - 1;
+        let no_history = (self.history_prev.len() - 1) as u32;
+        let src = Sources {
+            pos: bytemuck::cast_slice(&p.pos),
+            vel: bytemuck::cast_slice(&p.vel),
+            omega: bytemuck::cast_slice(&p.omega),
+            radius: &p.radius,
+            mass: &p.mass,
+            hist: bytemuck::cast_slice(&self.history_prev),
+        };
         let (bad_slot, bad_wall) = parts
             .into_par_iter()
             .map(|(i0, mut out, whist, wtouch)| {
@@ -541,15 +548,25 @@ impl Contacts {
                 out.has.fill(false);
                 // Touching pairs are gathered into batches of LANES, resolved together, and their results
                 // added in slot order, so each particle sums its contacts in the same order as one by one.
-                let mut batch =
-                    Batch { lanes: Lanes::default(), slot: [0; LANES], k: [0; LANES], kj: [0; LANES], len: 0 };
                 let i1 = i0 + out.f.len();
+                let mut batch = Batch {
+                    lanes: Lanes::default(),
+                    i: [0; LANES],
+                    j: [0; LANES],
+                    h: [0; LANES],
+                    slot: [0; LANES],
+                    len: 0,
+                    i0,
+                    i1,
+                };
                 // With one material every pair has the same parameters: set once.
                 if one_material {
                     for l in 0..LANES {
                         batch.lanes.set_pair(l, materials.pair(0, 0));
                     }
                 }
+                let several = (!one_material).then_some((materials, &p.material[..]));
+                let ctx = FlushContext { law, rolling, dt, limit, src, materials: several };
                 let mut m = 0;
                 // Each group of rows is scanned without a branch on the distance test: every pair is
                 // written to the staging area and only the touching ones are kept (the index moves on by
@@ -569,38 +586,27 @@ impl Contacts {
                         let d = p.pos[i] - p.pos[j];
                         let (touch, dist2) = (p.radius[i] + p.radius[j], d.length_squared());
                         let prev = std::mem::replace(c, NO_CONTACT);
-                        stage[touching] = Staged { d, dist2, s: s as u32, k: (i - i0) as u32, prev };
+                        stage[touching] = Staged { s: s as u32, prev };
                         touching += usize::from(dist2 < touch * touch);
                     }
+                    // The touching pairs go to the batch as indices; the batch gathers their data.
                     for st in &stage[..touching] {
-                        let (s, k, prev) = (st.s as usize, st.k as usize, st.prev);
-                        let (i, j) = (i0 + k, list.cols[s] as usize);
-                        // A new contact starts with no history (the last entry, zero).
-                        let hist = DVec3::from_array(history_prev[(prev as usize).min(no_history)]);
+                        let s = st.s as usize;
                         // The chunk's contacts start at its first slot (see above).
                         out.contact_of[s - s0] = (s0 + m) as u32;
-                        out.start(k);
                         let l = batch.len;
-                        let v_rel = p.vel[i] - p.vel[j];
-                        let (masses, spins) = ((p.mass[i], p.mass[j]), (p.omega[i], p.omega[j]));
-                        let radii = (p.radius[i], p.radius[j]);
-                        batch.lanes.load_state(l, st.d, st.dist2, radii, masses, v_rel, spins, hist);
-                        if !one_material {
-                            batch.lanes.set_pair(l, materials.pair(p.material[i], p.material[j]));
-                        }
-                        // The second particle's share goes straight to it when it is in this chunk.
-                        let kj = if j < i1 { j - i0 } else { usize::MAX };
-                        (batch.slot[l], batch.k[l], batch.kj[l]) = (s, k, kj);
+                        // A new contact starts with no history (the last entry, zero).
+                        (batch.i[l], batch.j[l]) = (slot_row[s], list.cols[s]);
+                        (batch.h[l], batch.slot[l]) = (st.prev.min(no_history), st.s);
                         batch.len += 1;
                         m += 1;
                         if batch.len == LANES {
-                            batch.flush(law, rolling, dt, limit, m, &mut out, &mut bad_slot);
+                            batch.flush(&ctx, m, &mut out, &mut bad_slot);
                         }
                     }
                 }
                 if batch.len > 0 {
-                    batch.lanes.pad(batch.len);
-                    batch.flush(law, rolling, dt, limit, m, &mut out, &mut bad_slot);
+                    batch.flush(&ctx, m, &mut out, &mut bad_slot);
                 }
                 // The chunk's wall slots in one loop (particles without a candidate wall cost nothing),
                 // each particle's in order, after all its pairs.
@@ -726,68 +732,83 @@ impl Chunk<'_> {
 /// Particles whose rows are scanned together before their touching pairs are resolved.
 const GROUP: usize = 8;
 
-/// A listed pair as the row scan leaves it: centre difference x_i − x_j (m) and its square (m²), slot,
-/// chunk-local first particle, and the pair's contact index at the previous evaluation.
+/// A listed pair as the row scan leaves it: its slot, and its contact index at the previous evaluation.
 #[derive(Debug, Clone, Copy, Default)]
 struct Staged {
-    d: DVec3,
-    dist2: f64,
     s: u32,
-    k: u32,
     prev: u32,
 }
 
-/// Touching pairs waiting to be resolved together: their lanes, slots and chunk-local particles.
+/// What a batch needs besides its contacts: the law, the time step (s), the overlap limit (fraction of
+/// the smaller radius), the particle arrays, and the material table with the particles' materials when
+/// there are several materials.
+struct FlushContext<'a, L> {
+    law: L,
+    rolling: bool,
+    dt: f64,
+    limit: f64,
+    src: Sources<'a>,
+    materials: Option<(&'a MaterialTable, &'a [u32])>,
+}
+
+/// Touching pairs waiting to be resolved together: their particles, history entries and slots, and the
+/// chunk's particles `i0..i1`.
 struct Batch {
     lanes: Lanes,
-    slot: [usize; LANES],
-    k: [usize; LANES],
-    /// Chunk-local index of the second particle, or `usize::MAX` when it is in another chunk.
-    kj: [usize; LANES],
+    i: [u32; LANES],
+    j: [u32; LANES],
+    /// Entry of each contact's previous history (the zero entry for a new contact).
+    h: [u32; LANES],
+    slot: [u32; LANES],
     len: usize,
+    i0: usize,
+    i1: usize,
 }
 
 impl Batch {
     /// Resolves the batch, whose contacts are the last ones before the chunk-local contact index `end`,
-    /// and adds its results to `out` in slot order; notes the first slot whose overlap exceeds `limit`
-    /// times the smaller radius.
-    #[allow(clippy::too_many_arguments)]
+    /// and adds its results to `out` in slot order; notes the first slot whose overlap exceeds the limit.
     #[inline(always)]
-    fn flush<L: ForceLaw>(
-        &mut self,
-        law: L,
-        rolling: bool,
-        dt: f64,
-        limit: f64,
-        end: usize,
-        out: &mut Chunk<'_>,
-        bad_slot: &mut usize,
-    ) {
+    fn flush<L: ForceLaw>(&mut self, ctx: &FlushContext<'_, L>, end: usize, out: &mut Chunk<'_>, bad_slot: &mut usize) {
+        // A partial batch repeats its first contact, so that every lane computes finite values.
+        for l in self.len..LANES {
+            (self.i[l], self.j[l], self.h[l]) = (self.i[0], self.j[0], self.h[0]);
+        }
         let lanes = &mut self.lanes;
-        lanes.resolve(law, dt);
+        lanes.gather(&ctx.src, &self.i, &self.j, &self.h);
+        if let Some((materials, material)) = ctx.materials {
+            for l in 0..LANES {
+                let pair = materials.pair(material[self.i[l] as usize], material[self.j[l] as usize]);
+                lanes.set_pair(l, pair);
+            }
+        }
+        lanes.resolve(ctx.law, ctx.dt);
         let first = end - self.len;
         for l in 0..self.len {
-            let (c, k) = (first + l, self.k[l]);
+            let (c, k) = (first + l, self.i[l] as usize - self.i0);
             let f = lane(&lanes.force, l);
             let (mut ti, mut tj) = (lane(&lanes.torque_i, l), lane(&lanes.torque_j, l));
-            if rolling {
+            if ctx.rolling {
                 let m = lanes.rolling_torque(l, lanes.rolling_friction[l]);
                 ti -= m;
                 tj += m;
             }
+            out.start(k);
             out.f[k] += f;
             out.q[k] += ti;
             out.history[c] = lane(&lanes.hist, l).to_array();
-            let (f, kj) = (-f, self.kj[l]);
-            if kj != usize::MAX {
+            // The second particle's share goes straight to it when it is in this chunk.
+            let (f, j) = (-f, self.j[l] as usize);
+            if j < self.i1 {
+                let kj = j - self.i0;
                 out.start(kj);
                 out.f[kj] += f;
                 out.q[kj] += tj;
             } else {
                 out.other[c] = [f.x, f.y, f.z, tj.x, tj.y, tj.z];
             }
-            if lanes.delta[l] > limit * lanes.ri[l].min(lanes.rj[l]) && *bad_slot == usize::MAX {
-                *bad_slot = self.slot[l];
+            if lanes.delta[l] > ctx.limit * lanes.ri[l].min(lanes.rj[l]) && *bad_slot == usize::MAX {
+                *bad_slot = self.slot[l] as usize;
             }
         }
         self.len = 0;

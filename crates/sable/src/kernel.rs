@@ -61,6 +61,23 @@ pub struct Lanes {
     pub f_n: [f64; LANES],
 }
 
+/// The arrays a batch reads its contacts from ([`Lanes::gather`]): 3-vectors as three doubles each.
+#[derive(Debug, Clone, Copy)]
+pub struct Sources<'a> {
+    /// Positions, m (x, y, z per particle).
+    pub pos: &'a [f64],
+    /// Velocities, m/s.
+    pub vel: &'a [f64],
+    /// Angular velocities, rad/s.
+    pub omega: &'a [f64],
+    /// Radii, m.
+    pub radius: &'a [f64],
+    /// Masses, kg.
+    pub mass: &'a [f64],
+    /// Tangential histories, m (x, y, z per contact).
+    pub hist: &'a [f64],
+}
+
 /// Lane `l` of a 3-vector field of [`Lanes`].
 #[inline(always)]
 pub fn lane(a: &[[f64; LANES]; 3], l: usize) -> DVec3 {
@@ -130,6 +147,49 @@ impl Lanes {
         set(&mut self.wi, l, wi);
         set(&mut self.wj, l, wj);
         set(&mut self.hist, l, hist);
+    }
+
+    /// Writes every lane from the particle arrays, for the contacts between particles `i[l]` and `j[l]`
+    /// with history `hist[h[l]]` (its entry for a new contact must be zero): exactly what
+    /// [`Lanes::load_state`] writes for each, as column-wise gathers instead of one contact after the other.
+    /// Panics if an index is out of range.
+    #[inline(always)]
+    pub fn gather(&mut self, src: &Sources<'_>, i: &[u32; LANES], j: &[u32; LANES], h: &[u32; LANES]) {
+        let n = src.radius.len();
+        // One check per batch, so that the column loops below can be unchecked (and become gathers).
+        assert!(
+            i.iter().chain(j).all(|&k| (k as usize) < n)
+                && src.pos.len() == 3 * n
+                && src.vel.len() == 3 * n
+                && src.omega.len() == 3 * n
+                && src.mass.len() == n
+                && h.iter().all(|&k| 3 * (k as usize) + 2 < src.hist.len()),
+            "contact batch index out of range"
+        );
+        // SAFETY: every index was checked above against the length of the array it reads.
+        let at = |a: &[f64], k: u32, c: usize| unsafe { *a.get_unchecked(3 * k as usize + c) };
+        let one = |a: &[f64], k: u32| unsafe { *a.get_unchecked(k as usize) };
+        for c in 0..3 {
+            for l in 0..LANES {
+                self.d[c][l] = at(src.pos, i[l], c) - at(src.pos, j[l], c);
+            }
+        }
+        for l in 0..LANES {
+            // As `DVec3::length_squared`: (x² + y²) + z².
+            self.dist2[l] = self.d[0][l] * self.d[0][l] + self.d[1][l] * self.d[1][l] + self.d[2][l] * self.d[2][l];
+            self.ri[l] = one(src.radius, i[l]);
+            self.rj[l] = one(src.radius, j[l]);
+            self.mi[l] = one(src.mass, i[l]);
+            self.mj[l] = one(src.mass, j[l]);
+        }
+        for c in 0..3 {
+            for l in 0..LANES {
+                self.v[c][l] = at(src.vel, i[l], c) - at(src.vel, j[l], c);
+                self.wi[c][l] = at(src.omega, i[l], c);
+                self.wj[c][l] = at(src.omega, j[l], c);
+                self.hist[c][l] = at(src.hist, h[l], c);
+            }
+        }
     }
 
     /// Fills lanes `from..LANES` with copies of lane 0, so that a partial batch computes only finite
@@ -308,6 +368,75 @@ mod tests {
                 }
             }
         }
+    }
+
+    proptest! {
+        #[test]
+        fn gather_writes_what_load_state_writes(
+            seed in prop::collection::vec((v3(), v3(), v3(), 1e-4f64..1e-2, 1e-6f64..1.0), 12),
+            pairs in prop::collection::vec((0u32..12, 0u32..12, 0u32..5), LANES),
+        ) {
+            let pos: Vec<DVec3> = seed.iter().map(|s| s.0).collect();
+            let vel: Vec<DVec3> = seed.iter().map(|s| s.1).collect();
+            let omega: Vec<DVec3> = seed.iter().map(|s| s.2 * 100.0).collect();
+            let radius: Vec<f64> = seed.iter().map(|s| s.3).collect();
+            let mass: Vec<f64> = seed.iter().map(|s| s.4).collect();
+            let hist: Vec<[f64; 3]> = seed.iter().take(5).map(|s| (s.0 * 1e-5).to_array()).collect();
+            let src = Sources {
+                pos: bytemuck::cast_slice(&pos),
+                vel: bytemuck::cast_slice(&vel),
+                omega: bytemuck::cast_slice(&omega),
+                radius: &radius,
+                mass: &mass,
+                hist: bytemuck::cast_slice(&hist),
+            };
+            let (mut i, mut j, mut h) = ([0; LANES], [0; LANES], [0; LANES]);
+            for (l, &(a, b, c)) in pairs.iter().enumerate() {
+                (i[l], j[l], h[l]) = (a, b, c);
+            }
+            let mut gathered = Lanes::default();
+            gathered.gather(&src, &i, &j, &h);
+            let mut loaded = Lanes::default();
+            for l in 0..LANES {
+                let (a, b) = (i[l] as usize, j[l] as usize);
+                let d = pos[a] - pos[b];
+                loaded.load_state(
+                    l,
+                    d,
+                    d.length_squared(),
+                    (radius[a], radius[b]),
+                    (mass[a], mass[b]),
+                    vel[a] - vel[b],
+                    (omega[a], omega[b]),
+                    DVec3::from_array(hist[h[l] as usize]),
+                );
+            }
+            let bits = |l: &Lanes| {
+                let mut v = vec![];
+                for a in [l.d, l.v, l.wi, l.wj, l.hist] {
+                    v.extend(a.iter().flatten().map(|x| x.to_bits()));
+                }
+                for a in [l.dist2, l.ri, l.rj, l.mi, l.mj] {
+                    v.extend(a.iter().map(|x| x.to_bits()));
+                }
+                v
+            };
+            prop_assert_eq!(bits(&gathered), bits(&loaded));
+        }
+    }
+
+    #[test]
+    #[should_panic(expected = "index out of range")]
+    fn gather_refuses_an_index_beyond_the_arrays() {
+        let (x, r) = (vec![DVec3::ZERO; 2], vec![1e-3; 2]);
+        let hist = [[0.0; 3]];
+        let flat = bytemuck::cast_slice(&x);
+        let src =
+            Sources { pos: flat, vel: flat, omega: flat, radius: &r, mass: &r, hist: bytemuck::cast_slice(&hist) };
+        let mut lanes = Lanes::default();
+        let mut j = [1; LANES];
+        j[3] = 2;
+        lanes.gather(&src, &[0; LANES], &j, &[0; LANES]);
     }
 
     #[test]

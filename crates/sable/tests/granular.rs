@@ -117,6 +117,30 @@ fn chung_ooi_test1_elastic_normal_impact_of_two_spheres() {
 }
 
 #[test]
+fn elastic_impact_of_two_spheres_of_different_materials_follows_hertz() {
+    // Glass on limestone, 1 m/s each, different densities: the pair's E* and m* mix both materials.
+    let (r, v) = (0.01, 1.0);
+    let glass = Material::new("glass", 4.8e10, 0.20, 2800.0, 1.0, 0.0);
+    let limestone = Material::new("limestone", 2.0e10, 0.25, 2500.0, 1.0, 0.0);
+    let a = sphere(DVec3::new(-r - 1e-6, 0.0, 0.0), DVec3::new(v, 0.0, 0.0), r, 2800.0, 0);
+    let b = sphere(DVec3::new(r + 1e-6, 0.0, 0.0), DVec3::new(-v, 0.0, 0.0), r, 2500.0, 1);
+    let e_star = 1.0 / ((1.0 - 0.2 * 0.2) / 4.8e10 + (1.0 - 0.25 * 0.25) / 2.0e10);
+    let m_eff = a.mass * b.mass / (a.mass + b.mass);
+    let (f, d, t) = hertz_theory(e_star, r / 2.0, m_eff, 2.0 * v);
+    let sys = system(&[a, b], vec![glass, limestone], vec![], ContactLaw::HertzMindlin, DVec3::ZERO);
+    let overlap = |s: &System| 2.0 * r - (s.particles().pos[0] - s.particles().pos[1]).length();
+    let imp = run_impact(sys, t / 1000.0, overlap, Scheme::LeapfrogDkd);
+    assert_within("peak force", imp.peak_force, f, 0.01);
+    assert_within("peak overlap", imp.peak_overlap, d, 0.01);
+    assert_within("duration", imp.duration, t, 0.01);
+    // Elastic: the relative velocity is reversed, the momentum kept.
+    let p = imp.sys.particles();
+    assert_within("rebound", p.vel[1].x - p.vel[0].x, 2.0 * v, 1e-6);
+    let momentum = p.mass[0] * p.vel[0].x + p.mass[1] * p.vel[1].x;
+    assert_within("momentum", momentum, (p.mass[0] - p.mass[1]) * v, 1e-9);
+}
+
+#[test]
 fn chung_ooi_test2_elastic_impact_on_a_rigid_plane() {
     // Chung & Ooi (2011), test 2: R = 0.1 m at 0.2 m/s on a rigid plane. Published: Al 11.5 kN, 49.3 µm, 0.726 ms.
     for (name, young, poisson, density, published) in [
