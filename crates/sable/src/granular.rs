@@ -807,9 +807,13 @@ impl Batch {
             } else {
                 out.other[c] = [f.x, f.y, f.z, tj.x, tj.y, tj.z];
             }
-            if lanes.delta[l] > ctx.limit * lanes.ri[l].min(lanes.rj[l]) && *bad_slot == usize::MAX {
-                *bad_slot = self.slot[l] as usize;
-            }
+        }
+        // The overlap limit, tested for the whole batch at once.
+        let over = (0..LANES)
+            .fold(0u32, |mask, l| mask | (u32::from(lanes.delta[l] > ctx.limit * lanes.ri[l].min(lanes.rj[l])) << l))
+            & ((1u32 << self.len) - 1);
+        if over != 0 && *bad_slot == usize::MAX {
+            *bad_slot = self.slot[over.trailing_zeros() as usize] as usize;
         }
         self.len = 0;
     }
