@@ -784,6 +784,10 @@ impl Batch {
         }
         lanes.resolve(ctx.law, ctx.dt);
         let first = end - self.len;
+        // The first particle's sums stay in registers while its row goes on (rows are in slot order, and
+        // no later lane has it as second particle, which is always further on): the same additions in
+        // the same order as through memory.
+        let (mut cur, mut fk, mut qk) = (usize::MAX, DVec3::ZERO, DVec3::ZERO);
         for l in 0..self.len {
             let (c, k) = (first + l, self.i[l] as usize - self.i0);
             let f = lane(&lanes.force, l);
@@ -793,9 +797,15 @@ impl Batch {
                 ti -= m;
                 tj += m;
             }
-            out.start(k);
-            out.f[k] += f;
-            out.q[k] += ti;
+            if k != cur {
+                if cur != usize::MAX {
+                    (out.f[cur], out.q[cur]) = (fk, qk);
+                }
+                out.start(k);
+                (cur, fk, qk) = (k, out.f[k], out.q[k]);
+            }
+            fk += f;
+            qk += ti;
             out.history[c] = lane(&lanes.hist, l).to_array();
             // The second particle's share goes straight to it when it is in this chunk.
             let (f, j) = (-f, self.j[l] as usize);
@@ -807,6 +817,9 @@ impl Batch {
             } else {
                 out.other[c] = [f.x, f.y, f.z, tj.x, tj.y, tj.z];
             }
+        }
+        if cur != usize::MAX {
+            (out.f[cur], out.q[cur]) = (fk, qk);
         }
         // The overlap limit, tested for the whole batch at once.
         let over = (0..LANES)
