@@ -482,6 +482,7 @@ impl Contacts {
         has: &mut [bool],
     ) {
         let n = p.len();
+        assert!(p.radius.len() == n && self.list.row_start.len() == n + 1, "particle arrays and list disagree");
         let chunk = chunk_len(n);
         let (list, materials, walls) = (&self.list, &self.materials, &self.walls);
         let (wall_start, wall_ids, wall_particle) = (&self.wall_start, &self.wall_ids, &self.wall_particle);
@@ -580,11 +581,20 @@ impl Contacts {
                     }
                     let mut touching = 0;
                     // One flat loop over the group's slots (empty rows cost nothing).
-                    let slots = (gs0..gs1).zip(&list.cols[gs0..gs1]).zip(&slot_row[gs0..gs1]);
+                    let (cols, rows) = (&list.cols[gs0..gs1], &slot_row[gs0..gs1]);
+                    // One check for the group, so that the loop below reads the particles unchecked.
+                    let max = cols.iter().chain(rows).fold(0, |m, &k| m.max(k));
+                    assert!(gs0 == gs1 || (max as usize) < n, "neighbour slot out of range");
+                    let slots = (gs0..gs1).zip(cols).zip(rows);
                     for (((s, &j), &i), c) in slots.zip(&mut out.contact_of[gs0 - s0..gs1 - s0]) {
                         let (i, j) = (i as usize, j as usize);
-                        let d = p.pos[i] - p.pos[j];
-                        let (touch, dist2) = (p.radius[i] + p.radius[j], d.length_squared());
+                        // SAFETY: i, j < n (checked above), and the particle arrays hold n entries (checked
+                        // at the top of `run`).
+                        let (d, touch) = unsafe {
+                            let (x, r) = (&p.pos, &p.radius);
+                            (*x.get_unchecked(i) - *x.get_unchecked(j), *r.get_unchecked(i) + *r.get_unchecked(j))
+                        };
+                        let dist2 = d.length_squared();
                         let prev = std::mem::replace(c, NO_CONTACT);
                         stage[touching] = Staged { s: s as u32, prev };
                         touching += usize::from(dist2 < touch * touch);
