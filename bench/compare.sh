@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Runs sable and LIGGGHTS back to back on the shared granular benchmark and prints, per case, the median
-# particle-steps per second of each and their ratio, then peak memory and the physics after the run.
+# particle-steps per second of each and their ratio, the same for the best run of each (this machine's
+# noise only ever slows a run down, so the best runs vary least), then peak memory and the physics after
+# the run.
 #   bash bench/compare.sh [REPEAT] [STEPS] [CASES...]
 # CASES are KIND:N:CORES (default: loose:10000:1 loose:10000:2 dense:10000:1 dense:10000:2
 # dense:100000:1 dense:100000:2). LIGGGHTS runs through ../shared/peers/liggghts/run.sh, which installs it
@@ -25,7 +27,8 @@ field() { grep -o "$1=[^ ]*" | head -1 | cut -d= -f2; }
 json() { python3 -c "import json,sys; print(json.load(open(sys.argv[1]))[sys.argv[2]])" "$1" "$2"; }
 rss() { grep "Maximum resident" "$1" | awk '{print $NF}'; }
 summary=()
-printf "%-8s %7s %5s %14s %14s %7s\n" kind n cores liggghts sable ratio
+printf "%-8s %7s %5s %14s %14s %7s %14s %14s %7s\n" kind n cores liggghts sable ratio best_liggghts best_sable \
+  best_ratio
 for c in "${cases[@]}"; do
   IFS=: read -r kind n cores <<<"$c"
   f=/tmp/sable-bench/$kind$n.csv
@@ -40,7 +43,10 @@ for c in "${cases[@]}"; do
     s+=("$(json "$out/sable-$tag.json" particle_steps_per_s)")
   done
   lm=$(printf '%s\n' "${l[@]}" | median); sm=$(printf '%s\n' "${s[@]}" | median)
-  printf "%-8s %7s %5s %14.4e %14.4e %7.2f\n" "$kind" "$n" "$cores" "$lm" "$sm" "$(awk -v a="$sm" -v b="$lm" 'BEGIN{print a/b}')"
+  lb=$(printf '%s\n' "${l[@]}" | sort -g | tail -1); sb=$(printf '%s\n' "${s[@]}" | sort -g | tail -1)
+  ratio() { awk -v a="$1" -v b="$2" 'BEGIN{print a/b}'; }
+  printf "%-8s %7s %5s %14.4e %14.4e %7.2f %14.4e %14.4e %7.2f\n" "$kind" "$n" "$cores" "$lm" "$sm" \
+    "$(ratio "$sm" "$lm")" "$lb" "$sb" "$(ratio "$sb" "$lb")"
   tag=$kind-$n-$cores-1
   lrss=$(field peak_rss_kb_sum_ranks <"$out/liggghts-$tag.txt"); srss=$(rss "$out/sable-$tag.time")
   summary+=("$(printf "%-8s %7s %5s %10s %10s  %s %s %s | %s %s %s" "$kind" "$n" "$cores" "$lrss" "$srss" \
