@@ -4,12 +4,12 @@
 //! **One evaluation.** Over chunks of particles (`chunk_len`, a function of the particle count alone),
 //! in parallel: each particle scans the pairs of its own row of the half list in slot order; the touching
 //! ones are gathered into batches of [`crate::kernel::LANES`] (as particle and history indices: the batch
-//! reads their data column by column, [`crate::kernel::Lanes::gather`]) and resolved together by the vector
-//! kernel ([`crate::kernel`], bit for bit [`crate::contact::resolve`]); the batch's forces are added in slot order,
-//! to the first particle and, when it is in the same chunk, to the second; each particle then adds those
-//! of its candidate walls in order. A contact whose second particle is in a later chunk leaves its share
-//! in the contact arrays, and the integrator's kick adds those shares, in slot order ([`Shares`], through a
-//! transposed index of the crossing slots).
+//! reads their data column by column, [`crate::kernel::Lanes::gather`]) and resolved together by the
+//! vector kernel ([`crate::kernel`], bit for bit [`crate::contact::resolve`]); the batch's forces are
+//! added in slot order, to the first particle and, when it is in the same chunk, to the second; each
+//! particle then adds those of its candidate walls in order. A contact whose second particle is in a later
+//! chunk leaves its share in the contact arrays, and the integrator's kick adds those shares, in slot
+//! order ([`Shares`], through a transposed index of the crossing slots).
 //!
 //! **Storage.** Per list slot, only the column, the row (so that a scan needs no loop per row) and the
 //! index of the pair's contact (or none); the
