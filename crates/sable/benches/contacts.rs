@@ -1,5 +1,6 @@
 //! Micro-benchmarks of the hot parts of a granular step: a whole step (contacts with Hertz–Mindlin with
-//! history and walls, integration), the batched contact kernel alone, and the neighbour-list build, on a
+//! history and walls, integration), the batched contact kernel alone and with its gather from the particle
+//! arrays, and the neighbour-list build, on a
 //! dense FCC packing like the shared benchmark's (R = 0.5 mm spheres touching their neighbours), 1 thread.
 //!
 //!     cargo bench -p sable --bench contacts
@@ -8,7 +9,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use glam::DVec3;
 use sable::contact::{ContactLaw, ContactModel, Hertz, Wall};
 use sable::granular::Contacts;
-use sable::kernel::{LANES, Lanes};
+use sable::kernel::{LANES, Lanes, Sources};
 use sable::material::{Material, MaterialTable};
 use sable::neighbor::NeighborList;
 use sable::state::sphere_mass;
@@ -74,7 +75,31 @@ fn benches(c: &mut Criterion) {
             std::hint::black_box(batch.force[0][0])
         })
     });
+    // What a step does per batch: gather 8 contacts' data from the particle arrays, then the kernel.
     let (p, _) = fcc(10_000);
+    let mut list = NeighborList::new(0.5e-3);
+    list.build(&p.pos, &p.radius);
+    let (mut bi, mut bj) = ([0u32; LANES], [0u32; LANES]);
+    for (l, (_, i, j)) in list.pairs().step_by(97).take(LANES).enumerate() {
+        (bi[l], bj[l]) = (i as u32, j as u32);
+    }
+    let hist = vec![[1e-7, 0.0, 2e-8]; 2];
+    let src = Sources {
+        pos: bytemuck::cast_slice(&p.pos),
+        vel: bytemuck::cast_slice(&p.vel),
+        omega: bytemuck::cast_slice(&p.omega),
+        radius: &p.radius,
+        mass: &p.mass,
+        hist: bytemuck::cast_slice(&hist),
+    };
+    g.bench_function("batch gather + contact kernel, 8 contacts", |b| {
+        b.iter(|| {
+            let mut batch = lanes;
+            batch.gather(&src, std::hint::black_box(&bi), std::hint::black_box(&bj), &[0; LANES]);
+            batch.resolve(Hertz, 5e-6);
+            std::hint::black_box(batch.force[0][0])
+        })
+    });
     let mut list = NeighborList::new(0.5e-3);
     g.bench_function("neighbour list build", |b| b.iter(|| pool.install(|| list.build(&p.pos, &p.radius))));
     g.finish();
