@@ -738,6 +738,22 @@ impl Chunk<'_> {
             (self.has[k], self.f[k], self.q[k]) = (true, DVec3::ZERO, DVec3::ZERO);
         }
     }
+
+    /// [`Chunk::start`] without bounds checks.
+    ///
+    /// # Safety
+    /// `k` is below the length of `f`, `q` and `has`.
+    #[inline(always)]
+    unsafe fn start_unchecked(&mut self, k: usize) {
+        // SAFETY: the caller's contract.
+        unsafe {
+            if !*self.has.get_unchecked(k) {
+                *self.has.get_unchecked_mut(k) = true;
+                *self.f.get_unchecked_mut(k) = DVec3::ZERO;
+                *self.q.get_unchecked_mut(k) = DVec3::ZERO;
+            }
+        }
+    }
 }
 
 /// Particles whose rows are scanned together before their touching pairs are resolved.
@@ -799,7 +815,19 @@ impl Batch {
         // no later lane has it as second particle, which is always further on): the same additions in
         // the same order as through memory.
         let (mut cur, mut fk, mut qk) = (usize::MAX, DVec3::ZERO, DVec3::ZERO);
-        for l in 0..self.len {
+        // One check per batch, so that the loop below writes unchecked: each pair's first particle lies in
+        // the chunk and its second further on (a half list), and its contact in the chunk's arrays.
+        let (n_local, len) = (self.i1 - self.i0, self.len);
+        assert!(
+            out.f.len() == n_local
+                && out.q.len() == n_local
+                && out.has.len() == n_local
+                && first + len <= out.history.len()
+                && first + len <= out.other.len()
+                && self.i[..len].iter().zip(&self.j[..len]).all(|(&i, &j)| (i as usize) >= self.i0 && j > i),
+            "contact batch outside its chunk"
+        );
+        for l in 0..len {
             let (c, k) = (first + l, self.i[l] as usize - self.i0);
             let f = lane(&lanes.force, l);
             let (mut ti, mut tj) = (lane(&lanes.torque_i, l), lane(&lanes.torque_j, l));
@@ -808,25 +836,29 @@ impl Batch {
                 ti -= m;
                 tj += m;
             }
-            if k != cur {
-                if cur != usize::MAX {
-                    (out.f[cur], out.q[cur]) = (fk, qk);
+            // SAFETY: k < j - i0 < n_local whenever it is used below, since i0 <= i < j and (for the
+            // second particle) j < i1, with the lengths checked above; c < first + len likewise.
+            unsafe {
+                if k != cur {
+                    if cur != usize::MAX {
+                        (*out.f.get_unchecked_mut(cur), *out.q.get_unchecked_mut(cur)) = (fk, qk);
+                    }
+                    out.start_unchecked(k);
+                    (cur, fk, qk) = (k, *out.f.get_unchecked(k), *out.q.get_unchecked(k));
                 }
-                out.start(k);
-                (cur, fk, qk) = (k, out.f[k], out.q[k]);
-            }
-            fk += f;
-            qk += ti;
-            out.history[c] = lane(&lanes.hist, l).to_array();
-            // The second particle's share goes straight to it when it is in this chunk.
-            let (f, j) = (-f, self.j[l] as usize);
-            if j < self.i1 {
-                let kj = j - self.i0;
-                out.start(kj);
-                out.f[kj] += f;
-                out.q[kj] += tj;
-            } else {
-                out.other[c] = [f.x, f.y, f.z, tj.x, tj.y, tj.z];
+                fk += f;
+                qk += ti;
+                *out.history.get_unchecked_mut(c) = lane(&lanes.hist, l).to_array();
+                // The second particle's share goes straight to it when it is in this chunk.
+                let (f, j) = (-f, self.j[l] as usize);
+                if j < self.i1 {
+                    let kj = j - self.i0;
+                    out.start_unchecked(kj);
+                    *out.f.get_unchecked_mut(kj) += f;
+                    *out.q.get_unchecked_mut(kj) += tj;
+                } else {
+                    *out.other.get_unchecked_mut(c) = [f.x, f.y, f.z, tj.x, tj.y, tj.z];
+                }
             }
         }
         if cur != usize::MAX {
