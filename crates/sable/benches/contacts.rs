@@ -84,14 +84,7 @@ fn benches(c: &mut Criterion) {
         (bi[l], bj[l]) = (i as u32, j as u32);
     }
     let hist = vec![[1e-7, 0.0, 2e-8]; 2];
-    let src = Sources {
-        pos: bytemuck::cast_slice(&p.pos),
-        vel: bytemuck::cast_slice(&p.vel),
-        omega: bytemuck::cast_slice(&p.omega),
-        radius: &p.radius,
-        mass: &p.mass,
-        hist: bytemuck::cast_slice(&hist),
-    };
+    let src = Sources::new(&p, &hist);
     g.bench_function("batch gather + contact kernel, 8 contacts", |b| {
         b.iter(|| {
             let mut batch = lanes;

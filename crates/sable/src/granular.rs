@@ -533,14 +533,7 @@ impl Contacts {
         }
         let slot_row = list.rows();
         let no_history = (self.history_prev.len() - 1) as u32;
-        let src = Sources {
-            pos: bytemuck::cast_slice(&p.pos),
-            vel: bytemuck::cast_slice(&p.vel),
-            omega: bytemuck::cast_slice(&p.omega),
-            radius: &p.radius,
-            mass: &p.mass,
-            hist: bytemuck::cast_slice(&self.history_prev),
-        };
+        let src = Sources::new(p, &self.history_prev);
         let (bad_slot, bad_wall) = parts
             .into_par_iter()
             .map(|(i0, mut out, whist, wtouch)| {

@@ -78,6 +78,20 @@ pub struct Sources<'a> {
     pub hist: &'a [f64],
 }
 
+impl<'a> Sources<'a> {
+    /// The arrays of particles `p` and the contact histories `hist` (m).
+    pub fn new(p: &'a crate::state::Particles, hist: &'a [[f64; 3]]) -> Self {
+        Sources {
+            pos: bytemuck::cast_slice(&p.pos),
+            vel: bytemuck::cast_slice(&p.vel),
+            omega: bytemuck::cast_slice(&p.omega),
+            radius: &p.radius,
+            mass: &p.mass,
+            hist: bytemuck::cast_slice(hist),
+        }
+    }
+}
+
 /// Lane `l` of a 3-vector field of [`Lanes`].
 #[inline(always)]
 pub fn lane(a: &[[f64; LANES]; 3], l: usize) -> DVec3 {
