@@ -40,14 +40,19 @@ proptest! {
         let mut list = NeighborList::new(skin);
         list.build(&pos, &radius);
         prop_assert_eq!(listed(&list), brute_force(&pos, &radius, skin));
-        // Rows sorted, and each slot's row found back.
+        // Rows sorted, and each slot's row (the per-slot array derived at the build) agrees with the
+        // compressed rows, every slot covered once.
+        let mut covered = 0;
         for i in 0..pos.len() {
             let row = &list.cols[list.row(i)];
             prop_assert!(row.windows(2).all(|w| w[0] < w[1]));
+            for s in list.row(i) {
+                prop_assert_eq!(list.row_of(s), i);
+                covered += 1;
+            }
         }
-        for (s, i, _) in list.pairs() {
-            prop_assert_eq!(list.row_of(s), i);
-        }
+        prop_assert_eq!(covered, list.rows().len());
+        prop_assert_eq!(list.rows().len(), list.len());
     }
 
     #[test]
