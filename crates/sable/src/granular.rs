@@ -202,8 +202,8 @@ impl Contacts {
             let delta = p.radius[i] + p.radius[j] - (p.pos[i] - p.pos[j]).length();
             return Some(Violation::PairOverlap { i, j, ratio: delta / p.radius[i].min(p.radius[j]) });
         }
-        if self.bad_wall != usize::MAX && self.bad_wall < self.wall_ids.len() {
-            let i = self.wall_start.partition_point(|&start| start as usize <= self.bad_wall) - 1;
+        if self.bad_wall != usize::MAX && self.bad_wall < self.wall_particle.len() {
+            let i = self.wall_particle[self.bad_wall] as usize;
             let wall = self.wall_ids[self.bad_wall] as usize;
             let ratio = (p.radius[i] - self.walls[wall].distance(p.pos[i], t)) / p.radius[i];
             return Some(Violation::WallOverlap { i, wall, ratio });

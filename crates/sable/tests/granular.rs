@@ -542,3 +542,26 @@ fn contact_forces_and_moments_sum_to_zero_over_many_chunks() {
     let moment_scale: f64 = (0..p.len()).map(|i| torques[i].length() + p.pos[i].length() * forces[i].length()).sum();
     assert!(moment.length() < 1e-10 * moment_scale, "net moment {moment} against {moment_scale}");
 }
+
+#[test]
+fn an_overlap_with_a_wall_beyond_the_limit_names_the_particle_and_the_wall() {
+    // Three spheres, of which only the last touches a wall: the floor (wall 1), 60% of its radius deep.
+    // The others have no candidate wall, so the wall slots do not line up with the particles.
+    let r = 0.005;
+    let mat = Material::new("m", 1e7, 0.3, 2500.0, 0.3, 0.5);
+    let high = |x: f64| sphere(DVec3::new(x, 0.0, 0.5), DVec3::ZERO, r, 2500.0, 0);
+    let deep = sphere(DVec3::new(0.2, 0.0, 0.4 * r), DVec3::ZERO, r, 2500.0, 0);
+    let wall =
+        |z: f64, normal: DVec3| Wall { point: DVec3::new(0.0, 0.0, z), normal, velocity: DVec3::ZERO, material: 0 };
+    let walls = vec![wall(1.0, -DVec3::Z), wall(0.0, DVec3::Z)];
+    let mut sys = system(&[high(0.0), high(0.1), deep], vec![mat], walls, ContactLaw::HertzMindlin, DVec3::ZERO);
+    let mut it = Integrator::new(Scheme::LeapfrogDkd, 1e-7).unwrap();
+    it.step(&mut sys);
+    match sys.health(None) {
+        Some(sable::system::Failure::Contact(sable::granular::Violation::WallOverlap { i, wall, ratio })) => {
+            assert_eq!((i, wall), (2, 1));
+            assert!((ratio - 0.6).abs() < 1e-3, "ratio {ratio}");
+        }
+        other => panic!("expected the wall overlap of particle 2, got {other:?}"),
+    }
+}
