@@ -72,9 +72,9 @@ pub fn exercise(path: &Path, name: &str, runs: &[(Scheme, &Trajectory)]) -> Resu
     register_font();
     let Some((_, first)) = runs.first() else { return Ok(()) };
     let pc = first.plot;
-    let tmp = output::temp_path(path).with_extension("tmp.png");
+    let mut pixels = vec![0u8; 1000 * 1100 * 3];
     {
-        let root = BitMapBackend::new(&tmp, (1000, 1100)).into_drawing_area();
+        let root = BitMapBackend::with_buffer(&mut pixels, (1000, 1100)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
         let (top, bottom) = root.split_vertically(600);
         let xs = runs.iter().flat_map(|(_, t)| t.rows().flat_map(move |r| [r[pc.path.0], r[pc.exact_path.0]]));
@@ -149,15 +149,15 @@ pub fn exercise(path: &Path, name: &str, runs: &[(Scheme, &Trajectory)]) -> Resu
         }
         root.present().map_err(|e| plot_err(path, e))?;
     }
-    output::commit(&tmp, path)
+    output::write_png(path, pixels, 1000, 1100)
 }
 
 /// Draws the log-log plot of error against dt of a convergence study, one line per scheme.
 pub fn convergence(path: &Path, study: &Study) -> Result<(), CliError> {
     register_font();
-    let tmp = output::temp_path(path).with_extension("tmp.png");
+    let mut pixels = vec![0u8; 900 * 700 * 3];
     {
-        let root = BitMapBackend::new(&tmp, (900, 700)).into_drawing_area();
+        let root = BitMapBackend::with_buffer(&mut pixels, (900, 700)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
         let (d0, d1) = log_range(study.results.iter().flat_map(|r| r.dts.iter().copied()));
         let (e0, e1) = log_range(study.results.iter().flat_map(|r| r.errors.iter().map(|e| e.max(ERROR_FLOOR))));
@@ -209,15 +209,15 @@ pub fn convergence(path: &Path, study: &Study) -> Result<(), CliError> {
             .map_err(|e| plot_err(path, e))?;
         root.present().map_err(|e| plot_err(path, e))?;
     }
-    output::commit(&tmp, path)
+    output::write_png(path, pixels, 900, 700)
 }
 
 /// Draws the time series of a run: energies (top), contacts and largest overlap ratio (bottom).
 pub fn series(path: &Path, name: &str, columns: &[&str; 6], rows: &[[f64; 6]]) -> Result<(), CliError> {
     register_font();
-    let tmp = output::temp_path(path).with_extension("tmp.png");
+    let mut pixels = vec![0u8; 1000 * 900 * 3];
     {
-        let root = BitMapBackend::new(&tmp, (1000, 900)).into_drawing_area();
+        let root = BitMapBackend::with_buffer(&mut pixels, (1000, 900)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
         let panels = root.split_evenly((3, 1));
         let (t0, t1) = range(rows.iter().map(|r| r[0]));
@@ -259,16 +259,16 @@ pub fn series(path: &Path, name: &str, columns: &[&str; 6], rows: &[[f64; 6]]) -
         }
         root.present().map_err(|e| plot_err(path, e))?;
     }
-    output::commit(&tmp, path)
+    output::write_png(path, pixels, 1000, 900)
 }
 
 /// Log-log plot of the time per step (s) against the number of particles, with a line of slope 1
 /// (linear scaling) through the smallest case.
 pub fn scaling(path: &Path, points: &[(f64, f64)]) -> Result<(), CliError> {
     register_font();
-    let tmp = output::temp_path(path).with_extension("tmp.png");
+    let mut pixels = vec![0u8; 900 * 700 * 3];
     {
-        let root = BitMapBackend::new(&tmp, (900, 700)).into_drawing_area();
+        let root = BitMapBackend::with_buffer(&mut pixels, (900, 700)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
         let (n0, n1) = log_range(points.iter().map(|p| p.0));
         let (t0, t1) = log_range(points.iter().map(|p| p.1));
@@ -313,5 +313,5 @@ pub fn scaling(path: &Path, points: &[(f64, f64)]) -> Result<(), CliError> {
             .map_err(|e| plot_err(path, e))?;
         root.present().map_err(|e| plot_err(path, e))?;
     }
-    output::commit(&tmp, path)
+    output::write_png(path, pixels, 900, 700)
 }

@@ -84,9 +84,10 @@ pub struct ScalingArgs {
 }
 
 fn parse_threads(s: &str) -> Result<usize, String> {
+    const MAX: usize = sable_scenario::validate::MAX_THREADS;
     match s.parse::<usize>() {
-        Ok(t) if t > 0 => Ok(t),
-        _ => Err(format!("'{s}' is not allowed: must be a whole number >= 1")),
+        Ok(t) if (1..=MAX).contains(&t) => Ok(t),
+        _ => Err(format!("'{s}' is not allowed: must be a whole number from 1 to {MAX}")),
     }
 }
 
@@ -133,6 +134,10 @@ fn print_summary(s: &RunSummary) {
 
 /// `sable run`.
 pub fn run(a: RunArgs) -> Result<(), CliError> {
+    simulate::stop_flag();
+    if let Some(d) = &a.resume {
+        check_resume_dir(d, a.out.as_deref())?;
+    }
     let s = load(&a.file)?;
     if let Some(adv) = advise(&s) {
         warn_dt(&s, &adv);
@@ -159,6 +164,39 @@ pub fn run(a: RunArgs) -> Result<(), CliError> {
         print_summary(&summary);
         if let Some(d) = out_dir {
             println!("outputs in {}", d.display());
+        }
+    }
+    Ok(())
+}
+
+/// Refuses a `--resume DIR` that cannot be resumed, before anything is read or created: DIR missing or
+/// not a directory, no `checkpoint.bin` in it, or `--out` naming another directory (a resumed run writes
+/// where it was interrupted).
+fn check_resume_dir(dir: &std::path::Path, out: Option<&std::path::Path>) -> Result<(), CliError> {
+    let meta = std::fs::metadata(dir)
+        .map_err(|e| CliError::Input(format!("cannot resume from {}: {e}", dir.display())))?;
+    if !meta.is_dir() {
+        return Err(CliError::Input(format!(
+            "cannot resume from {}: not a directory (give the output directory that holds checkpoint.bin)",
+            dir.display()
+        )));
+    }
+    let ckp = simulate::checkpoint_path(dir);
+    if !ckp.is_file() {
+        return Err(CliError::Input(format!("cannot resume from {}: no checkpoint ({} is missing)", dir.display(), ckp.display())));
+    }
+    if let Some(out) = out {
+        let same = match (std::fs::canonicalize(out), std::fs::canonicalize(dir)) {
+            (Ok(a), Ok(b)) => a == b,
+            _ => false,
+        };
+        if !same {
+            return Err(CliError::Input(format!(
+                "--out {} and --resume {} name different directories: a resumed run continues its outputs in the \
+                 directory it resumes from (drop --out)",
+                out.display(),
+                dir.display()
+            )));
         }
     }
     Ok(())

@@ -4,7 +4,7 @@
 use std::fs::File;
 use std::io::{BufWriter, IsTerminal, Write};
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
@@ -132,42 +132,65 @@ fn resume_from(dir: &Path, sys: &mut System, it: &mut Integrator) -> Result<(), 
 /// The (time, file name) entries of a `.pvd` collection.
 type PvdEntries = Vec<(f64, String)>;
 
-/// Cuts the outputs of an interrupted run back to what an uninterrupted run had written at `step`.
+/// Cuts the outputs of an interrupted run back to what an uninterrupted run had written at `step`. Refuses
+/// (as bad input) outputs that cannot be continued: a missing or damaged `series.csv` (a row up to the
+/// checkpoint's step torn or missing), a missing `particles.pvd`. Lines starting with `#` in the series
+/// (the record of accepted changes, see `--allow-change`) are kept and not counted as rows.
 fn truncate_outputs(dir: &Path, step: u64, scenario: &Scenario) -> Result<(PvdEntries, Vec<[f64; 6]>), CliError> {
-    let io = |p: &Path, e: std::io::Error| CliError::Output(format!("cannot resume outputs in {}: {e}", p.display()));
+    let refuse = |p: &Path, why: String| CliError::Input(format!("cannot resume the outputs in {}: {}: {why}", dir.display(), p.display()));
     let mut rows = Vec::new();
     if let Some(k) = scenario.output.series_every.filter(|&k| k > 0) {
         let path = dir.join("series.csv");
-        let text = std::fs::read_to_string(&path).map_err(|e| io(&path, e))?;
+        output::check_replaceable(&path)?;
+        let text = std::fs::read_to_string(&path).map_err(|e| refuse(&path, format!("{e}")))?;
         let keep = (step / k + 1) as usize;
-        let mut lines = text.lines();
-        let mut out = format!("{}\n", lines.next().unwrap_or(""));
-        for line in lines.take(keep) {
-            let row: Vec<f64> = line.split(',').filter_map(|x| x.parse().ok()).collect();
-            if let Ok(r) = <[f64; 6]>::try_from(row) {
-                rows.push(r);
+        let mut lines = text.split_inclusive('\n');
+        let header = SERIES_COLUMNS.join(",");
+        if lines.next().map(str::trim_end) != Some(header.as_str()) {
+            return Err(refuse(&path, format!("its first line is not the header '{header}'")));
+        }
+        let mut out = format!("{header}\n");
+        let mut line_no = 1;
+        while rows.len() < keep {
+            line_no += 1;
+            let Some(line) = lines.next() else {
+                return Err(refuse(
+                    &path,
+                    format!("it has {} rows, the checkpoint at step {step} needs {keep}: it was cut or edited", rows.len()),
+                ));
+            };
+            if line.starts_with('#') {
+                out.push_str(line);
+                continue;
+            }
+            let row: Vec<f64> = line.trim_end().split(',').filter_map(|x| x.parse().ok()).collect();
+            match (<[f64; 6]>::try_from(row), line.ends_with('\n')) {
+                (Ok(r), true) => rows.push(r),
+                _ => {
+                    return Err(refuse(&path, format!("line {line_no} is torn or not a row of 6 numbers: '{}'", line.trim_end())));
+                }
             }
             out.push_str(line);
-            out.push('\n');
         }
         output::write_atomic(&path, out.as_bytes())?;
     }
     let mut pvd = Vec::new();
     if scenario.output.vtk_every.unwrap_or(0) > 0 {
         let path = dir.join("particles.pvd");
-        if let Ok(text) = std::fs::read_to_string(&path) {
-            for line in text.lines().filter(|l| l.starts_with("<DataSet")) {
-                let attr = |name: &str| line.split(&format!("{name}=\"")).nth(1).and_then(|r| r.split('"').next());
-                let (Some(t), Some(file)) = (attr("timestep"), attr("file")) else { continue };
-                let file_step = file.trim_start_matches("particles_").trim_end_matches(".vtp").parse::<u64>();
-                if let (Ok(t), Ok(s)) = (t.parse::<f64>(), file_step)
-                    && s <= step
-                {
-                    pvd.push((t, file.to_string()));
-                }
+        let text = std::fs::read_to_string(&path).map_err(|e| {
+            refuse(&path, format!("{e}: the VTK collection cannot be continued (restore it, or set vtk_every = 0)"))
+        })?;
+        for line in text.lines().filter(|l| l.starts_with("<DataSet")) {
+            let attr = |name: &str| line.split(&format!("{name}=\"")).nth(1).and_then(|r| r.split('"').next());
+            let (Some(t), Some(file)) = (attr("timestep"), attr("file")) else { continue };
+            let file_step = file.trim_start_matches("particles_").trim_end_matches(".vtp").parse::<u64>();
+            if let (Ok(t), Ok(s)) = (t.parse::<f64>(), file_step)
+                && s <= step
+            {
+                pvd.push((t, file.to_string()));
             }
-            vtk::write_pvd(&path, &pvd)?;
         }
+        vtk::write_pvd(&path, &pvd)?;
     }
     Ok((pvd, rows))
 }
@@ -186,13 +209,18 @@ fn health(sys: &System, scenario: &Scenario) -> Option<String> {
     })
 }
 
-/// Set by SIGINT or SIGTERM; the loop finishes its step, writes a checkpoint and stops.
-fn stop_flag() -> Arc<AtomicBool> {
-    let flag = Arc::new(AtomicBool::new(false));
-    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        let _ = signal_hook::flag::register(sig, Arc::clone(&flag));
-    }
-    flag
+/// Set by SIGINT or SIGTERM; the loop finishes its step, writes a checkpoint and stops. The handlers are
+/// installed once, by the first call; `sable run` calls this before it reads anything, so that a signal
+/// during set-up is seen by the first step instead of killing the process with a half-written file.
+pub fn stop_flag() -> Arc<AtomicBool> {
+    static FLAG: OnceLock<Arc<AtomicBool>> = OnceLock::new();
+    Arc::clone(FLAG.get_or_init(|| {
+        let flag = Arc::new(AtomicBool::new(false));
+        for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+            let _ = signal_hook::flag::register(sig, Arc::clone(&flag));
+        }
+        flag
+    }))
 }
 
 fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result<(RunSummary, System), CliError> {
@@ -208,16 +236,26 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
     let mut series = None;
     let mut first_step = 1;
     if let Some(d) = &dir {
-        output::ensure_dir(d)?;
+        if !opts.resume {
+            output::ensure_dir(d)?;
+        }
         let mut rows = Vec::new();
         if opts.resume {
             resume_from(d, &mut sys, &mut it)?;
+            if sys.steps > steps {
+                return Err(CliError::Input(format!(
+                    "cannot resume: the checkpoint is at step {} (t = {:e} s), past the scenario's end (t_end = {:e} s, \
+                     {steps} steps): raise t_end to continue",
+                    sys.steps, sys.time, scenario.t_end
+                )));
+            }
             first_step = sys.steps + 1;
             (pvd, rows) = truncate_outputs(d, sys.steps, scenario)?;
         }
         if series_every.is_some() {
             let path = d.join("series.csv");
             let err = |e: std::io::Error| CliError::Output(format!("cannot write {}: {e}", path.display()));
+            output::check_replaceable(&path)?;
             let mut out = if opts.resume {
                 BufWriter::new(std::fs::OpenOptions::new().append(true).open(&path).map_err(err)?)
             } else {

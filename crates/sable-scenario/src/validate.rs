@@ -9,6 +9,11 @@ use crate::file::{ParticleSection, ScenarioFile, Vec3};
 /// Most particles a scenario may create (protects against a typo allocating without bound).
 pub const MAX_PARTICLES: usize = 50_000_000;
 
+/// Most worker threads a run may ask for: far above any machine's core count today, and low enough that
+/// starting them cannot exhaust the system (100 000 threads abort the process; 20 000 make every step
+/// wait on them).
+pub const MAX_THREADS: usize = 1024;
+
 /// Finds the line of a key path (`simulation.dt`, `material.0.young`) in the TOML text.
 pub struct Locator<'a> {
     text: &'a str,
@@ -120,6 +125,14 @@ pub fn check_file(f: &ScenarioFile, errors: &mut Errors<'_>) {
     errors.optional("simulation.skin", sim.skin, Errors::non_negative);
     errors.optional("simulation.impact_speed", sim.impact_speed, Errors::positive);
     errors.optional("simulation.max_overlap", sim.max_overlap, Errors::positive);
+    if let Some(t) = sim.threads
+        && t > MAX_THREADS
+    {
+        errors.add(
+            "simulation.threads",
+            format!("{t} is not allowed: must be a whole number from 0 (all cores) to {MAX_THREADS}"),
+        );
+    }
     match (sim.domain_min, sim.domain_max) {
         (Some(lo), Some(hi)) => {
             errors.vec("simulation.domain_min", lo);

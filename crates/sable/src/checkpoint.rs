@@ -181,8 +181,11 @@ pub fn decode_into(bytes: &[u8], sys: &mut System, it: &mut Integrator) -> Resul
     let len = u64::from_le_bytes(bytes[12..20].try_into().map_err(|_| err("truncated"))?);
     let crc = u32::from_le_bytes(bytes[20..24].try_into().map_err(|_| err("truncated"))?);
     let payload = &bytes[HEADER..];
-    if payload.len() as u64 != len {
+    if (payload.len() as u64) < len {
         return Err(err(format!("truncated: {} payload bytes, {len} expected", payload.len())));
+    }
+    if payload.len() as u64 > len {
+        return Err(err(format!("{} trailing bytes after the {len} payload bytes", payload.len() as u64 - len)));
     }
     if crc32fast::hash(payload) != crc {
         return Err(err("checksum mismatch (the file is corrupt)"));
@@ -194,13 +197,31 @@ pub fn decode_into(bytes: &[u8], sys: &mut System, it: &mut Integrator) -> Resul
     let (steps, time) = (r.u64()?, r.f64()?);
     let scheme = r.u8()?;
     let dt = r.f64()?;
-    if scheme != it.scheme() as u8 || dt.to_bits() != it.dt().to_bits() {
-        return Err(err(format!("written with another scheme or time step (dt {dt})")));
+    if scheme != it.scheme() as u8 {
+        let name = crate::Scheme::ALL.iter().find(|s| **s as u8 == scheme).map_or_else(|| format!("#{scheme}"), |s| s.to_string());
+        return Err(err(format!("written with the scheme {name}, the scenario's is {}", it.scheme())));
+    }
+    if dt.to_bits() != it.dt().to_bits() {
+        return Err(err(format!("written with dt = {dt:e} s, the scenario's is {:e} s", it.dt())));
+    }
+    if !(time.is_finite() && time >= 0.0) {
+        return Err(err(format!("time {time} is not a finite number >= 0")));
     }
     let n = sys.particles().len();
     let (pos, vel, omega) = (r.vec3s()?, r.vec3s()?, r.vec3s()?);
     if pos.len() != n || vel.len() != n || omega.len() != n {
         return Err(err("particle count differs"));
+    }
+    // The state is checked as strictly as a scenario's: finite, and inside the domain.
+    for (what, v) in [("position", &pos), ("velocity", &vel), ("angular velocity", &omega)] {
+        if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+            return Err(err(format!("particle {i}: {what} {} is not finite", v[i])));
+        }
+    }
+    if let Some((lo, hi)) = it.domain()
+        && let Some(i) = pos.iter().position(|x| !(x.cmpge(lo).all() && x.cmple(hi).all()))
+    {
+        return Err(err(format!("particle {i} at {} is outside the domain [{lo}, {hi}]", pos[i])));
     }
     let has_contacts = r.u8()? == 1;
     if has_contacts != sys.contacts().is_some() {

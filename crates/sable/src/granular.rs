@@ -353,6 +353,9 @@ impl Contacts {
         if wall_touching.len() != wall_history.len() || wall_touching.len() != wall_ids.len() {
             return Err(bad("wall history length differs"));
         }
+        if !history.iter().chain(&wall_history).all(|h| h.is_finite()) {
+            return Err(bad("a non-finite tangential history"));
+        }
         let mut contact_of = vec![NO_CONTACT; touching.len()];
         let mut compact = Vec::new();
         for (s, (&t, h)) in touching.iter().zip(&history).enumerate() {

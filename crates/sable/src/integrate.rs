@@ -450,6 +450,11 @@ impl Integrator {
     }
 
     /// Writes the integrator state (for a checkpoint).
+    /// The domain checked in the last pass of each step (see [`Integrator::with_domain`]), m.
+    pub fn domain(&self) -> Option<(DVec3, DVec3)> {
+        self.domain
+    }
+
     pub(crate) fn save(&self, w: &mut crate::checkpoint::Writer) {
         w.f64(self.buf.since_eval);
         match self.acc_at_step {
@@ -471,6 +476,9 @@ impl Integrator {
         n: usize,
     ) -> Result<(), crate::checkpoint::CheckpointError> {
         self.buf.since_eval = r.f64()?;
+        if !self.buf.since_eval.is_finite() {
+            return Err(crate::checkpoint::CheckpointError("integrator buffers: non-finite time".into()));
+        }
         self.acc_at_step = if r.u8()? == 1 { Some(r.u64()?) } else { None };
         // Derived state, not saved: the first step after a restart drifts from the saved positions.
         (self.ahead_at_step, self.buf.ahead) = (None, Vec::new());
@@ -479,6 +487,9 @@ impl Integrator {
             let v = r.vec3s()?;
             if !(v.is_empty() || v.len() == n) {
                 return Err(crate::checkpoint::CheckpointError("integrator buffers: particle count differs".into()));
+            }
+            if !v.iter().all(|x| x.is_finite()) {
+                return Err(crate::checkpoint::CheckpointError("integrator buffers: a non-finite force".into()));
             }
             arrays.push(v);
         }

@@ -12,6 +12,14 @@ use rayon::prelude::*;
 /// Most cells a grid may have; beyond it the cells grow (particles spread very far apart).
 const MAX_CELLS: usize = 1 << 24;
 
+/// Most cells of the grid for `n` particles: eight per particle (at least 4096, at most [`MAX_CELLS`]),
+/// so that the grid's memory is bounded by the particle count, whatever the particles' spread. A packed
+/// granular bed fills about one cell in two, so this bound never binds there; two particles far apart
+/// get a few large cells instead of millions of empty ones.
+pub fn max_cells(n: usize) -> usize {
+    n.saturating_mul(8).clamp(4096, MAX_CELLS)
+}
+
 /// A half Verlet list in compressed-row form.
 #[derive(Debug, Clone, Default)]
 pub struct NeighborList {
@@ -118,19 +126,34 @@ impl NeighborList {
             self.rows.clear();
             return;
         }
-        let r_max = radius.iter().copied().fold(0.0, f64::max);
-        let (lo, hi) = pos.iter().fold((pos[0], pos[0]), |(lo, hi), x| (lo.min(*x), hi.max(*x)));
-        let mut cell = (2.0 * r_max + self.skin).max(f64::MIN_POSITIVE);
-        let dims = |cell: f64| {
-            let d = ((hi - lo) / cell).floor() + DVec3::ONE;
+        let r_max = radius.iter().copied().filter(|r| r.is_finite()).fold(0.0, f64::max);
+        // The grid spans the finite positions; a non-finite one (a blow-up in progress, which the
+        // health check reports after the step) goes to a border cell and matches no other particle.
+        let (lo, hi) = pos
+            .iter()
+            .filter(|x| x.is_finite())
+            .fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(lo, hi), x| {
+                (lo.min(*x), hi.max(*x))
+            });
+        let (lo, hi) = if lo.x <= hi.x { (lo, hi) } else { (DVec3::ZERO, DVec3::ZERO) };
+        // Offsets from `lo` are taken in halves, `x/2 − lo/2`, which stays finite for any finite
+        // positions (a span of ±1e308 overflows `x − lo`); the grid's cells are then indexed exactly.
+        let half_span = hi * 0.5 - lo * 0.5;
+        let half_lo = lo * 0.5;
+        let max_cells = max_cells(n);
+        let mut half_cell = (r_max + 0.5 * self.skin).max(f64::MIN_POSITIVE);
+        let dims = |half_cell: f64| {
+            let d = (half_span / half_cell).floor() + DVec3::ONE;
+            // `as usize` saturates: an infinite count becomes usize::MAX, which the loop below refuses.
             [d.x as usize, d.y as usize, d.z as usize]
         };
-        while dims(cell).iter().map(|&d| d as f64).product::<f64>() > MAX_CELLS as f64 {
-            cell *= 2.0;
+        while dims(half_cell).iter().map(|&d| d as f64).product::<f64>() > max_cells as f64 {
+            half_cell *= 2.0;
         }
-        let [nx, ny, nz] = dims(cell);
+        let [nx, ny, nz] = dims(half_cell);
         let cell_of = |x: DVec3| {
-            let c = ((x - lo) / cell).floor();
+            let c = ((x * 0.5 - half_lo) / half_cell).floor();
+            // Saturating casts: NaN and negative offsets go to 0, beyond the grid to its last cell.
             let (cx, cy, cz) = ((c.x as usize).min(nx - 1), (c.y as usize).min(ny - 1), (c.z as usize).min(nz - 1));
             (cx, cy, cz)
         };
@@ -249,6 +272,9 @@ impl NeighborList {
         let row_start = r.u32s()?;
         let cols = r.u32s()?;
         let positions_at_build = r.vec3s()?;
+        if !(skin.is_finite() && skin >= 0.0) || !positions_at_build.iter().all(|x| x.is_finite()) {
+            return Err(bad("non-finite skin or positions"));
+        }
         if builds > 0 {
             if row_start.len() != positions_at_build.len() + 1 || row_start.first() != Some(&0) {
                 return Err(bad("row index inconsistent"));

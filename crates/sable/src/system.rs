@@ -30,9 +30,21 @@ impl std::fmt::Display for Failure {
         match *self {
             Failure::NonFinite { i } => write!(f, "particle {i}: non-finite position or velocity"),
             Failure::OutOfDomain { i, pos } => write!(f, "particle {i} left the domain, at {pos}"),
+            // The limit is checked at the step's force evaluation, the ratio measured at its end: when a
+            // particle moves more than its size in one step they disagree, and the ratio means nothing.
+            Failure::Contact(Violation::PairOverlap { i, j, ratio }) if !(ratio > 0.0) => write!(
+                f,
+                "particles {i} and {j} overlapped beyond the limit during the step and are apart at its end (they \
+                 move more than their size in one step)"
+            ),
             Failure::Contact(Violation::PairOverlap { i, j, ratio }) => {
                 write!(f, "particles {i} and {j} overlap by {:.1}% of the smaller radius", 100.0 * ratio)
             }
+            Failure::Contact(Violation::WallOverlap { i, wall, ratio }) if !(ratio > 0.0) => write!(
+                f,
+                "particle {i} overlapped wall {wall} beyond the limit during the step and is clear of it at its end \
+                 (it moves more than its size in one step)"
+            ),
             Failure::Contact(Violation::WallOverlap { i, wall, ratio }) => {
                 write!(f, "particle {i} overlaps wall {wall} by {:.1}% of its radius", 100.0 * ratio)
             }
