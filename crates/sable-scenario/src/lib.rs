@@ -9,6 +9,7 @@
 pub mod advice;
 pub mod file;
 pub mod particles;
+mod types;
 pub mod validate;
 
 use std::path::{Path, PathBuf};
@@ -171,13 +172,23 @@ impl Scenario {
     pub fn from_toml(text: &str, base_dir: &Path, name: &str) -> Result<Self, ScenarioError> {
         let parse_err = |e: toml::de::Error| ScenarioError::Parse(locate_unknown_field(text, e.to_string().trim_end()));
         let de = toml::de::Deserializer::parse(text).map_err(parse_err)?;
+        {
+            let loc = validate::Locator::new(text);
+            let mut errors = validate::Errors::new(&loc);
+            types::check(&loc, &mut errors);
+            if !errors.list.is_empty() {
+                return Err(ScenarioError::Invalid(report(&errors.list)));
+            }
+        }
         let mut unknown = Vec::new();
         let f: ScenarioFile =
             serde_ignored::deserialize(de, |path| unknown.push(path.to_string())).map_err(parse_err)?;
         let loc = validate::Locator::new(text);
         let mut errors = validate::Errors::new(&loc);
         for path in &unknown {
-            errors.add(path, "unknown key");
+            // serde_ignored writes `?` for the value inside an optional section (`box.?.foo`).
+            let path: Vec<&str> = path.split('.').filter(|s| *s != "?").collect();
+            errors.add(&path.join("."), "unknown key");
         }
         validate::check_file(&f, &mut errors);
         if !errors.list.is_empty() {
@@ -187,6 +198,13 @@ impl Scenario {
         let scheme = match &sim.integrator {
             Some(id) => id.parse::<Scheme>()?,
             None => Scheme::default(),
+        };
+
+        // An error found while building, with the line of the key it is about.
+        let at_line = |path: &str, msg: String| {
+            let mut e = validate::Errors::new(&loc);
+            e.add(path, msg);
+            ScenarioError::Invalid(e.list.remove(0))
         };
 
         // Build. Every value was checked by `validate::check_file` above; what remains to check here needs
@@ -231,6 +249,7 @@ impl Scenario {
         let mut walls = Vec::new();
         for (k, src) in f.particles.iter().enumerate() {
             let what = format!("particles[{k}]");
+            let key = |name: &str| format!("particles.{k}.{name}");
             let (mat_name, spheres, extra) = match src {
                 ParticleSection::Lattice { material, origin, spacing, count, radius, velocity } => {
                     let o = vec3(*origin);
@@ -251,21 +270,18 @@ impl Scenario {
                     let hi = vec3(*region_max);
                     let v = vec3(*velocity);
                     let s = particles::random(*count, lo, hi, *radius_min, *radius_max, *seed)
-                        .map_err(|e| ScenarioError::Invalid(format!("{what}: {e}")))?;
+                        .map_err(|e| at_line(&key("count"), e))?;
                     (material, s, Extra::uniform(v))
                 }
                 ParticleSection::Csv { material, file, walls_from_box } => {
                     let path: PathBuf = base_dir.join(file);
                     let text = std::fs::read_to_string(&path)
-                        .map_err(|e| ScenarioError::Io(format!("{what}: cannot read {}: {e}", path.display())))?;
+                        .map_err(|e| at_line(&key("file"), format!("cannot read {}: {e}", path.display())))?;
                     let csv = particles::parse_csv(&text)
-                        .map_err(|e| ScenarioError::Invalid(format!("{what}: {}: {e}", path.display())))?;
+                        .map_err(|e| at_line(&key("file"), format!("{}: {e}", path.display())))?;
                     if *walls_from_box {
                         let (lo, hi) = csv.bounds.ok_or_else(|| {
-                            ScenarioError::Invalid(format!(
-                                "{what}: walls_from_box needs a '# box' line in {}",
-                                path.display()
-                            ))
+                            at_line(&key("walls_from_box"), format!("needs a '# box' line in {}", path.display()))
                         })?;
                         walls.extend(Wall::open_box(lo, hi, false, material_index(material, &what)?));
                     }
@@ -311,11 +327,27 @@ impl Scenario {
                     (Some(ms), _) => ms[i],
                     (None, Some(rho)) => sable::state::sphere_mass(rho, s.radius),
                     (None, None) => {
-                        return Err(ScenarioError::Invalid(format!(
-                            "{what}: no mass: give 'masses', 'density', or a material with a density"
-                        )));
+                        return Err(at_line(
+                            &format!("particles.{k}"),
+                            "no mass: give 'masses', 'density', or a material with a density".into(),
+                        ));
                     }
                 };
+                if !(mass.is_finite() && mass >= f64::MIN_POSITIVE) {
+                    let at = ["masses", "radii", "radius", "radius_min", "density", "file"]
+                        .iter()
+                        .map(|k| key(k))
+                        .find(|p| loc.line(p).is_some())
+                        .unwrap_or_else(|| format!("particles.{k}"));
+                    return Err(at_line(
+                        &at,
+                        format!(
+                            "particle {} of this source has mass {mass:e} kg (radius {:e} m): a mass must be a \
+                             finite number > 0 (a radius this small underflows)",
+                            i, s.radius
+                        ),
+                    ));
+                }
                 let pick = |v: &Option<Vec<[f64; 3]>>, default: DVec3| v.as_ref().map_or(default, |v| vec3(v[i]));
                 source_of.push(k);
                 particles.push(ParticleInit {

@@ -26,6 +26,11 @@ impl<'a> Locator<'a> {
         Locator { text, root: DeTable::parse(text).ok() }
     }
 
+    /// The parsed document (`None` when the text is not valid TOML).
+    pub(crate) fn root(&self) -> Option<&DeTable<'a>> {
+        self.root.as_ref().map(|r| r.get_ref())
+    }
+
     /// Line (1-based) of the value at the dotted `path`; numeric segments index arrays.
     pub fn line(&self, path: &str) -> Option<usize> {
         let root = self.root.as_ref()?;
@@ -216,8 +221,11 @@ pub fn check_file(f: &ScenarioFile, errors: &mut Errors<'_>) {
         errors.vec(&format!("wall.{k}.point"), w.point);
         errors.vec(&format!("wall.{k}.normal"), w.normal);
         errors.vec(&format!("wall.{k}.velocity"), w.velocity);
-        if w.normal.iter().all(|&x| x == 0.0) {
-            errors.add(&format!("wall.{k}.normal"), "must not be zero");
+        if w.normal.iter().all(|x| x.is_finite()) && glam::DVec3::from_array(w.normal).try_normalize().is_none() {
+            errors.add(
+                &format!("wall.{k}.normal"),
+                format!("{:?} is not allowed: must have a length that can be normalised (not zero or tiny)", w.normal),
+            );
         }
         known(errors, &format!("wall.{k}.material"), &w.material);
     }
@@ -230,7 +238,8 @@ pub fn check_file(f: &ScenarioFile, errors: &mut Errors<'_>) {
         known(errors, "box.material", &b.material);
     }
     if names.is_empty() && (!f.walls.is_empty() || f.box_walls.is_some()) {
-        errors.add("wall", "walls need at least one [[material]] (contacts are off without materials)");
+        let at = if f.walls.is_empty() { "box" } else { "wall" };
+        errors.add(at, "walls need at least one [[material]] (contacts are off without materials)");
     }
 
     let mut total = 0usize;
@@ -264,6 +273,15 @@ pub fn check_file(f: &ScenarioFile, errors: &mut Errors<'_>) {
                 }
                 errors.positive(&at("radius_min"), *radius_min);
                 errors.positive(&at("radius_max"), *radius_max);
+                if (0..3).any(|d| region_max[d] - region_min[d] < 2.0 * radius_max) {
+                    errors.add(
+                        &at("region_max"),
+                        format!(
+                            "the region [{region_min:?}, {region_max:?}] is smaller than a particle of radius \
+                             radius_max = {radius_max} on some axis"
+                        ),
+                    );
+                }
                 if radius_max < radius_min {
                     errors.add(&at("radius_max"), format!("{radius_max} is below radius_min {radius_min}"));
                 }

@@ -1,0 +1,270 @@
+//! The type of every key of a scenario file, checked on the parsed TOML before serde reads it, so that
+//! all the type errors of a file (and all the unknown keys of its `[[particles]]` sources) are reported at
+//! once with their lines; serde would stop at the first. The layout mirrors [`crate::file`]; the test
+//! `every_documented_key_has_a_type` keeps the two in step.
+
+use toml::de::{DeTable, DeValue};
+
+use crate::validate::{Errors, Locator};
+
+/// What a key holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Ty {
+    /// A number (integer or float).
+    Num,
+    /// A whole number ≥ 0.
+    Count,
+    /// `true` or `false`.
+    Bool,
+    /// A string.
+    Str,
+    /// `[x, y, z]` of numbers.
+    Vec3,
+    /// A list of `[x, y, z]`.
+    Vec3s,
+    /// A list of numbers.
+    Nums,
+    /// `[nx, ny, nz]` of whole numbers ≥ 0.
+    Count3,
+    /// Two strings.
+    Str2,
+}
+
+use Ty::*;
+
+/// Keys of each section; `*` stands for the entries of an array of tables.
+pub(crate) const SECTIONS: &[(&str, &[(&str, Ty)])] = &[
+    (
+        "simulation",
+        &[
+            ("integrator", Str),
+            ("dt", Num),
+            ("t_end", Num),
+            ("skin", Num),
+            ("impact_speed", Num),
+            ("threads", Count),
+            ("max_overlap", Num),
+            ("allow_overlap", Bool),
+            ("domain_min", Vec3),
+            ("domain_max", Vec3),
+        ],
+    ),
+    ("contact", &[("law", Str), ("rolling", Bool), ("kn", Num), ("kt", Num), ("characteristic_velocity", Num)]),
+    (
+        "material.*",
+        &[
+            ("name", Str),
+            ("young", Num),
+            ("poisson", Num),
+            ("density", Num),
+            ("restitution", Num),
+            ("friction", Num),
+            ("rolling_friction", Num),
+            ("rigid", Bool),
+        ],
+    ),
+    ("pair.*", &[("materials", Str2), ("restitution", Num), ("friction", Num), ("rolling_friction", Num)]),
+    ("fields", &[("gravity", Vec3), ("electric", Vec3), ("magnetic", Vec3), ("coulomb", Bool)]),
+    ("fields.fixed_charge.*", &[("position", Vec3), ("charge", Num)]),
+    ("fluid", &[("density", Num), ("viscosity", Num), ("velocity", Vec3), ("added_mass", Bool)]),
+    ("wall.*", &[("point", Vec3), ("normal", Vec3), ("velocity", Vec3), ("material", Str)]),
+    ("box", &[("min", Vec3), ("max", Vec3), ("closed_top", Bool), ("material", Str)]),
+    (
+        "output",
+        &[
+            ("dir", Str),
+            ("vtk_every", Count),
+            ("series_every", Count),
+            ("plot", Bool),
+            ("snapshot", Bool),
+            ("checkpoint_every", Count),
+        ],
+    ),
+];
+
+/// Keys of each kind of `[[particles]]` source, besides `kind` and `material`.
+pub(crate) const PARTICLE_KINDS: &[(&str, &[(&str, Ty)])] = &[
+    ("lattice", &[("origin", Vec3), ("spacing", Num), ("count", Count3), ("radius", Num), ("velocity", Vec3)]),
+    (
+        "random",
+        &[
+            ("count", Count),
+            ("region_min", Vec3),
+            ("region_max", Vec3),
+            ("radius_min", Num),
+            ("radius_max", Num),
+            ("seed", Count),
+            ("velocity", Vec3),
+        ],
+    ),
+    ("csv", &[("file", Str), ("walls_from_box", Bool)]),
+    (
+        "list",
+        &[
+            ("positions", Vec3s),
+            ("velocities", Vec3s),
+            ("angular_velocities", Vec3s),
+            ("radii", Nums),
+            ("radius", Num),
+            ("masses", Nums),
+            ("density", Num),
+            ("charges", Nums),
+        ],
+    ),
+];
+
+fn is_num(v: &DeValue<'_>) -> bool {
+    v.is_float() || v.is_integer()
+}
+
+fn is_count(v: &DeValue<'_>) -> bool {
+    v.as_integer().is_some_and(|i| u64::from_str_radix(i.as_str().trim_start_matches('+'), i.radix()).is_ok())
+}
+
+fn items<'a, 'i>(v: &'a DeValue<'i>) -> Option<impl Iterator<Item = &'a DeValue<'i>>> {
+    v.as_array().map(|a| a.iter().map(|x| x.get_ref()))
+}
+
+fn all_of(v: &DeValue<'_>, n: Option<usize>, each: fn(&DeValue<'_>) -> bool) -> bool {
+    items(v).is_some_and(|mut it| {
+        let len = v.as_array().map_or(0, |a| a.len());
+        n.is_none_or(|n| n == len) && it.all(each)
+    })
+}
+
+fn is_vec3(v: &DeValue<'_>) -> bool {
+    all_of(v, Some(3), is_num)
+}
+
+/// Whether `v` has type `ty`.
+fn fits(v: &DeValue<'_>, ty: Ty) -> bool {
+    match ty {
+        Num => is_num(v),
+        Count => is_count(v),
+        Bool => v.is_bool(),
+        Str => v.is_str(),
+        Vec3 => is_vec3(v),
+        Vec3s => all_of(v, None, is_vec3),
+        Nums => all_of(v, None, is_num),
+        Count3 => all_of(v, Some(3), is_count),
+        Str2 => all_of(v, Some(2), |x| x.is_str()),
+    }
+}
+
+fn expected(ty: Ty) -> &'static str {
+    match ty {
+        Num => "a number",
+        Count => "a whole number >= 0",
+        Bool => "true or false",
+        Str => "a string",
+        Vec3 => "[x, y, z] (three numbers)",
+        Vec3s => "a list of [x, y, z]",
+        Nums => "a list of numbers",
+        Count3 => "[nx, ny, nz] (three whole numbers >= 0)",
+        Str2 => "two strings",
+    }
+}
+
+/// What `v` is, for messages.
+fn found(v: &DeValue<'_>) -> String {
+    match v {
+        DeValue::String(s) => format!("the string \"{s}\""),
+        DeValue::Integer(i) => format!("the integer {i}"),
+        DeValue::Float(x) => format!("the number {x}"),
+        DeValue::Boolean(b) => format!("{b}"),
+        DeValue::Datetime(d) => format!("the date {d}"),
+        DeValue::Array(a) => format!("a list of {} items", a.len()),
+        DeValue::Table(_) => "a table".into(),
+    }
+}
+
+fn check_table(t: &DeTable<'_>, path: &str, keys: &[(&str, Ty)], errors: &mut Errors<'_>) {
+    for (k, v) in t.iter() {
+        let name = k.get_ref().as_ref();
+        if let Some(&(_, ty)) = keys.iter().find(|(n, _)| *n == name)
+            && !fits(v.get_ref(), ty)
+        {
+            errors.add(&format!("{path}.{name}"), format!("expected {}, found {}", expected(ty), found(v.get_ref())));
+        }
+    }
+}
+
+/// The tables at `path` (`a.*.b` walks arrays of tables), with their dotted paths.
+fn tables_at<'a, 'i>(root: &'a DeTable<'i>, path: &str) -> Vec<(String, &'a DeTable<'i>)> {
+    let mut out: Vec<(String, &'a DeTable<'i>)> = vec![(String::new(), root)];
+    let mut arrays: Vec<(String, &'a DeValue<'i>)> = Vec::new();
+    for seg in path.split('.') {
+        if seg == "*" {
+            out = arrays
+                .drain(..)
+                .flat_map(|(p, v)| {
+                    v.as_array().into_iter().flat_map(|a| a.iter().enumerate()).filter_map(move |(i, x)| {
+                        x.get_ref().as_table().map(|t| (format!("{p}.{i}"), t))
+                    })
+                })
+                .collect();
+            continue;
+        }
+        let mut next = Vec::new();
+        for (p, t) in out.drain(..) {
+            let Some((_, v)) = t.iter().find(|(k, _)| k.get_ref().as_ref() == seg) else { continue };
+            let p = if p.is_empty() { seg.to_string() } else { format!("{p}.{seg}") };
+            match v.get_ref() {
+                DeValue::Table(t) => next.push((p, t)),
+                other => arrays.push((p, other)),
+            }
+        }
+        out = next;
+    }
+    out
+}
+
+/// Every type error of the file and every unknown key of its particle sources, with their lines.
+pub(crate) fn check(loc: &Locator<'_>, errors: &mut Errors<'_>) {
+    let Some(root) = loc.root() else { return };
+    for (section, keys) in SECTIONS {
+        // A section written with the wrong type (`simulation = 3`).
+        if !section.contains('*')
+            && let Some((_, v)) = root.iter().find(|(k, _)| k.get_ref().as_ref() == *section)
+            && !v.get_ref().is_table()
+        {
+            errors.add(section, format!("expected a table [{section}], found {}", found(v.get_ref())));
+        }
+        for (path, t) in tables_at(root, section) {
+            check_table(t, &path, keys, errors);
+        }
+    }
+    let Some((_, sources)) = root.iter().find(|(k, _)| k.get_ref().as_ref() == "particles") else { return };
+    let Some(sources) = sources.get_ref().as_array() else {
+        errors.add("particles", format!("expected [[particles]] tables, found {}", found(sources.get_ref())));
+        return;
+    };
+    let kinds: Vec<&str> = PARTICLE_KINDS.iter().map(|(k, _)| *k).collect();
+    for (i, src) in sources.iter().enumerate() {
+        let path = format!("particles.{i}");
+        let Some(t) = src.get_ref().as_table() else {
+            errors.add(&path, format!("expected a table, found {}", found(src.get_ref())));
+            continue;
+        };
+        let kind = t.iter().find(|(k, _)| k.get_ref().as_ref() == "kind").map(|(_, v)| v.get_ref());
+        let Some(keys) = kind.and_then(DeValue::as_str).and_then(|k| PARTICLE_KINDS.iter().find(|(n, _)| *n == k))
+        else {
+            let what = kind.map_or_else(|| "no 'kind'".to_string(), |k| format!("kind {}", found(k)));
+            errors.add(&path, format!("{what}: a source needs kind = one of {}", kinds.join(", ")));
+            continue;
+        };
+        let mut all = keys.1.to_vec();
+        all.extend([("kind", Str), ("material", Str)]);
+        check_table(t, &path, &all, errors);
+        for (k, _) in t.iter() {
+            let name = k.get_ref().as_ref();
+            if !all.iter().any(|(n, _)| *n == name) {
+                let known: Vec<&str> = all.iter().map(|(n, _)| *n).collect();
+                errors.add(
+                    &format!("{path}.{name}"),
+                    format!("unknown key for a '{}' source (known: {})", keys.0, known.join(", ")),
+                );
+            }
+        }
+    }
+}
