@@ -283,6 +283,15 @@ pub fn bench(a: BenchArgs) -> Result<(), CliError> {
     if a.steps == 0 {
         return Err(CliError::Input("invalid --steps 0: must be at least 1".into()));
     }
+    let t_end = a.steps as f64 * a.dt;
+    if !t_end.is_finite() || a.steps as f64 > sable_scenario::validate::MAX_STEPS {
+        return Err(CliError::Input(format!(
+            "--dt {:e} with --steps {}: {t_end:e} s of simulated time is not allowed (a finite time, at most {:e} steps)",
+            a.dt,
+            a.steps,
+            sable_scenario::validate::MAX_STEPS
+        )));
+    }
     let s = bench_scenario(&a.input, a.steps, a.scheme, a.dt)?;
     let opts = RunOptions { out_dir: None, quiet: true, threads: a.threads, resume: false };
     let (r, _) = simulate::run(&s, &opts)?;

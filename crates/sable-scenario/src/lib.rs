@@ -362,6 +362,13 @@ impl Scenario {
             }
         }
 
+        if particles.is_empty() {
+            return Err(at_line(
+                "particles",
+                "the scenario creates no particles: add a [[particles]] source with at least one particle".into(),
+            ));
+        }
+
         // Fields and fluid.
         let mut fixed_charges = Vec::new();
         for c in &f.fields.fixed_charge {

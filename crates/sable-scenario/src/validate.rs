@@ -9,6 +9,37 @@ use crate::file::{ParticleSection, ScenarioFile, Vec3};
 /// Most particles a scenario may create (protects against a typo allocating without bound).
 pub const MAX_PARTICLES: usize = 50_000_000;
 
+/// Most steps a run may take (t_end / dt): a trillion steps is weeks of computing for a single particle,
+/// so more is a typo (dt = 1e-300, t_end = 1e300), not a run.
+pub const MAX_STEPS: f64 = 1e12;
+
+/// Memory a particle needs in a run, in bytes, as measured on the dense benchmark (115 MB for 100 000
+/// particles with their neighbour list, contact history and integrator buffers), rounded up.
+pub const BYTES_PER_PARTICLE: u64 = 1200;
+
+/// Memory this process may still use, in bytes: `SABLE_MEMORY_LIMIT` (bytes) when set, else the smaller of
+/// the system's available memory (`MemAvailable` in `/proc/meminfo`) and the room left under the cgroup's
+/// limit; `None` when none of these can be read.
+pub fn available_memory() -> Option<u64> {
+    if let Some(v) = std::env::var("SABLE_MEMORY_LIMIT").ok().and_then(|v| v.trim().parse::<f64>().ok()) {
+        return Some(v.max(0.0) as u64);
+    }
+    let meminfo = std::fs::read_to_string("/proc/meminfo").ok().and_then(|t| {
+        t.lines()
+            .find(|l| l.starts_with("MemAvailable:"))
+            .and_then(|l| l.split_whitespace().nth(1))
+            .and_then(|kb| kb.parse::<u64>().ok())
+            .map(|kb| kb * 1024)
+    });
+    let read = |f: &str| std::fs::read_to_string(f).ok().and_then(|t| t.trim().parse::<u64>().ok());
+    let cgroup = read("/sys/fs/cgroup/memory.max")
+        .map(|max| max.saturating_sub(read("/sys/fs/cgroup/memory.current").unwrap_or(0)));
+    match (meminfo, cgroup) {
+        (Some(a), Some(b)) => Some(a.min(b)),
+        (a, b) => a.or(b),
+    }
+}
+
 /// Most worker threads a run may ask for: far above any machine's core count today, and low enough that
 /// starting them cannot exhaust the system (100 000 threads abort the process; 20 000 make every step
 /// wait on them).
@@ -127,6 +158,16 @@ pub fn check_file(f: &ScenarioFile, errors: &mut Errors<'_>) {
     }
     errors.positive("simulation.dt", sim.dt);
     errors.positive("simulation.t_end", sim.t_end);
+    let steps = sim.t_end / sim.dt;
+    if sim.dt > 0.0 && sim.t_end > 0.0 && !(steps <= MAX_STEPS) {
+        errors.add(
+            "simulation.dt",
+            format!(
+                "{:e} is not allowed with t_end = {:e} s: that is {steps:e} steps, at most {MAX_STEPS:e} are allowed",
+                sim.dt, sim.t_end
+            ),
+        );
+    }
     errors.optional("simulation.skin", sim.skin, Errors::non_negative);
     errors.optional("simulation.impact_speed", sim.impact_speed, Errors::positive);
     errors.optional("simulation.max_overlap", sim.max_overlap, Errors::positive);
@@ -345,5 +386,18 @@ pub fn check_file(f: &ScenarioFile, errors: &mut Errors<'_>) {
     }
     if total > MAX_PARTICLES {
         errors.add("particles", format!("{total} particles requested: at most {MAX_PARTICLES} are allowed"));
+    } else if let Some(free) = available_memory() {
+        let need = (total as u64).saturating_mul(BYTES_PER_PARTICLE);
+        if need > free {
+            errors.add(
+                "particles",
+                format!(
+                    "{total} particles need about {:.1} GB ({BYTES_PER_PARTICLE} bytes each), more than the {:.1} GB \
+                     this machine has available (SABLE_MEMORY_LIMIT overrides the figure)",
+                    need as f64 / 1e9,
+                    free as f64 / 1e9
+                ),
+            );
+        }
     }
 }

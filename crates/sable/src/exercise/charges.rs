@@ -119,7 +119,25 @@ impl Charges {
         if b >= self.r0 {
             return Err(ParamError::new("impact parameter", format!("{b}"), format!("must be below r0 = {}", self.r0)));
         }
-        step_count(self.dt, self.t_end)
+        let steps = step_count(self.dt, self.t_end)?;
+        // Extreme but finite inputs (a mass of 5e-324 kg) can still make the orbit meaningless.
+        let kappa = self.kappa();
+        if !(kappa.is_finite() && kappa > 0.0) {
+            return Err(ParamError::new(
+                "k q Q / m",
+                format!("{kappa:e} m³/s² (q = {:e} C, Q = {:e} C, m = {:e} kg)", self.charge, self.fixed_charge, self.mass),
+                "a finite number > 0: the charges and the mass are too extreme",
+            ));
+        }
+        let orbit = self.exact_orbit();
+        if !(orbit.t_return().is_finite() && orbit.r_min().is_finite() && orbit.deflection().is_finite()) {
+            return Err(ParamError::new(
+                "exact orbit",
+                format!("return time {:e} s, closest approach {:e} m", orbit.t_return(), orbit.r_min()),
+                "finite values: the parameters are too extreme for the exact solution",
+            ));
+        }
+        Ok(steps)
     }
 
     /// Runs the exercise with `scheme`, until the charge is back at distance r0 or the end time.
@@ -199,7 +217,7 @@ impl Charges {
         let mut warnings = Vec::new();
         if !returned {
             warnings.push(format!(
-                "{scheme}: the charge was not back at r0 = {} m by t-end = {} s (exact return at {:.6} s)",
+                "{scheme}: the charge was not back at r0 = {:e} m by t-end = {:e} s (exact return at {:.6e} s)",
                 self.r0,
                 self.t_end,
                 orbit.t_return()
