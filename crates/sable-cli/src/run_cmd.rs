@@ -31,6 +31,10 @@ pub struct RunArgs {
     /// Continue the interrupted run whose outputs (and checkpoint.bin) are in DIR.
     #[arg(long, value_name = "DIR")]
     resume: Option<PathBuf>,
+    /// With --resume: accept these differences between the scenario and the checkpoint's run, applied
+    /// from the checkpoint on (comma-separated: dt, fields, fluid, materials, contact, max_overlap, domain).
+    #[arg(long, value_name = "LIST", value_delimiter = ',', requires = "resume")]
+    allow_change: Vec<sable::checkpoint::Change>,
 }
 
 /// Arguments of `sable check`.
@@ -130,6 +134,9 @@ fn print_summary(s: &RunSummary) {
     println!("  kinetic energy          {:.6e} J (rotational {:.6e} J)", s.kinetic_energy, s.rotational_energy);
     println!("  contacts per particle   {:.4}   wall contacts {}", s.contacts_per_particle, s.wall_contacts);
     println!("  max overlap / radius    {:.4e}   neighbour builds {}", s.max_overlap_ratio, s.neighbor_builds);
+    for c in &s.changes {
+        println!("  resumed with a change   {c}");
+    }
 }
 
 /// `sable run`.
@@ -156,6 +163,7 @@ pub fn run(a: RunArgs) -> Result<(), CliError> {
         quiet: a.quiet || a.json,
         threads: a.threads,
         resume: a.resume.is_some(),
+        allow: a.allow_change.clone(),
     };
     let (summary, _) = simulate::run(&s, &opts)?;
     if a.json {
@@ -293,7 +301,7 @@ pub fn bench(a: BenchArgs) -> Result<(), CliError> {
         )));
     }
     let s = bench_scenario(&a.input, a.steps, a.scheme, a.dt)?;
-    let opts = RunOptions { out_dir: None, quiet: true, threads: a.threads, resume: false };
+    let opts = RunOptions { out_dir: None, quiet: true, threads: a.threads, resume: false, allow: Vec::new() };
     let (r, _) = simulate::run(&s, &opts)?;
     if a.json {
         let doc = serde_json::json!({
@@ -331,7 +339,7 @@ pub fn scaling(a: ScalingArgs) -> Result<(), CliError> {
     println!("{:>10} {:>8} {:>14} {:>16} {:>12}", "n", "threads", "s_per_step", "particle_steps/s", "contacts/p");
     for input in &a.inputs {
         let s = bench_scenario(input, a.steps, a.scheme, 5e-6)?;
-        let opts = RunOptions { out_dir: None, quiet: true, threads: a.threads, resume: false };
+        let opts = RunOptions { out_dir: None, quiet: true, threads: a.threads, resume: false, allow: Vec::new() };
         let (r, _) = simulate::run(&s, &opts)?;
         let per_step = r.seconds / r.steps as f64;
         println!(

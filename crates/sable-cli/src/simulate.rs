@@ -30,6 +30,8 @@ pub struct RunOptions {
     pub threads: Option<usize>,
     /// Continue from the checkpoint in `out_dir`.
     pub resume: bool,
+    /// Differences from the checkpoint's run accepted on resume (`--allow-change`).
+    pub allow: Vec<checkpoint::Change>,
 }
 
 /// What a run did, and the state it ended in.
@@ -67,6 +69,9 @@ pub struct RunSummary {
     pub neighbor_builds: u64,
     /// Pairs in the neighbour list per particle (half list), at the end.
     pub neighbors_per_particle: f64,
+    /// Differences from the checkpoint's run accepted on resume (`--allow-change`), one line each, with
+    /// the step they apply from; empty otherwise.
+    pub changes: Vec<String>,
 }
 
 struct Series {
@@ -120,12 +125,18 @@ fn write_checkpoint(dir: &Path, bytes: &[u8]) -> Result<(), CliError> {
     Ok(())
 }
 
-/// Reads the checkpoint of `dir` into `sys` and `it`.
-fn resume_from(dir: &Path, sys: &mut System, it: &mut Integrator) -> Result<(), CliError> {
+/// Reads the checkpoint of `dir` into `sys` and `it`, accepting the differences `allow` names; returns
+/// the accepted ones.
+fn resume_from(
+    dir: &Path,
+    sys: &mut System,
+    it: &mut Integrator,
+    allow: &[checkpoint::Change],
+) -> Result<Vec<String>, CliError> {
     let path = checkpoint_path(dir);
     let bytes = std::fs::read(&path)
         .map_err(|e| CliError::Input(format!("cannot resume: cannot read {}: {e}", path.display())))?;
-    checkpoint::decode_into(&bytes, sys, it)
+    checkpoint::decode_allowing(&bytes, sys, it, allow)
         .map_err(|e| CliError::Input(format!("cannot resume from {}: {e}", path.display())))
 }
 
@@ -226,7 +237,8 @@ pub fn stop_flag() -> Arc<AtomicBool> {
 fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result<(RunSummary, System), CliError> {
     let mut sys = scenario.build().map_err(|e| CliError::Input(e.to_string()))?;
     let mut it = Integrator::new(scenario.scheme, scenario.dt)?.with_domain(scenario.domain);
-    let steps = scenario.steps();
+    let mut steps = scenario.steps();
+    let mut changes = Vec::new();
     let o = &scenario.output;
     let dir = opts.out_dir.clone();
     let vtk_every = o.vtk_every.filter(|&k| k > 0 && dir.is_some());
@@ -241,7 +253,15 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
         }
         let mut rows = Vec::new();
         if opts.resume {
-            resume_from(d, &mut sys, &mut it)?;
+            changes = resume_from(d, &mut sys, &mut it, &opts.allow)?;
+            if changes.iter().any(|c| c.starts_with("dt:")) {
+                // Steps of the new dt from the checkpoint's time to t_end (the step count so far is in
+                // the old dt's steps).
+                let left = ((scenario.t_end - sys.time) / scenario.dt).max(0.0);
+                let n = left.round();
+                let left = if (n - left).abs() <= 1e-9 * left.max(1.0) { n } else { left.ceil() };
+                steps = sys.steps.saturating_add(left as u64);
+            }
             if sys.steps > steps {
                 return Err(CliError::Input(format!(
                     "cannot resume: the checkpoint is at step {} (t = {:e} s), past the scenario's end (t_end = {:e} s, \
@@ -263,6 +283,16 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
                 writeln!(out, "{}", SERIES_COLUMNS.join(",")).map_err(err)?;
                 out
             };
+            if !changes.is_empty() {
+                writeln!(
+                    out,
+                    "# step {} (t = {:e} s): resumed with {}",
+                    sys.steps,
+                    sys.time,
+                    changes.join("; ")
+                )
+                .map_err(err)?;
+            }
             out.flush().map_err(err)?;
             series = Some(Series { out, rows });
         }
@@ -405,6 +435,7 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
         max_overlap_ratio: stats.max_overlap_ratio,
         neighbor_builds: sys.contacts().map_or(0, |c| c.neighbor_list().builds()),
         neighbors_per_particle: sys.contacts().map_or(0.0, |c| c.neighbor_list().len() as f64 / n.max(1) as f64),
+        changes: changes.iter().map(|c| format!("from step {}: {c}", first_step - 1)).collect(),
     };
     Ok((summary, sys))
 }

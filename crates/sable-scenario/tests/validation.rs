@@ -94,7 +94,7 @@ fn particles_overlapping_walls_or_outside_the_domain_are_refused() {
 fn unknown_keys_inside_a_particle_source_name_the_key_and_line() {
     let bad = GOOD.replace("radius = 0.001", "radius = 0.001\nradiuss = 2");
     let err = parse(&bad).unwrap_err().to_string();
-    assert!(err.contains("line 26: unknown key `radiuss`"), "{err}");
+    assert!(err.contains("line 26: particles.0.radiuss: unknown key"), "{err}");
 }
 
 #[test]

@@ -20,7 +20,7 @@ use crate::system::System;
 /// File magic.
 pub const MAGIC: &[u8; 8] = b"SABLECKP";
 /// Version of the format written by this build.
-pub const VERSION: u32 = 2;
+pub const VERSION: u32 = 3;
 const HEADER: usize = 8 + 4 + 8 + 4;
 
 /// Why a checkpoint was refused.
@@ -113,34 +113,177 @@ impl<'a> Reader<'a> {
     }
 }
 
-/// Fingerprint of the static data of a system: particle count, masses, radii, charges, materials, walls.
-fn fingerprint(sys: &System) -> u32 {
-    let p = sys.particles();
-    let mut h = crc32fast::Hasher::new();
-    h.update(&(p.len() as u64).to_le_bytes());
-    for i in 0..p.len() {
-        for v in [p.mass[i], p.radius[i], p.charge[i], p.inertia[i]] {
-            h.update(&v.to_le_bytes());
+/// What a resumed run may change on purpose (`sable run --resume DIR --allow-change dt,materials`):
+/// everything else that shapes the trajectory (the particles, the walls, the scheme, the skin) must be the
+/// checkpoint's.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Change {
+    /// The time step.
+    Dt,
+    /// Gravity, the electric and magnetic fields, Coulomb forces, fixed charges.
+    Fields,
+    /// The surrounding fluid.
+    Fluid,
+    /// Material properties and pair values (friction, restitution, moduli, rolling friction).
+    Materials,
+    /// The contact law and its options.
+    Contact,
+    /// The overlap limit of the blow-up check.
+    MaxOverlap,
+    /// The domain of the blow-up check.
+    Domain,
+}
+
+impl Change {
+    /// Every change that can be allowed.
+    pub const ALL: [Change; 7] =
+        [Change::Dt, Change::Fields, Change::Fluid, Change::Materials, Change::Contact, Change::MaxOverlap, Change::Domain];
+
+    /// The id used on the command line.
+    pub fn id(self) -> &'static str {
+        match self {
+            Change::Dt => "dt",
+            Change::Fields => "fields",
+            Change::Fluid => "fluid",
+            Change::Materials => "materials",
+            Change::Contact => "contact",
+            Change::MaxOverlap => "max_overlap",
+            Change::Domain => "domain",
         }
-        h.update(&p.material[i].to_le_bytes());
     }
-    if let Some(c) = sys.contacts() {
-        h.update(&(c.walls().len() as u64).to_le_bytes());
+}
+
+impl std::str::FromStr for Change {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Change::ALL.into_iter().find(|c| c.id() == s).ok_or_else(|| {
+            let ids: Vec<&str> = Change::ALL.iter().map(|c| c.id()).collect();
+            format!("'{s}' is not a change that can be allowed (allowed: {})", ids.join(", "))
+        })
+    }
+}
+
+impl std::fmt::Display for Change {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.id())
+    }
+}
+
+/// The parts of a run's static data that are fingerprinted, in the order a checkpoint stores them, with
+/// the change that may allow a difference (`None`: never).
+const PARTS: [(&str, Option<Change>); 9] = [
+    ("particles (count, masses, radii, charges, inertia, materials)", None),
+    ("walls", None),
+    ("neighbour skin", None),
+    ("fields", Some(Change::Fields)),
+    ("fluid", Some(Change::Fluid)),
+    ("materials", Some(Change::Materials)),
+    ("contact law", Some(Change::Contact)),
+    ("max_overlap", Some(Change::MaxOverlap)),
+    ("domain", Some(Change::Domain)),
+];
+
+/// A CRC-32 over little-endian numbers.
+#[derive(Default)]
+struct Hash(crc32fast::Hasher);
+
+impl Hash {
+    fn f(&mut self, v: f64) -> &mut Self {
+        self.0.update(&v.to_le_bytes());
+        self
+    }
+    fn v(&mut self, v: DVec3) -> &mut Self {
+        self.f(v.x).f(v.y).f(v.z)
+    }
+    fn u(&mut self, v: u64) -> &mut Self {
+        self.0.update(&v.to_le_bytes());
+        self
+    }
+    fn done(self) -> u64 {
+        u64::from(self.0.finalize())
+    }
+}
+
+/// Fingerprints of the static data of a run, one per entry of [`PARTS`].
+fn fingerprints(sys: &System, it: &Integrator) -> [u64; 9] {
+    let p = sys.particles();
+    let mut particles = Hash::default();
+    particles.u(p.len() as u64);
+    for i in 0..p.len() {
+        particles.f(p.mass[i]).f(p.radius[i]).f(p.charge[i]).f(p.inertia[i]).u(u64::from(p.material[i]));
+    }
+    let c = sys.contacts();
+    let mut walls = Hash::default();
+    let mut skin = Hash::default();
+    let mut materials = Hash::default();
+    let mut contact = Hash::default();
+    let mut max_overlap = Hash::default();
+    if let Some(c) = c {
+        walls.u(c.walls().len() as u64);
         for w in c.walls() {
-            for v in [w.point, w.normal, w.velocity] {
-                for x in v.to_array() {
-                    h.update(&x.to_le_bytes());
-                }
+            walls.v(w.point).v(w.normal).v(w.velocity).u(u64::from(w.material));
+        }
+        skin.f(c.neighbor_list().skin());
+        let table = c.materials();
+        let n = table.materials().len();
+        materials.u(n as u64);
+        for m in table.materials() {
+            materials.u(m.name.len() as u64);
+            materials.0.update(m.name.as_bytes());
+            materials.f(m.young).f(m.poisson).f(m.density).f(m.restitution).f(m.friction).f(m.rolling_friction);
+            materials.u(u64::from(m.rigid));
+        }
+        for a in 0..n as u32 {
+            for b in a..n as u32 {
+                let q = table.pair(a, b);
+                materials.f(q.e_star).f(q.g_star).f(q.restitution).f(q.beta).f(q.friction).f(q.rolling_friction);
+                materials.f(q.damping_ratio_tn);
             }
         }
+        let model = c.model();
+        match model.law {
+            crate::contact::ContactLaw::HertzMindlin => contact.u(1),
+            crate::contact::ContactLaw::Hooke { kn, kt, characteristic_velocity } => {
+                contact.u(2).f(kn.unwrap_or(-1.0)).f(kt.unwrap_or(-1.0)).f(characteristic_velocity)
+            }
+        };
+        contact.u(u64::from(model.rolling));
+        max_overlap.f(c.max_overlap());
     }
-    h.finalize()
+    let f = sys.field();
+    let mut fields = Hash::default();
+    fields.v(f.gravity).v(f.electric).v(f.magnetic).u(u64::from(f.coulomb_pairs)).f(f.trap_stiffness);
+    fields.u(f.fixed_charges.len() as u64);
+    for q in &f.fixed_charges {
+        fields.v(q.pos).f(q.charge);
+    }
+    let mut fluid = Hash::default();
+    if let Some(fl) = &f.fluid {
+        fluid.u(1).f(fl.density).f(fl.viscosity).v(fl.velocity).u(u64::from(fl.added_mass));
+    }
+    let mut domain = Hash::default();
+    if let Some((lo, hi)) = it.domain() {
+        domain.u(1).v(lo).v(hi);
+    }
+    [
+        particles.done(),
+        walls.done(),
+        skin.done(),
+        fields.done(),
+        fluid.done(),
+        materials.done(),
+        contact.done(),
+        max_overlap.done(),
+        domain.done(),
+    ]
 }
 
 /// The checkpoint of `sys` advanced by `it`.
 pub fn encode(sys: &System, it: &Integrator) -> Vec<u8> {
     let mut w = Writer::default();
-    w.u64(u64::from(fingerprint(sys)));
+    for h in fingerprints(sys, it) {
+        w.u64(h);
+    }
     w.u64(sys.steps);
     w.f64(sys.time);
     w.u8(it.scheme() as u8);
@@ -171,6 +314,19 @@ pub fn encode(sys: &System, it: &Integrator) -> Vec<u8> {
 /// wrong magic, another version, a bad length or checksum, or a checkpoint of another scenario, scheme
 /// or time step; on refusal `sys` and `it` are unchanged.
 pub fn decode_into(bytes: &[u8], sys: &mut System, it: &mut Integrator) -> Result<(), CheckpointError> {
+    decode_allowing(bytes, sys, it, &[]).map(|_| ())
+}
+
+/// [`decode_into`], accepting the differences `allow` names between the checkpoint's run and the
+/// scenario of `sys` and `it` (whose values then apply from the checkpoint on). Returns the accepted
+/// differences, one line each (`dt: 1e-5 s -> 5e-6 s`, `materials`); any other difference is refused with
+/// a message that lists every one.
+pub fn decode_allowing(
+    bytes: &[u8],
+    sys: &mut System,
+    it: &mut Integrator,
+    allow: &[Change],
+) -> Result<Vec<String>, CheckpointError> {
     if bytes.len() < HEADER || &bytes[..8] != MAGIC {
         return Err(err("not a sable checkpoint (bad magic)"));
     }
@@ -191,18 +347,46 @@ pub fn decode_into(bytes: &[u8], sys: &mut System, it: &mut Integrator) -> Resul
         return Err(err("checksum mismatch (the file is corrupt)"));
     }
     let mut r = Reader { bytes: payload, pos: 0 };
-    if r.u64()? != u64::from(fingerprint(sys)) {
-        return Err(err("it belongs to another scenario (particles or walls differ)"));
+    let mut saved = [0u64; 9];
+    for h in &mut saved {
+        *h = r.u64()?;
     }
     let (steps, time) = (r.u64()?, r.f64()?);
     let scheme = r.u8()?;
     let dt = r.f64()?;
     if scheme != it.scheme() as u8 {
-        let name = crate::Scheme::ALL.iter().find(|s| **s as u8 == scheme).map_or_else(|| format!("#{scheme}"), |s| s.to_string());
+        let name = crate::Scheme::ALL
+            .iter()
+            .find(|s| **s as u8 == scheme)
+            .map_or_else(|| format!("#{scheme}"), |s| s.to_string());
         return Err(err(format!("written with the scheme {name}, the scenario's is {}", it.scheme())));
     }
+    // Every difference, then the verdict: a user sees all of them at once.
+    let mut refused = Vec::new();
+    let mut accepted = Vec::new();
     if dt.to_bits() != it.dt().to_bits() {
-        return Err(err(format!("written with dt = {dt:e} s, the scenario's is {:e} s", it.dt())));
+        let what = format!("dt: {dt:e} s -> {:e} s", it.dt());
+        if allow.contains(&Change::Dt) { accepted.push(what) } else { refused.push((what, Some(Change::Dt))) }
+    }
+    for ((name, change), (a, b)) in PARTS.iter().zip(saved.iter().zip(fingerprints(sys, it))) {
+        if *a != b {
+            match change {
+                Some(c) if allow.contains(c) => accepted.push(name.to_string()),
+                _ => refused.push((name.to_string(), *change)),
+            }
+        }
+    }
+    if !refused.is_empty() {
+        let list: Vec<&str> = refused.iter().map(|(w, _)| w.as_str()).collect();
+        let mut msg = format!("the scenario differs from the checkpoint's run in: {}", list.join("; "));
+        let fixed: Vec<&str> = refused.iter().filter(|(_, c)| c.is_none()).map(|(w, _)| w.as_str()).collect();
+        if fixed.is_empty() {
+            let ids: Vec<&str> = refused.iter().filter_map(|(_, c)| c.map(Change::id)).collect();
+            msg.push_str(&format!(" (to continue with these changes on purpose: --allow-change {})", ids.join(",")));
+        } else {
+            msg.push_str(&format!(" ({} cannot change on resume: it belongs to another scenario)", fixed.join(", ")));
+        }
+        return Err(err(msg));
     }
     if !(time.is_finite() && time >= 0.0) {
         return Err(err(format!("time {time} is not a finite number >= 0")));
@@ -239,5 +423,5 @@ pub fn decode_into(bytes: &[u8], sys: &mut System, it: &mut Integrator) -> Resul
     }
     sys.restore(pos, vel, omega, steps, time, contacts);
     *it = it_new;
-    Ok(())
+    Ok(accepted)
 }

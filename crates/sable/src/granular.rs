@@ -194,6 +194,11 @@ impl Contacts {
         Ok(self)
     }
 
+    /// The overlap limit, as a fraction of the smaller radius (see [`Contacts::with_max_overlap`]).
+    pub fn max_overlap(&self) -> f64 {
+        self.max_overlap
+    }
+
     /// The first violation found at the last evaluation, in a fixed order (pairs by slot, then particles
     /// by index), so the report does not depend on the thread count.
     pub fn violation(&self, p: &Particles, t: f64) -> Option<Violation> {
