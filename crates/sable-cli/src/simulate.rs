@@ -12,7 +12,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
 use sable::checkpoint;
-use sable::{Failure, Integrator, System};
+use sable::{EnergyWatch, Failure, Integrator, System};
 use sable_scenario::Scenario;
 use sable_scenario::advice::advise;
 
@@ -216,7 +216,7 @@ fn health(sys: &System, scenario: &Scenario) -> Option<String> {
             let (lo, hi) = scenario.domain.unwrap_or_default();
             format!("{failure} (domain [{lo}, {hi}])")
         }
-        Failure::NonFinite { .. } => failure.to_string(),
+        Failure::NonFinite { .. } | Failure::EnergyGrowth { .. } => failure.to_string(),
     })
 }
 
@@ -333,12 +333,15 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
     // The last state known to be healthy, kept in memory to be written if the run blows up.
     let good_every = checkpoint_every.unwrap_or(100).min(100);
     let mut last_good: Option<(u64, Vec<u8>)> = dir.as_ref().map(|_| (sys.steps, checkpoint::encode(&sys, &it)));
+    let energy = EnergyWatch::new(&sys);
     let show_progress = !opts.quiet && std::io::stderr().is_terminal();
     let mut bar: Option<ProgressBar> = None;
     let start = Instant::now();
     for step in first_step..=steps {
         it.step(&mut sys);
-        if let Some(cause) = health(&sys, scenario) {
+        // The energy is watched where the last good state is kept: every `good_every` steps.
+        let unexplained = if step.is_multiple_of(good_every) { energy.check(&sys).map(|f| f.to_string()) } else { None };
+        if let Some(cause) = health(&sys, scenario).or(unexplained) {
             flush(&mut series)?;
             let mut msg = format!("blow-up at step {step} (t = {:.6e} s): {cause}", sys.time);
             if let Some(a) = advise(scenario) {

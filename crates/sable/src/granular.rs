@@ -194,6 +194,43 @@ impl Contacts {
         Ok(self)
     }
 
+    /// An upper bound on the elastic energy stored in the overlaps of particles at `p` (walls at time
+    /// `t`), in J: Σ k_n δ² over touching pairs and particle–wall contacts, which bounds ∫ F_n dδ for any
+    /// normal force that grows with the overlap (Hertz: 2/5 k_n δ², Hooke: 1/2 k_n δ²).
+    pub fn elastic_energy_bound(&self, p: &Particles, t: f64) -> f64 {
+        match self.model.law {
+            ContactLaw::HertzMindlin => self.energy_bound_with(Hertz, p, t),
+            ContactLaw::Hooke { kn, kt, characteristic_velocity } => {
+                self.energy_bound_with(Hooke { kn, kt, characteristic_velocity }, p, t)
+            }
+        }
+    }
+
+    fn energy_bound_with<L: ForceLaw>(&self, law: L, p: &Particles, t: f64) -> f64 {
+        let mut list = NeighborList::new(0.0);
+        list.build(&p.pos, &p.radius);
+        let mut e = 0.0;
+        for (_, i, j) in list.pairs() {
+            let delta = p.radius[i] + p.radius[j] - (p.pos[i] - p.pos[j]).length();
+            if delta > 0.0 {
+                let r_eff = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
+                let m_eff = p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j]);
+                let pair = self.materials.pair(p.material[i], p.material[j]);
+                e += law.coefficients(pair, r_eff, m_eff, delta).0 * delta * delta;
+            }
+        }
+        for i in 0..p.len() {
+            for w in &self.walls {
+                let delta = p.radius[i] - w.distance(p.pos[i], t);
+                if delta > 0.0 {
+                    let pair = self.materials.pair(p.material[i], w.material);
+                    e += law.coefficients(pair, p.radius[i], p.mass[i], delta).0 * delta * delta;
+                }
+            }
+        }
+        e
+    }
+
     /// The overlap limit, as a fraction of the smaller radius (see [`Contacts::with_max_overlap`]).
     pub fn max_overlap(&self) -> f64 {
         self.max_overlap

@@ -29,4 +29,4 @@ pub use error::ParamError;
 pub use field::{FixedCharge, Fluid, ForceField};
 pub use integrate::{Integrator, Scheme};
 pub use state::{ParticleInit, Particles};
-pub use system::{Failure, System};
+pub use system::{EnergyWatch, Failure, System};

@@ -22,6 +22,13 @@ pub enum Failure {
     },
     /// A contact overlap beyond the limit (see [`Contacts::with_max_overlap`]).
     Contact(crate::granular::Violation),
+    /// The kinetic energy grew beyond what the run can explain (see [`EnergyWatch`]).
+    EnergyGrowth {
+        /// Kinetic energy, translational and rotational, J.
+        kinetic: f64,
+        /// The energy available to become kinetic energy, J.
+        available: f64,
+    },
 }
 
 impl std::fmt::Display for Failure {
@@ -48,6 +55,11 @@ impl std::fmt::Display for Failure {
             Failure::Contact(Violation::WallOverlap { i, wall, ratio }) => {
                 write!(f, "particle {i} overlaps wall {wall} by {:.1}% of its radius", 100.0 * ratio)
             }
+            Failure::EnergyGrowth { kinetic, available } => write!(
+                f,
+                "the kinetic energy grew to {kinetic:.4e} J, more than twice the {available:.4e} J available to it \
+                 (initial kinetic and elastic energy, and the work of the fields since): a numerical explosion"
+            ),
         }
     }
 }
@@ -259,4 +271,59 @@ fn all_healthy(p: &Particles, domain: Option<(glam::DVec3, glam::DVec3)>) -> boo
     } else {
         (0..blocks).all(block)
     }
+}
+
+/// Watches a run for energy that nothing explains: an explicit scheme run with too large a time step
+/// creates kinetic energy from nothing (the oblique impact at dt = 1e-3 s goes from 8e-3 J to 8.5e6 J
+/// while every particle stays finite and inside the domain).
+///
+/// The energy available to become kinetic at time t is A(t) = K(0) + E_el(0) + U(0) − U(t) (+ 2 Σ m |u|²
+/// in a fluid moving at u, which can carry particles along), with K the kinetic energy (translational and
+/// rotational), E_el(0) a bound on the elastic energy of the initial overlaps
+/// ([`Contacts::elastic_energy_bound`]) and U the potential energy of the fields, buoyancy included.
+/// Contacts, drag and the magnetic force only take energy away or move it around, so K(t) ≤ A(t) up to the
+/// scheme's error; [`EnergyWatch::check`] reports K(t) > 2 A(t). A moving wall does work that is not
+/// measured, so with moving walls the watch is off.
+#[derive(Debug, Clone, Copy)]
+pub struct EnergyWatch {
+    budget: f64,
+    floor: f64,
+    active: bool,
+}
+
+impl EnergyWatch {
+    /// A watch from the current state of `sys`.
+    pub fn new(sys: &System) -> Self {
+        let p = &sys.particles;
+        let active = sys.contacts.as_ref().is_none_or(|c| c.walls().iter().all(|w| w.velocity == glam::DVec3::ZERO));
+        let k0 = p.kinetic_energy() + p.rotational_energy();
+        let el0 = sys.contacts.as_ref().map_or(0.0, |c| c.elastic_energy_bound(p, sys.time));
+        let u0 = field_energy(sys);
+        let carried = sys.field.fluid.as_ref().map_or(0.0, |f| 2.0 * f.velocity.length_squared() * p.mass.iter().sum::<f64>());
+        let budget = k0 + el0 + u0 + carried;
+        let floor = 1e-9 * (k0 + el0 + carried + u0.abs());
+        EnergyWatch { budget, floor, active: active && budget.is_finite() }
+    }
+
+    /// `Some` when the kinetic energy of `sys` exceeds twice the energy available to it.
+    pub fn check(&self, sys: &System) -> Option<Failure> {
+        if !self.active {
+            return None;
+        }
+        let p = &sys.particles;
+        let kinetic = p.kinetic_energy() + p.rotational_energy();
+        let available = self.budget - field_energy(sys);
+        (kinetic > 2.0 * available + self.floor).then_some(Failure::EnergyGrowth { kinetic, available })
+    }
+}
+
+/// Potential energy of the fields with buoyancy (ρ_f V g · x), J.
+fn field_energy(sys: &System) -> f64 {
+    let p = &sys.particles;
+    let buoyancy = sys.field.fluid.as_ref().map_or(0.0, |f| {
+        (0..p.len())
+            .map(|i| f.density * 4.0 / 3.0 * std::f64::consts::PI * p.radius[i].powi(3) * sys.field.gravity.dot(p.pos[i]))
+            .sum()
+    });
+    sys.potential_energy() + buoyancy
 }
