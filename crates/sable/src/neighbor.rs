@@ -32,6 +32,8 @@ pub struct NeighborList {
     rows: Vec<u32>,
     positions_at_build: Vec<DVec3>,
     builds: u64,
+    /// Cells of the last build's grid.
+    cells: usize,
 }
 
 impl NeighborList {
@@ -43,6 +45,11 @@ impl NeighborList {
     /// The skin, in m.
     pub fn skin(&self) -> f64 {
         self.skin
+    }
+
+    /// Cells of the grid of the last build (at most [`max_cells`] of the particle count).
+    pub fn cells(&self) -> usize {
+        self.cells
     }
 
     /// Number of builds so far.
@@ -159,6 +166,7 @@ impl NeighborList {
         };
         // Counting sort of particles by cell.
         let n_cells = nx * ny * nz;
+        self.cells = n_cells;
         let mut cell_start = vec![0u32; n_cells + 1];
         let cell_index: Vec<usize> = pos
             .iter()
@@ -293,7 +301,7 @@ impl NeighborList {
         // Without a build, nothing of the rows is meaningful (the next evaluation builds the list).
         let (row_start, cols) = if builds > 0 { (row_start, cols) } else { (Vec::new(), Vec::new()) };
         let rows = csr_rows(&row_start);
-        Ok(NeighborList { skin, row_start, cols, rows, positions_at_build, builds })
+        Ok(NeighborList { skin, row_start, cols, rows, positions_at_build, builds, cells: 0 })
     }
 
     /// The slots of row `i`.

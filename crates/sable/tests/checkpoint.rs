@@ -139,6 +139,122 @@ fn damaged_or_foreign_checkpoints_are_refused() {
     assert_eq!(s.steps, 200);
 }
 
+/// The payload offset of particle `i`'s position component `c` (after the fingerprints, step, time,
+/// scheme, dt and the array length).
+fn pos_offset(i: usize, c: usize) -> usize {
+    24 + 9 * 8 + 8 + 8 + 1 + 8 + 8 + (3 * i + c) * 8
+}
+
+/// `bytes` with the f64 at payload offset `at` replaced and the checksum recomputed: a crafted checkpoint.
+fn craft(bytes: &[u8], at: usize, value: f64) -> Vec<u8> {
+    let mut b = bytes.to_vec();
+    b[at..at + 8].copy_from_slice(&value.to_le_bytes());
+    let crc = crc32fast::hash(&b[24..]);
+    b[20..24].copy_from_slice(&crc.to_le_bytes());
+    b
+}
+
+#[test]
+fn crafted_checkpoints_with_a_valid_checksum_are_validated_like_a_scenario() {
+    let mut sys = pile();
+    let mut it = Integrator::new(Scheme::LeapfrogDkd, 5e-6).unwrap();
+    let box_domain = Some((DVec3::ZERO, DVec3::new(7.2e-3, 7.2e-3, f64::INFINITY)));
+    it = it.with_domain(box_domain);
+    for _ in 0..20 {
+        it.step(&mut sys);
+    }
+    let good = checkpoint::encode(&sys, &it);
+    assert_eq!(craft(&good, pos_offset(0, 0), sys.particles().pos[0].x), good, "the offsets are right");
+    let n = sys.particles().len();
+    let vel_offset = |i: usize| pos_offset(0, 0) + 3 * n * 8 + 8 + 3 * i * 8;
+    for (at, value, why) in [
+        (pos_offset(3, 0), f64::INFINITY, "position"),
+        (pos_offset(3, 2), f64::NEG_INFINITY, "position"),
+        (pos_offset(5, 1), 1e308, "outside the domain"),
+        (pos_offset(5, 0), -1e308, "outside the domain"),
+        (vel_offset(7), f64::INFINITY, "velocity"),
+        (vel_offset(7), f64::NAN, "velocity"),
+        (24 + 9 * 8 + 8, f64::INFINITY, "time"),
+    ] {
+        let (mut s, mut i) = (pile(), Integrator::new(Scheme::LeapfrogDkd, 5e-6).unwrap().with_domain(box_domain));
+        let e = checkpoint::decode_into(&craft(&good, at, value), &mut s, &mut i).unwrap_err().to_string();
+        assert!(e.contains(why), "{value} at {at}: expected '{why}' in: {e}");
+        assert_eq!(s.steps, 0);
+    }
+    // Without a domain, a far but finite position is accepted; the next steps do not panic, and the
+    // particle, far beyond the box's wall, is reported by the health check instead.
+    let mut no_domain = Integrator::new(Scheme::LeapfrogDkd, 5e-6).unwrap();
+    let mut s = pile();
+    for _ in 0..20 {
+        no_domain.step(&mut s);
+    }
+    let free = checkpoint::encode(&s, &no_domain);
+    let (mut s, mut i) = (pile(), Integrator::new(Scheme::LeapfrogDkd, 5e-6).unwrap());
+    checkpoint::decode_into(&craft(&free, pos_offset(5, 0), 1e308), &mut s, &mut i).unwrap();
+    for _ in 0..3 {
+        i.step(&mut s);
+    }
+    assert!(matches!(s.health(None), Some(sable::Failure::NonFinite { i: 5 })), "{:?}", s.health(None));
+}
+
+#[test]
+fn refusals_name_what_differs() {
+    let mut sys = pile();
+    let mut it = Integrator::new(Scheme::LeapfrogDkd, 5e-6).unwrap();
+    it.step(&mut sys);
+    let good = checkpoint::encode(&sys, &it);
+    let mut longer = good.clone();
+    longer.extend_from_slice(&[0, 0, 0]);
+    let (mut s, mut i) = (pile(), Integrator::new(Scheme::LeapfrogDkd, 5e-6).unwrap());
+    let e = checkpoint::decode_into(&longer, &mut s, &mut i).unwrap_err().to_string();
+    assert!(e.contains("3 trailing bytes") && !e.contains("truncated"), "{e}");
+    let mut kdk = Integrator::new(Scheme::LeapfrogKdk, 5e-6).unwrap();
+    let e = checkpoint::decode_into(&good, &mut s, &mut kdk).unwrap_err().to_string();
+    assert!(e.contains("leapfrog-dkd") && e.contains("leapfrog-kdk"), "{e}");
+    let mut small_dt = Integrator::new(Scheme::LeapfrogDkd, 2e-6).unwrap();
+    let e = checkpoint::decode_into(&good, &mut s, &mut small_dt).unwrap_err().to_string();
+    assert!(e.contains("dt: 5e-6 s -> 2e-6 s") && e.contains("--allow-change dt"), "{e}");
+}
+
+/// `pile()` with another friction coefficient and gravity.
+fn edited_pile(friction: f64, g: f64) -> System {
+    let p = pile();
+    let c = p.contacts().unwrap();
+    let table = MaterialTable::new(vec![Material::new("m", 5e6, 0.45, 2500.0, 0.3, friction)], &[]).unwrap();
+    let contacts = Contacts::new(*c.model(), table, c.walls().to_vec(), 0.3e-3).unwrap();
+    let field = ForceField { gravity: DVec3::new(0.0, 0.0, -g), ..Default::default() };
+    System::with_contacts(p.particles().clone(), field, contacts).unwrap()
+}
+
+#[test]
+fn edits_to_the_physics_are_refused_unless_allowed() {
+    use sable::checkpoint::Change;
+    let mut sys = pile();
+    let mut it = Integrator::new(Scheme::LeapfrogDkd, 5e-6).unwrap();
+    for _ in 0..50 {
+        it.step(&mut sys);
+    }
+    let good = checkpoint::encode(&sys, &it);
+    let fresh_it = || Integrator::new(Scheme::LeapfrogDkd, 5e-6).unwrap();
+    let mut s = edited_pile(0.4, 9.0);
+    let e = checkpoint::decode_into(&good, &mut s, &mut fresh_it()).unwrap_err().to_string();
+    assert!(e.contains("fields") && e.contains("materials") && e.contains("--allow-change fields,materials"), "{e}");
+    let e = checkpoint::decode_allowing(&good, &mut s, &mut fresh_it(), &[Change::Materials]).unwrap_err();
+    assert!(e.to_string().contains("fields") && !e.to_string().contains("materials"), "{e}");
+    let accepted =
+        checkpoint::decode_allowing(&good, &mut s, &mut fresh_it(), &[Change::Materials, Change::Fields]).unwrap();
+    assert_eq!(accepted, vec!["fields".to_string(), "materials".to_string()]);
+    assert_eq!(s.steps, 50);
+    // The walls can never change: another box.
+    let p = pile();
+    let c = p.contacts().unwrap();
+    let walls = Wall::open_box(DVec3::ZERO, DVec3::new(8e-3, 7.2e-3, 0.02), false, 0);
+    let contacts = Contacts::new(*c.model(), c.materials().clone(), walls, 0.3e-3).unwrap();
+    let mut other = System::with_contacts(p.particles().clone(), p.field().clone(), contacts).unwrap();
+    let e = checkpoint::decode_allowing(&good, &mut other, &mut fresh_it(), &Change::ALL).unwrap_err().to_string();
+    assert!(e.contains("walls") && e.contains("cannot change"), "{e}");
+}
+
 mod fuzz {
     use super::*;
     use proptest::prelude::*;
@@ -171,6 +287,28 @@ mod fuzz {
             let before = s.particles().pos.clone();
             if checkpoint::decode_into(bytes, &mut s, &mut i).is_err() {
                 prop_assert!(s.particles().pos == before);
+            }
+        }
+
+        /// A good checkpoint with a float replaced by an extreme value and its checksum recomputed (a
+        /// crafted file) is refused or resumes, never panics, also in the steps that follow.
+        #[test]
+        fn crafted_checkpoints_never_panic(
+            slot in 0usize..2000,
+            value in prop_oneof![
+                Just(f64::INFINITY), Just(f64::NEG_INFINITY), Just(f64::NAN), Just(f64::MAX), Just(-f64::MAX),
+                Just(1e308), Just(-1e308), Just(f64::MIN_POSITIVE), Just(5e-324), Just(0.0), any::<f64>()
+            ],
+        ) {
+            let (mut s, mut i) = (pile(), Integrator::new(Scheme::LeapfrogDkd, 5e-6).unwrap());
+            i.step(&mut s);
+            let good = checkpoint::encode(&s, &i);
+            let at = 24 + (slot * 8) % (good.len() - 24 - 8);
+            let (mut s, mut i) = (pile(), Integrator::new(Scheme::LeapfrogDkd, 5e-6).unwrap());
+            if checkpoint::decode_into(&craft(&good, at, value), &mut s, &mut i).is_ok() {
+                for _ in 0..2 {
+                    i.step(&mut s);
+                }
             }
         }
     }

@@ -97,3 +97,32 @@ fn history_survives_a_rebuild() {
     }
     assert_eq!(new.len(), old.len() + 1);
 }
+
+#[test]
+fn positions_spanning_more_than_f64_max_do_not_overflow_the_grid() {
+    // The span 2e308 overflows `x − lo`; a pair touching near the origin must still be found.
+    let pos = vec![DVec3::new(1e308, 0.0, 0.0), DVec3::new(-1e308, 0.0, 0.0), DVec3::ZERO, DVec3::new(0.0015, 0.0, 0.0)];
+    let radius = vec![0.001; 4];
+    let mut list = NeighborList::new(0.0);
+    list.build(&pos, &radius);
+    let pairs: Vec<(usize, usize)> = list.pairs().map(|(_, i, j)| (i, j)).collect();
+    assert_eq!(pairs, vec![(2, 3)]);
+    assert!(list.cells() <= sable::neighbor::max_cells(4));
+    // Non-finite positions (a blow-up in progress) match nothing and do not disturb the others.
+    let pos = vec![DVec3::splat(f64::INFINITY), DVec3::splat(f64::NAN), DVec3::ZERO, DVec3::new(0.0015, 0.0, 0.0)];
+    list.build(&pos, &radius);
+    let pairs: Vec<(usize, usize)> = list.pairs().map(|(_, i, j)| (i, j)).collect();
+    assert_eq!(pairs, vec![(2, 3)]);
+}
+
+#[test]
+fn the_grid_is_bounded_by_the_particle_count_not_the_spread() {
+    // Two spheres 10 m apart with a 10 µm cell would need 10^18 cells; the grid keeps to 4096.
+    let pos = vec![DVec3::ZERO, DVec3::new(10.0, 10.0, 10.0)];
+    let mut list = NeighborList::new(0.0);
+    list.build(&pos, &[5e-6, 5e-6]);
+    assert!(list.cells() <= 4096, "{} cells", list.cells());
+    assert_eq!(sable::neighbor::max_cells(2), 4096);
+    assert_eq!(sable::neighbor::max_cells(10_000), 80_000);
+    assert_eq!(sable::neighbor::max_cells(usize::MAX), 1 << 24);
+}
