@@ -15,7 +15,10 @@ pub fn ensure_dir(dir: &Path) -> Result<(), CliError> {
     if let Ok(m) = fs::metadata(dir)
         && !m.is_dir()
     {
-        return Err(CliError::Output(format!("cannot use {} as the output directory: it is not a directory", dir.display())));
+        return Err(CliError::Output(format!(
+            "cannot use {} as the output directory: it is not a directory",
+            dir.display()
+        )));
     }
     fs::create_dir_all(dir)
         .map_err(|e| CliError::Output(format!("cannot create output directory {}: {e}", dir.display())))
@@ -64,8 +67,9 @@ pub fn temp_path(path: &Path) -> PathBuf {
 /// Renames a completed temporary file onto its final path (a regular file or nothing); the temporary file
 /// is removed if that fails.
 pub fn commit(tmp: &Path, path: &Path) -> Result<(), CliError> {
-    let done = check_replaceable(path)
-        .and_then(|_| fs::rename(tmp, path).map_err(|e| CliError::Output(format!("cannot write {}: {e}", path.display()))));
+    let done = check_replaceable(path).and_then(|_| {
+        fs::rename(tmp, path).map_err(|e| CliError::Output(format!("cannot write {}: {e}", path.display())))
+    });
     if done.is_err() {
         let _ = fs::remove_file(tmp);
     }

@@ -181,8 +181,8 @@ pub fn run(a: RunArgs) -> Result<(), CliError> {
 /// not a directory, no `checkpoint.bin` in it, or `--out` naming another directory (a resumed run writes
 /// where it was interrupted).
 fn check_resume_dir(dir: &std::path::Path, out: Option<&std::path::Path>) -> Result<(), CliError> {
-    let meta = std::fs::metadata(dir)
-        .map_err(|e| CliError::Input(format!("cannot resume from {}: {e}", dir.display())))?;
+    let meta =
+        std::fs::metadata(dir).map_err(|e| CliError::Input(format!("cannot resume from {}: {e}", dir.display())))?;
     if !meta.is_dir() {
         return Err(CliError::Input(format!(
             "cannot resume from {}: not a directory (give the output directory that holds checkpoint.bin)",
@@ -191,7 +191,11 @@ fn check_resume_dir(dir: &std::path::Path, out: Option<&std::path::Path>) -> Res
     }
     let ckp = simulate::checkpoint_path(dir);
     if !ckp.is_file() {
-        return Err(CliError::Input(format!("cannot resume from {}: no checkpoint ({} is missing)", dir.display(), ckp.display())));
+        return Err(CliError::Input(format!(
+            "cannot resume from {}: no checkpoint ({} is missing)",
+            dir.display(),
+            ckp.display()
+        )));
     }
     if let Some(out) = out {
         let same = match (std::fs::canonicalize(out), std::fs::canonicalize(dir)) {

@@ -4,8 +4,8 @@
 use std::fs::File;
 use std::io::{BufWriter, IsTerminal, Write};
 use std::path::{Path, PathBuf};
-use std::sync::{Arc, OnceLock};
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, OnceLock};
 use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressStyle};
@@ -148,7 +148,9 @@ type PvdEntries = Vec<(f64, String)>;
 /// checkpoint's step torn or missing), a missing `particles.pvd`. Lines starting with `#` in the series
 /// (the record of accepted changes, see `--allow-change`) are kept and not counted as rows.
 fn truncate_outputs(dir: &Path, step: u64, scenario: &Scenario) -> Result<(PvdEntries, Vec<[f64; 6]>), CliError> {
-    let refuse = |p: &Path, why: String| CliError::Input(format!("cannot resume the outputs in {}: {}: {why}", dir.display(), p.display()));
+    let refuse = |p: &Path, why: String| {
+        CliError::Input(format!("cannot resume the outputs in {}: {}: {why}", dir.display(), p.display()))
+    };
     let mut rows = Vec::new();
     if let Some(k) = scenario.output.series_every.filter(|&k| k > 0) {
         let path = dir.join("series.csv");
@@ -167,7 +169,10 @@ fn truncate_outputs(dir: &Path, step: u64, scenario: &Scenario) -> Result<(PvdEn
             let Some(line) = lines.next() else {
                 return Err(refuse(
                     &path,
-                    format!("it has {} rows, the checkpoint at step {step} needs {keep}: it was cut or edited", rows.len()),
+                    format!(
+                        "it has {} rows, the checkpoint at step {step} needs {keep}: it was cut or edited",
+                        rows.len()
+                    ),
                 ));
             };
             if line.starts_with('#') {
@@ -178,7 +183,10 @@ fn truncate_outputs(dir: &Path, step: u64, scenario: &Scenario) -> Result<(PvdEn
             match (<[f64; 6]>::try_from(row), line.ends_with('\n')) {
                 (Ok(r), true) => rows.push(r),
                 _ => {
-                    return Err(refuse(&path, format!("line {line_no} is torn or not a row of 6 numbers: '{}'", line.trim_end())));
+                    return Err(refuse(
+                        &path,
+                        format!("line {line_no} is torn or not a row of 6 numbers: '{}'", line.trim_end()),
+                    ));
                 }
             }
             out.push_str(line);
@@ -284,14 +292,8 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
                 out
             };
             if !changes.is_empty() {
-                writeln!(
-                    out,
-                    "# step {} (t = {:e} s): resumed with {}",
-                    sys.steps,
-                    sys.time,
-                    changes.join("; ")
-                )
-                .map_err(err)?;
+                writeln!(out, "# step {} (t = {:e} s): resumed with {}", sys.steps, sys.time, changes.join("; "))
+                    .map_err(err)?;
             }
             out.flush().map_err(err)?;
             series = Some(Series { out, rows });
@@ -340,7 +342,8 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
     for step in first_step..=steps {
         it.step(&mut sys);
         // The energy is watched where the last good state is kept: every `good_every` steps.
-        let unexplained = if step.is_multiple_of(good_every) { energy.check(&sys).map(|f| f.to_string()) } else { None };
+        let unexplained =
+            if step.is_multiple_of(good_every) { energy.check(&sys).map(|f| f.to_string()) } else { None };
         if let Some(cause) = health(&sys, scenario).or(unexplained) {
             flush(&mut series)?;
             let mut msg = format!("blow-up at step {step} (t = {:.6e} s): {cause}", sys.time);

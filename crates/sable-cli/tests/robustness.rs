@@ -83,7 +83,11 @@ checkpoint_every = 100
 #[test]
 fn positions_beyond_any_grid_do_not_panic() {
     let dir = tmp("huge");
-    let huge = write(&dir, "huge.toml", &scenario("dt = 1e-5\nt_end = 1e-4", &list("[[1e308, 0.0, 0.0], [-1e308, 0.0, 0.0]]", "")));
+    let huge = write(
+        &dir,
+        "huge.toml",
+        &scenario("dt = 1e-5\nt_end = 1e-4", &list("[[1e308, 0.0, 0.0], [-1e308, 0.0, 0.0]]", "")),
+    );
     for args in [vec!["check", s(&huge)], vec!["run", s(&huge), "--quiet", "--out", s(&dir.join("o1"))]] {
         let o = sable(&args);
         assert_eq!(o.status.code(), Some(0), "{args:?}: {}", stderr(&o));
@@ -94,7 +98,8 @@ fn positions_beyond_any_grid_do_not_panic() {
     let o = sable(&["run", s(&fast), "--quiet", "--out", s(&dir.join("o2"))]);
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
     // The benchmark on a packing whose box spans ±1.7e308.
-    let csv = "# box -1.7e308 1.7e308 -1.7e308 1.7e308 -1.7e308 1.7e308\nx,y,z,r\n0.0,0.0,0.0,0.001\n0.01,0.0,0.0,0.001\n";
+    let csv =
+        "# box -1.7e308 1.7e308 -1.7e308 1.7e308 -1.7e308 1.7e308\nx,y,z,r\n0.0,0.0,0.0,0.001\n0.01,0.0,0.0,0.001\n";
     let csv = write(&dir, "big.csv", csv);
     let o = sable(&["bench", "--input", s(&csv), "--steps", "10"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
@@ -225,8 +230,8 @@ fn an_energy_explosion_is_a_blow_up_and_the_grid_stays_small() {
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
     assert!(stderr(&o).contains("numerical explosion"), "{}", stderr(&o));
     // The same run at the example's dt conserves what it should: no false alarm.
-    let good = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/oblique-impact.toml"))
-        .unwrap();
+    let good =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/oblique-impact.toml")).unwrap();
     let file = write(&dir, "good.toml", &good);
     let o = sable(&["run", s(&file), "--quiet", "--out", s(&dir.join("good"))]);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -235,7 +240,8 @@ fn an_energy_explosion_is_a_blow_up_and_the_grid_stays_small() {
 #[test]
 fn thread_counts_are_bounded() {
     let dir = tmp("threads");
-    let file = write(&dir, "t.toml", &scenario("dt = 1e-5\nt_end = 1e-4\nthreads = 100000", &list("[[0.0, 0.0, 0.0]]", "")));
+    let file =
+        write(&dir, "t.toml", &scenario("dt = 1e-5\nt_end = 1e-4\nthreads = 100000", &list("[[0.0, 0.0, 0.0]]", "")));
     let o = sable(&["check", s(&file)]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("line 4: simulation.threads: 100000 is not allowed"), "{}", stderr(&o));
@@ -286,14 +292,20 @@ fn resume_edges_are_refused_as_bad_input() {
 fn every_value_error_has_a_line() {
     let dir = tmp("lines");
     let cases: Vec<(String, &str)> = vec![
-        (scenario("dt = 1e-5\nt_end = 1e-4", "[box]\nmin = [0.0, 0.0, 0.0]\nmax = [1.0, 1.0, 1.0]\nfoo = 1\n"), "box.foo"),
         (
-            scenario("dt = 1e-5\nt_end = 1e-4", "[fluid]\ndensity = 1.0\nviscosity = 1.0\nbar = 2\n"),
-            "fluid.bar",
+            scenario("dt = 1e-5\nt_end = 1e-4", "[box]\nmin = [0.0, 0.0, 0.0]\nmax = [1.0, 1.0, 1.0]\nfoo = 1\n"),
+            "box.foo",
         ),
-        (scenario("dt = 1e-5\nt_end = 1e-4", &list("[[0.0, 0.0, 0.0]]", "density = 1.0").replace("0.001", "0.0")), "radius"),
+        (scenario("dt = 1e-5\nt_end = 1e-4", "[fluid]\ndensity = 1.0\nviscosity = 1.0\nbar = 2\n"), "fluid.bar"),
+        (
+            scenario("dt = 1e-5\nt_end = 1e-4", &list("[[0.0, 0.0, 0.0]]", "density = 1.0").replace("0.001", "0.0")),
+            "radius",
+        ),
         (scenario("dt = 1e-5\nt_end = 1e-4", &list("[[0.0, 0.0, 0.0]]", "").replace("0.001", "1e-120")), "radius"),
-        (scenario("dt = 1e-5\nt_end = 1e-4", &list("[[0.0, 0.0, 0.0]]", "density = 1.0").replace("0.001", "-0.0")), "radius"),
+        (
+            scenario("dt = 1e-5\nt_end = 1e-4", &list("[[0.0, 0.0, 0.0]]", "density = 1.0").replace("0.001", "-0.0")),
+            "radius",
+        ),
         ("[simulation]\ndt = 1e-5\nt_end = 1e-4\n[box]\nmin = [0.0, 0.0, 0.0]\nmax = [1.0, 1.0, 1.0]\n".into(), "box"),
         (
             scenario(
@@ -309,11 +321,17 @@ fn every_value_error_has_a_line() {
                 .into(),
             "particles.0",
         ),
-        (scenario("dt = 1e-5\nt_end = 1e-4", "[[particles]]\nkind = \"csv\"\nfile = \"nope.csv\"\n"), "particles.0.file"),
+        (
+            scenario("dt = 1e-5\nt_end = 1e-4", "[[particles]]\nkind = \"csv\"\nfile = \"nope.csv\"\n"),
+            "particles.0.file",
+        ),
         (
             scenario(
                 "dt = 1e-5\nt_end = 1e-4",
-                &format!("[[wall]]\npoint = [0.0, 0.0, -1.0]\nnormal = [0.0, 0.0, 1e-200]\n{}", list("[[0.0, 0.0, 0.0]]", "")),
+                &format!(
+                    "[[wall]]\npoint = [0.0, 0.0, -1.0]\nnormal = [0.0, 0.0, 1e-200]\n{}",
+                    list("[[0.0, 0.0, 0.0]]", "")
+                ),
             ),
             "wall.0.normal",
         ),
@@ -333,7 +351,8 @@ fn every_value_error_has_a_line() {
     assert!(err.contains("line 18: particles.0.foo: unknown key") && err.contains("line 19: particles.0.bar"), "{err}");
     let types = scenario("dt = \"a\"\nt_end = true", &list("[[0.0, 0.0]]", "radii = 3"));
     let err = stderr(&sable(&["check", s(&write(&dir, "types.toml", &types))]));
-    for want in ["line 2: simulation.dt: expected a number", "line 3: simulation.t_end", "positions: expected", "radii"] {
+    for want in ["line 2: simulation.dt: expected a number", "line 3: simulation.t_end", "positions: expected", "radii"]
+    {
         assert!(err.contains(want), "'{want}' not in {err}");
     }
 }
@@ -342,10 +361,7 @@ fn every_value_error_has_a_line() {
 fn extreme_values_are_refused_before_anything_runs() {
     let dir = tmp("extreme");
     let one = list("[[0.0, 0.0, 0.0]]", "");
-    for (sim, want) in [
-        ("dt = 1e-300\nt_end = 1.0", "line 2: simulation.dt"),
-        ("dt = 1.0\nt_end = 1e300", "steps"),
-    ] {
+    for (sim, want) in [("dt = 1e-300\nt_end = 1.0", "line 2: simulation.dt"), ("dt = 1.0\nt_end = 1e300", "steps")] {
         let o = sable(&["check", s(&write(&dir, "steps.toml", &scenario(sim, &one)))]);
         assert_eq!(o.status.code(), Some(2));
         assert!(stderr(&o).contains(want), "{}", stderr(&o));

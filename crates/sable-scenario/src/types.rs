@@ -198,9 +198,10 @@ fn tables_at<'a, 'i>(root: &'a DeTable<'i>, path: &str) -> Vec<(String, &'a DeTa
             out = arrays
                 .drain(..)
                 .flat_map(|(p, v)| {
-                    v.as_array().into_iter().flat_map(|a| a.iter().enumerate()).filter_map(move |(i, x)| {
-                        x.get_ref().as_table().map(|t| (format!("{p}.{i}"), t))
-                    })
+                    v.as_array()
+                        .into_iter()
+                        .flat_map(|a| a.iter().enumerate())
+                        .filter_map(move |(i, x)| x.get_ref().as_table().map(|t| (format!("{p}.{i}"), t)))
                 })
                 .collect();
             continue;

@@ -159,7 +159,7 @@ pub fn check_file(f: &ScenarioFile, errors: &mut Errors<'_>) {
     errors.positive("simulation.dt", sim.dt);
     errors.positive("simulation.t_end", sim.t_end);
     let steps = sim.t_end / sim.dt;
-    if sim.dt > 0.0 && sim.t_end > 0.0 && !(steps <= MAX_STEPS) {
+    if sim.dt > 0.0 && sim.t_end > 0.0 && (steps.is_nan() || steps > MAX_STEPS) {
         errors.add(
             "simulation.dt",
             format!(

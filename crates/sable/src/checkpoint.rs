@@ -136,8 +136,15 @@ pub enum Change {
 
 impl Change {
     /// Every change that can be allowed.
-    pub const ALL: [Change; 7] =
-        [Change::Dt, Change::Fields, Change::Fluid, Change::Materials, Change::Contact, Change::MaxOverlap, Change::Domain];
+    pub const ALL: [Change; 7] = [
+        Change::Dt,
+        Change::Fields,
+        Change::Fluid,
+        Change::Materials,
+        Change::Contact,
+        Change::MaxOverlap,
+        Change::Domain,
+    ];
 
     /// The id used on the command line.
     pub fn id(self) -> &'static str {

@@ -280,7 +280,7 @@ impl NeighborList {
         let row_start = r.u32s()?;
         let cols = r.u32s()?;
         let positions_at_build = r.vec3s()?;
-        if !(skin.is_finite() && skin >= 0.0) || !positions_at_build.iter().all(|x| x.is_finite()) {
+        if !(skin.is_finite() && skin >= 0.0 && positions_at_build.iter().all(|x| x.is_finite())) {
             return Err(bad("non-finite skin or positions"));
         }
         if builds > 0 {

@@ -39,7 +39,7 @@ impl std::fmt::Display for Failure {
             Failure::OutOfDomain { i, pos } => write!(f, "particle {i} left the domain, at {pos}"),
             // The limit is checked at the step's force evaluation, the ratio measured at its end: when a
             // particle moves more than its size in one step they disagree, and the ratio means nothing.
-            Failure::Contact(Violation::PairOverlap { i, j, ratio }) if !(ratio > 0.0) => write!(
+            Failure::Contact(Violation::PairOverlap { i, j, ratio }) if ratio.is_nan() || ratio <= 0.0 => write!(
                 f,
                 "particles {i} and {j} overlapped beyond the limit during the step and are apart at its end (they \
                  move more than their size in one step)"
@@ -47,7 +47,7 @@ impl std::fmt::Display for Failure {
             Failure::Contact(Violation::PairOverlap { i, j, ratio }) => {
                 write!(f, "particles {i} and {j} overlap by {:.1}% of the smaller radius", 100.0 * ratio)
             }
-            Failure::Contact(Violation::WallOverlap { i, wall, ratio }) if !(ratio > 0.0) => write!(
+            Failure::Contact(Violation::WallOverlap { i, wall, ratio }) if ratio.is_nan() || ratio <= 0.0 => write!(
                 f,
                 "particle {i} overlapped wall {wall} beyond the limit during the step and is clear of it at its end \
                  (it moves more than its size in one step)"
@@ -299,7 +299,8 @@ impl EnergyWatch {
         let k0 = p.kinetic_energy() + p.rotational_energy();
         let el0 = sys.contacts.as_ref().map_or(0.0, |c| c.elastic_energy_bound(p, sys.time));
         let u0 = field_energy(sys);
-        let carried = sys.field.fluid.as_ref().map_or(0.0, |f| 2.0 * f.velocity.length_squared() * p.mass.iter().sum::<f64>());
+        let carried =
+            sys.field.fluid.as_ref().map_or(0.0, |f| 2.0 * f.velocity.length_squared() * p.mass.iter().sum::<f64>());
         let budget = k0 + el0 + u0 + carried;
         let floor = 1e-9 * (k0 + el0 + carried + u0.abs());
         EnergyWatch { budget, floor, active: active && budget.is_finite() }
@@ -322,7 +323,9 @@ fn field_energy(sys: &System) -> f64 {
     let p = &sys.particles;
     let buoyancy = sys.field.fluid.as_ref().map_or(0.0, |f| {
         (0..p.len())
-            .map(|i| f.density * 4.0 / 3.0 * std::f64::consts::PI * p.radius[i].powi(3) * sys.field.gravity.dot(p.pos[i]))
+            .map(|i| {
+                f.density * 4.0 / 3.0 * std::f64::consts::PI * p.radius[i].powi(3) * sys.field.gravity.dot(p.pos[i])
+            })
             .sum()
     });
     sys.potential_energy() + buoyancy

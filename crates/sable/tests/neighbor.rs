@@ -101,7 +101,8 @@ fn history_survives_a_rebuild() {
 #[test]
 fn positions_spanning_more_than_f64_max_do_not_overflow_the_grid() {
     // The span 2e308 overflows `x − lo`; a pair touching near the origin must still be found.
-    let pos = vec![DVec3::new(1e308, 0.0, 0.0), DVec3::new(-1e308, 0.0, 0.0), DVec3::ZERO, DVec3::new(0.0015, 0.0, 0.0)];
+    let pos =
+        vec![DVec3::new(1e308, 0.0, 0.0), DVec3::new(-1e308, 0.0, 0.0), DVec3::ZERO, DVec3::new(0.0015, 0.0, 0.0)];
     let radius = vec![0.001; 4];
     let mut list = NeighborList::new(0.0);
     list.build(&pos, &radius);

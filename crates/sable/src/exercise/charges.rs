@@ -125,7 +125,10 @@ impl Charges {
         if !(kappa.is_finite() && kappa > 0.0) {
             return Err(ParamError::new(
                 "k q Q / m",
-                format!("{kappa:e} m³/s² (q = {:e} C, Q = {:e} C, m = {:e} kg)", self.charge, self.fixed_charge, self.mass),
+                format!(
+                    "{kappa:e} m³/s² (q = {:e} C, Q = {:e} C, m = {:e} kg)",
+                    self.charge, self.fixed_charge, self.mass
+                ),
                 "a finite number > 0: the charges and the mass are too extreme",
             ));
         }
