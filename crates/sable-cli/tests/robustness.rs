@@ -397,12 +397,14 @@ fn extreme_values_are_refused_before_anything_runs() {
 #[test]
 fn a_blow_up_between_force_evaluations_prints_no_negative_overlap() {
     let dir = tmp("overlap_msg");
-    // Two spheres crossing at 1e3 m/s: at the mid-step evaluation they overlap, at the end they are apart.
+    // Two stiff spheres colliding at 1000 m/s: at the mid-step evaluation they overlap beyond the limit,
+    // at the end of the step they have been thrown apart (today's main printed "-1003.7%").
     let text = scenario(
         "dt = 2e-6\nt_end = 1e-5",
         &list("[[-0.001, 0.0, 0.0], [0.001, 0.0, 0.0]]", "velocities = [[500.0, 0.0, 0.0], [-500.0, 0.0, 0.0]]"),
-    );
+    )
+    .replace("young = 5e6", "young = 5e10");
     let o = sable(&["run", s(&write(&dir, "cross.toml", &text)), "--quiet"]);
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
-    assert!(!stderr(&o).contains("by -"), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("by -") && stderr(&o).contains("apart at its end"), "{}", stderr(&o));
 }
