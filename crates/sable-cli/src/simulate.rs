@@ -322,9 +322,14 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
             }
             Ok::<(), CliError>(())
         };
+    // Before every checkpoint (and at the end): the series reaches the disk, so that a power loss keeps
+    // everything up to the last checkpoint (the `.vtp`, `.pvd` and checkpoint files are synced as written).
     let flush = |series: &mut Option<Series>| -> Result<(), CliError> {
         if let Some(s) = series.as_mut() {
-            s.out.flush().map_err(|e| CliError::Output(format!("cannot write series.csv: {e}")))?;
+            s.out
+                .flush()
+                .and_then(|_| s.out.get_ref().sync_data())
+                .map_err(|e| CliError::Output(format!("cannot write series.csv: {e}")))?;
         }
         Ok(())
     };

@@ -1,5 +1,6 @@
 //! The TOML layout of a scenario file, as serde reads it. Unknown keys are collected (all of them, with
-//! their lines) by the reader; inside `[[particles]]` the first unknown key is an error of its own.
+//! their lines) by the reader; the types of every key, and the keys of `[[particles]]` sources, are
+//! checked before serde reads the file (`types.rs`, which mirrors this layout).
 
 use serde::Deserialize;
 

@@ -269,3 +269,58 @@ pub(crate) fn check(loc: &Locator<'_>, errors: &mut Errors<'_>) {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The scenario of docs/SCENARIOS.md, which shows every key.
+    fn documented() -> String {
+        let doc = include_str!("../../../docs/SCENARIOS.md");
+        let start = doc.find("```toml\n").expect("a toml block") + 8;
+        doc[start..start + doc[start..].find("```").expect("its end")].to_string()
+    }
+
+    #[test]
+    fn every_documented_key_has_a_type() {
+        let text = documented();
+        let loc = Locator::new(&text);
+        let root = loc.root().expect("the documented scenario is TOML");
+        let mut errors = Errors::new(&loc);
+        check(&loc, &mut errors);
+        assert!(errors.list.is_empty(), "{:?}", errors.list);
+        let mut seen = 0;
+        for (section, keys) in SECTIONS {
+            for (_, t) in tables_at(root, section) {
+                for (k, v) in t.iter() {
+                    let name = k.get_ref().as_ref();
+                    let nested = v.get_ref().is_table()
+                        || v.get_ref()
+                            .as_array()
+                            .is_some_and(|a| a.iter().all(|x| x.get_ref().is_table()) && !a.is_empty());
+                    assert!(nested || keys.iter().any(|(n, _)| *n == name), "{section}.{name} has no type");
+                    seen += 1;
+                }
+            }
+        }
+        assert!(seen > 40, "only {seen} keys seen");
+    }
+
+    #[test]
+    fn a_value_of_the_wrong_type_is_named_with_what_was_expected() {
+        let text =
+            "[simulation]\ndt = \"a\"\nt_end = [1]\nthreads = -1\n[[particles]]\nkind = \"lattice\"\ncount = [1, 2]\n";
+        let loc = Locator::new(text);
+        let mut errors = Errors::new(&loc);
+        check(&loc, &mut errors);
+        let all = errors.list.join("\n");
+        for want in [
+            "line 2: simulation.dt: expected a number, found the string \"a\"",
+            "line 3: simulation.t_end: expected a number, found a list of 1 items",
+            "line 4: simulation.threads: expected a whole number >= 0, found the integer -1",
+            "line 7: particles.0.count: expected [nx, ny, nz]",
+        ] {
+            assert!(all.contains(want), "'{want}' not in:\n{all}");
+        }
+    }
+}

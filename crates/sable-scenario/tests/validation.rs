@@ -145,3 +145,109 @@ proptest! {
         let _ = sable_scenario::particles::parse_csv(&text);
     }
 }
+
+/// A file with every section, for the unknown-key checks.
+const FULL: &str = r#"
+[simulation]
+dt = 1e-6
+t_end = 1e-5
+
+[contact]
+law = "hertz-mindlin"
+
+[[material]]
+name = "glass"
+young = 1e7
+poisson = 0.25
+density = 2500.0
+restitution = 0.5
+friction = 0.4
+
+[[pair]]
+materials = ["glass", "glass"]
+friction = 0.3
+
+[fields]
+gravity = [0.0, 0.0, -9.81]
+
+[[fields.fixed_charge]]
+position = [1.0, 1.0, 1.0]
+charge = 1e-9
+
+[fluid]
+density = 1000.0
+viscosity = 1e-3
+
+[[wall]]
+point = [0.0, 0.0, -0.01]
+normal = [0.0, 0.0, 1.0]
+
+[box]
+min = [-0.02, -0.02, -0.02]
+max = [0.02, 0.02, 0.02]
+
+[[particles]]
+kind = "list"
+positions = [[0.0, 0.0, 0.0]]
+radius = 0.001
+
+[output]
+series_every = 10
+"#;
+
+#[test]
+fn the_full_file_is_valid() {
+    parse(FULL).unwrap();
+}
+
+/// Extreme but finite numbers that found panics (issue 12).
+const EXTREMES: [&str; 10] =
+    ["1e308", "-1e308", "1.7976931348623157e308", "5e-324", "-5e-324", "1e-300", "1e-120", "0.0", "-0.0", "1e300"];
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(cases(2000)))]
+
+    /// An unknown key in any section (table or array of tables) is reported with its own line and path.
+    #[test]
+    fn unknown_keys_are_reported_with_their_line_in_every_section(section in 0usize..11, key in "[a-y]{1,8}") {
+        let headers: Vec<(usize, &str)> =
+            FULL.lines().enumerate().filter(|(_, l)| l.starts_with('[')).collect();
+        let (at, header) = headers[section % headers.len()];
+        let mut lines: Vec<String> = FULL.lines().map(String::from).collect();
+        let key = format!("{key}_x");
+        lines.insert(at + 1, format!("{key} = 1"));
+        let err = parse(&lines.join("\n")).unwrap_err().to_string();
+        let path = header.trim_matches(|c| c == '[' || c == ']');
+        let first_line = at + 2;
+        let want = format!("line {first_line}: {path}");
+        prop_assert!(err.contains(&want) && err.contains(&key), "'{want}' ... '{key}' not in {err}");
+    }
+
+    /// Extreme finite numbers in any value, and spans that overflow, are refused with a message or run
+    /// (a few steps through the library), never panic.
+    #[test]
+    fn extreme_numbers_never_panic(line in 0usize..60, pick in 0usize..10, second in 0usize..10) {
+        let mut lines: Vec<String> = FULL.lines().map(String::from).collect();
+        let k = line % lines.len();
+        let x = EXTREMES[pick];
+        if let Some((key, value)) = lines[k].clone().split_once('=') {
+            // Numbers and vectors alike: every number of the value becomes an extreme one.
+            let v = value.trim();
+            lines[k] = if v.starts_with("[[") {
+                format!("{key}= [[{x}, {}, 0.0]]", EXTREMES[second])
+            } else if v.starts_with('[') {
+                format!("{key}= [{x}, {}, 0.0]", EXTREMES[second])
+            } else {
+                format!("{key}= {x}")
+            };
+        }
+        if let Ok(s) = parse(&lines.join("\n")) {
+            let mut sys = s.build().unwrap();
+            let mut it = sable::Integrator::new(s.scheme, s.dt).unwrap().with_domain(s.domain);
+            for _ in 0..3 {
+                it.step(&mut sys);
+                let _ = sys.health(s.domain);
+            }
+        }
+    }
+}

@@ -4,9 +4,12 @@
 //! positions, velocities and angular velocities, the neighbour list as built (pairs and the positions at
 //! the build, so that it is rebuilt on the same steps), the contact history and contact flags (pairs and
 //! walls), and the integrator's force buffers (leapfrog-kdk reuses the end-of-step forces). The static data
-//! (masses, radii, materials, walls, fields) comes from the scenario; a fingerprint of it is stored, so a
-//! checkpoint of another scenario is refused. Random particle insertion happens only at set-up, from the
-//! scenario's seed, so no random-generator state is needed.
+//! (particles' masses, radii, charges and materials, walls, skin, fields, fluid, materials and pair values,
+//! contact law, overlap limit, domain) comes from the scenario; a fingerprint of each part is stored, so a
+//! checkpoint of another scenario, or of an edited one, is refused with the list of what differs, unless
+//! [`decode_allowing`] is told to accept that [`Change`]. A decoded state is checked as a scenario is
+//! (finite, inside the domain). Random particle insertion happens only at set-up, from the scenario's seed,
+//! so no random-generator state is needed.
 //!
 //! Layout (little endian): magic `SABLECKP`, format version (u32), payload length (u64), CRC-32 of the
 //! payload (u32), payload. Reading never panics on bad bytes: every length is checked.

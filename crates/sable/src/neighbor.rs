@@ -3,7 +3,9 @@
 //!
 //! A pair (i, j), i < j, is listed when `|x_i − x_j| < R_i + R_j + skin`. Between builds no particle moves
 //! more than skin/2, so no pair can come into contact unlisted. Cells are cubes of side
-//! `2 R_max + skin`, so candidates lie in the 27 cells around a particle's own; the build costs O(N).
+//! `2 R_max + skin` (larger when that would make more than [`max_cells`] of them), so candidates lie in the
+//! 27 cells around a particle's own; the build costs O(N). Any positions can be held: the grid spans the
+//! finite ones without overflow, and non-finite ones match nothing.
 //! Rows are sorted by j, which lets the contact history be carried to the new list by a merge.
 
 use glam::DVec3;
