@@ -408,3 +408,27 @@ fn a_blow_up_between_force_evaluations_prints_no_negative_overlap() {
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
     assert!(!stderr(&o).contains("by -") && stderr(&o).contains("apart at its end"), "{}", stderr(&o));
 }
+
+#[test]
+fn a_write_that_fails_midway_leaves_no_half_file() {
+    let dir = tmp("full_disk");
+    // The run's series is small; its plot (tens of kB) meets a 16 kB file-size limit, as a full disk would
+    // stop it (SIGXFSZ ignored, as the trap leaves it to the child: the write fails with EFBIG).
+    let text =
+        pour("1e-5", "1e-3", "").replace("vtk_every = 200\n", "plot = true\n").replace("checkpoint_every = 100\n", "");
+    let file = write(&dir, "pour.toml", &text);
+    let out = dir.join("out");
+    let cmd = format!(
+        "trap '' XFSZ; ulimit -f 16; exec '{}' run '{}' --quiet --out '{}'",
+        env!("CARGO_BIN_EXE_sable"),
+        s(&file),
+        s(&out)
+    );
+    let o = Command::new("bash").args(["-c", &cmd]).output().unwrap();
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("cannot write") && stderr(&o).contains("series.png"), "{}", stderr(&o));
+    let names: Vec<String> =
+        std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();
+    assert!(names.iter().all(|n| !n.contains(".tmp") && n != "series.png"), "{names:?}");
+    assert!(names.iter().any(|n| n == "series.csv"), "{names:?}");
+}
