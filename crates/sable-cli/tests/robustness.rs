@@ -193,7 +193,7 @@ fn outputs_never_replace_what_is_not_a_regular_file() {
 #[test]
 fn sigterm_during_set_up_stops_cleanly_with_a_checkpoint() {
     let dir = tmp("early_term");
-    // 216 000 particles: reading, placing and checking them takes far longer than the 40 ms below.
+    // 216 000 particles: reading, placing and checking them takes about 300 ms, far longer than the 100 ms below.
     let text = scenario(
         "dt = 1e-6\nt_end = 1e-3",
         "[[particles]]\nkind = \"lattice\"\nmaterial = \"m\"\norigin = [0.0, 0.0, 0.0]\nspacing = 0.003\n\
@@ -207,7 +207,7 @@ fn sigterm_during_set_up_stops_cleanly_with_a_checkpoint() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(Duration::from_millis(40));
+    std::thread::sleep(Duration::from_millis(100));
     assert!(Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap().success());
     let status = child.wait().unwrap();
     assert_eq!(status.code(), Some(130), "a clean stop, not death by the signal (143)");
