@@ -184,7 +184,7 @@ pub fn position_acceleration(
         }
         *out = coef.const_acc[i] + f * coef.inv_mass[i];
     };
-    if crate::integrate::parallel(pos.len()) {
+    if crate::par::parallel(pos.len()) {
         use rayon::prelude::*;
         out.par_iter_mut().enumerate().with_min_len(1024).for_each(|(i, o)| one(i, o));
     } else {

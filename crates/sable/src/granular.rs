@@ -356,7 +356,7 @@ impl Contacts {
     }
 
     /// Writes the contact state (for a checkpoint).
-    pub(crate) fn save(&self, w: &mut crate::checkpoint::Writer) {
+    pub(crate) fn save(&self, w: &mut crate::codec::Writer) {
         self.list.save(w);
         w.bools(&self.pair_touching());
         w.vec3s(&self.pair_history());
@@ -369,10 +369,10 @@ impl Contacts {
     /// A copy of these contacts with the state written by `save`, for `n` particles.
     pub(crate) fn load(
         &self,
-        r: &mut crate::checkpoint::Reader<'_>,
+        r: &mut crate::codec::Reader<'_>,
         n: usize,
-    ) -> Result<Self, crate::checkpoint::CheckpointError> {
-        let bad = |m: &str| crate::checkpoint::CheckpointError(format!("contacts: {m}"));
+    ) -> Result<Self, crate::codec::CheckpointError> {
+        let bad = |m: &str| crate::codec::CheckpointError(format!("contacts: {m}"));
         let list = NeighborList::load(r, n)?;
         let (touching, history) = (r.bools()?, r.vec3s()?);
         let (wall_start, wall_ids) = (r.u32s()?, r.u32s()?);

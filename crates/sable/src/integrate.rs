@@ -455,7 +455,7 @@ impl Integrator {
         self.domain
     }
 
-    pub(crate) fn save(&self, w: &mut crate::checkpoint::Writer) {
+    pub(crate) fn save(&self, w: &mut crate::codec::Writer) {
         w.f64(self.buf.since_eval);
         match self.acc_at_step {
             Some(s) => {
@@ -472,12 +472,12 @@ impl Integrator {
     /// Reads the state written by `save` for `n` particles.
     pub(crate) fn load(
         &mut self,
-        r: &mut crate::checkpoint::Reader<'_>,
+        r: &mut crate::codec::Reader<'_>,
         n: usize,
-    ) -> Result<(), crate::checkpoint::CheckpointError> {
+    ) -> Result<(), crate::codec::CheckpointError> {
         self.buf.since_eval = r.f64()?;
         if !self.buf.since_eval.is_finite() {
-            return Err(crate::checkpoint::CheckpointError("integrator buffers: non-finite time".into()));
+            return Err(crate::codec::CheckpointError("integrator buffers: non-finite time".into()));
         }
         self.acc_at_step = if r.u8()? == 1 { Some(r.u64()?) } else { None };
         // Derived state, not saved: the first step after a restart drifts from the saved positions.
@@ -486,10 +486,10 @@ impl Integrator {
         for _ in 0..3 {
             let v = r.vec3s()?;
             if !(v.is_empty() || v.len() == n) {
-                return Err(crate::checkpoint::CheckpointError("integrator buffers: particle count differs".into()));
+                return Err(crate::codec::CheckpointError("integrator buffers: particle count differs".into()));
             }
             if !v.iter().all(|x| x.is_finite()) {
-                return Err(crate::checkpoint::CheckpointError("integrator buffers: a non-finite force".into()));
+                return Err(crate::codec::CheckpointError("integrator buffers: a non-finite force".into()));
             }
             arrays.push(v);
         }
@@ -500,7 +500,7 @@ impl Integrator {
         self.buf.force = it.next().unwrap_or_default();
         self.buf.torque = it.next().unwrap_or_default();
         if self.buf.force.len() != self.buf.torque.len() {
-            return Err(crate::checkpoint::CheckpointError("integrator buffers: force and torque differ".into()));
+            return Err(crate::codec::CheckpointError("integrator buffers: force and torque differ".into()));
         }
         // As the uninterrupted run: a particle with no contact force takes the field-only kick.
         self.buf.has_force =
@@ -603,15 +603,7 @@ impl Integrator {
     }
 }
 
-/// Systems at least this large run their per-particle loops on all threads (below, the cost of waking
-/// threads exceeds the work). Element-wise loops give the same bits either way.
-pub const PARALLEL_MIN: usize = 4096;
-
-/// Whether a per-particle loop over `n` particles should run in parallel: large enough, and more than
-/// one thread.
-pub fn parallel(n: usize) -> bool {
-    n >= PARALLEL_MIN && rayon::current_num_threads() > 1
-}
+pub use crate::par::{PARALLEL_MIN, parallel};
 
 /// Runs `f(i, &mut a[i])` for every particle, in parallel for large systems.
 fn per_particle<F: Fn(usize, &mut DVec3) + Sync + Send>(a: &mut [DVec3], f: F) {

@@ -10,6 +10,7 @@
 //! solutions. SI units throughout.
 
 pub mod checkpoint;
+pub mod codec;
 pub mod constants;
 pub mod contact;
 pub mod convergence;
@@ -22,6 +23,7 @@ pub mod integrate;
 pub mod kernel;
 pub mod material;
 pub mod neighbor;
+pub mod par;
 pub mod state;
 pub mod system;
 

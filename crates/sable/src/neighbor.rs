@@ -80,7 +80,7 @@ impl NeighborList {
             xs.iter().zip(x0s).fold(false, |far, (x, x0)| far | ((*x - *x0).length_squared() > limit))
         };
         const BLOCK: usize = 1024;
-        if crate::integrate::parallel(pos.len()) {
+        if crate::par::parallel(pos.len()) {
             pos.par_chunks(BLOCK).zip(x0.par_chunks(BLOCK)).any(moved_far)
         } else {
             pos.chunks(BLOCK).zip(x0.chunks(BLOCK)).any(moved_far)
@@ -112,7 +112,7 @@ impl NeighborList {
             }
             far
         };
-        if crate::integrate::parallel(pos.len()) {
+        if crate::par::parallel(pos.len()) {
             pos.par_chunks_mut(BLOCK)
                 .zip(vel.par_chunks(BLOCK).zip(x0.par_chunks(BLOCK)))
                 .map(block)
@@ -263,7 +263,7 @@ impl NeighborList {
     }
 
     /// Writes the list as built (for a checkpoint).
-    pub(crate) fn save(&self, w: &mut crate::checkpoint::Writer) {
+    pub(crate) fn save(&self, w: &mut crate::codec::Writer) {
         w.f64(self.skin);
         w.u64(self.builds);
         w.u32s(&self.row_start);
@@ -272,11 +272,8 @@ impl NeighborList {
     }
 
     /// Reads a list written by `save`, for `n` particles, checking its consistency.
-    pub(crate) fn load(
-        r: &mut crate::checkpoint::Reader<'_>,
-        n: usize,
-    ) -> Result<Self, crate::checkpoint::CheckpointError> {
-        let bad = |m: &str| crate::checkpoint::CheckpointError(format!("neighbour list: {m}"));
+    pub(crate) fn load(r: &mut crate::codec::Reader<'_>, n: usize) -> Result<Self, crate::codec::CheckpointError> {
+        let bad = |m: &str| crate::codec::CheckpointError(format!("neighbour list: {m}"));
         let skin = r.f64()?;
         let builds = r.u64()?;
         let row_start = r.u32s()?;

@@ -158,7 +158,7 @@ impl System {
             return self.contacts.as_ref().and_then(|c| c.violation(p, self.time)).map(Failure::Contact);
         }
         // The failure of the smallest index, whatever the thread count.
-        let first = if crate::integrate::parallel(p.len()) {
+        let first = if crate::par::parallel(p.len()) {
             use rayon::prelude::*;
             (0..p.len()).into_par_iter().with_min_len(1024).find_map_first(bad)
         } else {
@@ -265,7 +265,7 @@ fn all_healthy(p: &Particles, domain: Option<(glam::DVec3, glam::DVec3)>) -> boo
         ok
     };
     let blocks = p.len().div_ceil(BLOCK);
-    if crate::integrate::parallel(p.len()) {
+    if crate::par::parallel(p.len()) {
         use rayon::prelude::*;
         (0..blocks).into_par_iter().all(block)
     } else {
