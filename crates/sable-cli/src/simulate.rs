@@ -4,7 +4,7 @@
 use std::fs::File;
 use std::io::{BufWriter, IsTerminal, Write};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 use std::sync::{Arc, OnceLock};
 use std::time::{Duration, Instant};
 
@@ -12,7 +12,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
 use sable::checkpoint;
-use sable::{EnergyWatch, Failure, Integrator, System};
+use sable::run::{CheckpointStore, OutputError};
+use sable::{Integrator, Output, RunEnd, Simulation, System};
 use sable_scenario::Scenario;
 use sable_scenario::advice::advise;
 
@@ -214,20 +215,6 @@ fn truncate_outputs(dir: &Path, step: u64, scenario: &Scenario) -> Result<(PvdEn
     Ok((pvd, rows))
 }
 
-/// Where the run stands after a step: `None` when healthy, else the cause.
-fn health(sys: &System, scenario: &Scenario) -> Option<String> {
-    let failure = sys.health(scenario.domain)?;
-    let limit = format!(" (limit {:.0}%)", 100.0 * scenario.max_overlap);
-    Some(match failure {
-        Failure::Contact(_) => format!("{failure}{limit}"),
-        Failure::OutOfDomain { .. } => {
-            let (lo, hi) = scenario.domain.unwrap_or_default();
-            format!("{failure} (domain [{lo}, {hi}])")
-        }
-        Failure::NonFinite { .. } | Failure::EnergyGrowth { .. } => failure.to_string(),
-    })
-}
-
 /// Set by SIGINT or SIGTERM; the loop finishes its step, writes a checkpoint and stops. The handlers are
 /// installed once, by the first call; `sable run` calls this before it reads anything, so that a signal
 /// during set-up is seen by the first step instead of killing the process with a half-written file.
@@ -243,8 +230,8 @@ pub fn stop_flag() -> Arc<AtomicBool> {
 }
 
 fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result<(RunSummary, System), CliError> {
-    let mut sys = scenario.build().map_err(|e| CliError::Input(e.to_string()))?;
-    let mut it = Integrator::new(scenario.scheme, scenario.dt)?.with_domain(scenario.domain);
+    let mut sim = scenario.simulation().map_err(|e| CliError::Input(e.to_string()))?;
+    let (sys, it) = (&mut sim.system, &mut sim.integrator);
     let mut steps = scenario.steps();
     let mut changes = Vec::new();
     let o = &scenario.output;
@@ -261,7 +248,7 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
         }
         let mut rows = Vec::new();
         if opts.resume {
-            changes = resume_from(d, &mut sys, &mut it, &opts.allow)?;
+            changes = resume_from(d, sys, it, &opts.allow)?;
             if changes.iter().any(|c| c.starts_with("dt:")) {
                 // Steps of the new dt from the checkpoint's time to t_end (the step count so far is in
                 // the old dt's steps).
@@ -301,56 +288,36 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
     } else if opts.resume {
         return Err(CliError::Input("--resume needs an output directory".into()));
     }
-    let write_outputs =
-        |step: u64, sys: &System, it: &Integrator, pvd: &mut Vec<(f64, String)>, series: &mut Option<Series>| {
-            if let (Some(k), Some(d)) = (vtk_every, &dir)
-                && step.is_multiple_of(k)
-            {
-                let name = format!("particles_{step:09}.vtp");
-                vtk::write_vtp(&d.join(&name), sys, &it.contact_forces())?;
-                pvd.push((sys.time, name));
-                vtk::write_pvd(&d.join("particles.pvd"), pvd)?;
-            }
-            if let (Some(k), Some(s)) = (series_every, series.as_mut())
-                && step.is_multiple_of(k)
-            {
-                let row = series_row(sys);
-                let line: Vec<String> = row.iter().map(|x| format!("{x:e}")).collect();
-                writeln!(s.out, "{}", line.join(","))
-                    .map_err(|e| CliError::Output(format!("cannot write series.csv: {e}")))?;
-                s.rows.push(row);
-            }
-            Ok::<(), CliError>(())
-        };
-    // Before every checkpoint (and at the end): the series reaches the disk, so that a power loss keeps
-    // everything up to the last checkpoint (the `.vtp`, `.pvd` and checkpoint files are synced as written).
-    let flush = |series: &mut Option<Series>| -> Result<(), CliError> {
-        if let Some(s) = series.as_mut() {
-            s.out
-                .flush()
-                .and_then(|_| s.out.get_ref().sync_data())
-                .map_err(|e| CliError::Output(format!("cannot write series.csv: {e}")))?;
-        }
-        Ok(())
-    };
-    if first_step == 1 {
-        write_outputs(0, &sys, &it, &mut pvd, &mut series)?;
+    let mut outputs: Vec<Box<dyn Output>> = Vec::new();
+    if let (Some(every), Some(d)) = (vtk_every, &dir) {
+        outputs.push(Box::new(VtkOutput { dir: d.clone(), every, pvd }));
     }
-    let stop = stop_flag();
-    // The last state known to be healthy, kept in memory to be written if the run blows up.
-    let good_every = checkpoint_every.unwrap_or(100).min(100);
-    let mut last_good: Option<(u64, Vec<u8>)> = dir.as_ref().map(|_| (sys.steps, checkpoint::encode(&sys, &it)));
-    let energy = EnergyWatch::new(&sys);
+    let mut series_out = match (series_every, series) {
+        (Some(every), Some(series)) => Some(SeriesOutput { series, every }),
+        _ => None,
+    };
     let show_progress = !opts.quiet && std::io::stderr().is_terminal();
-    let mut bar: Option<ProgressBar> = None;
+    let mut progress = Progress { bar: None, start: Instant::now(), total: steps, on: show_progress };
+    let mut store = dir.as_ref().map(|d| DirStore { dir: d.clone() });
+    sim.checkpoint_every = checkpoint_every;
+    let stop = stop_flag();
     let start = Instant::now();
-    for step in first_step..=steps {
-        it.step(&mut sys);
-        // The energy is watched where the last good state is kept: every `good_every` steps.
-        let unexplained =
-            if step.is_multiple_of(good_every) { energy.check(&sys).map(|f| f.to_string()) } else { None };
-        if let Some(cause) = health(&sys, scenario).or(unexplained) {
-            flush(&mut series)?;
+    let end = {
+        let mut list: Vec<&mut dyn Output> = outputs.iter_mut().map(|o| o.as_mut() as &mut dyn Output).collect();
+        if let Some(s) = series_out.as_mut() {
+            list.push(s);
+        }
+        list.push(&mut progress);
+        sim.run(steps, &mut list, store.as_mut().map(|s| s as &mut dyn CheckpointStore), Some(&stop))
+            .map_err(|e| CliError::Output(e.0))?
+    };
+    if let Some(b) = progress.bar.take() {
+        b.finish_and_clear();
+    }
+    let Simulation { system: sys, .. } = sim;
+    match end {
+        RunEnd::Done => {}
+        RunEnd::BlowUp { step, cause, last_good, .. } => {
             let mut msg = format!("blow-up at step {step} (t = {:.6e} s): {cause}", sys.time);
             if let Some(a) = advise(scenario) {
                 msg.push_str(&format!(
@@ -361,8 +328,7 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
                     a.recommended_dt
                 ));
             }
-            if let (Some(d), Some((good_step, bytes))) = (&dir, &last_good) {
-                write_checkpoint(d, bytes)?;
+            if let (Some(d), Some(good_step)) = (&dir, last_good) {
                 msg.push_str(&format!(
                     "; last good state (step {good_step}) written to {}",
                     checkpoint_path(d).display()
@@ -370,55 +336,21 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
             }
             return Err(CliError::BlowUp(msg));
         }
-        write_outputs(step, &sys, &it, &mut pvd, &mut series)?;
-        if let (Some(k), Some(d)) = (checkpoint_every, &dir)
-            && step.is_multiple_of(k)
-        {
-            flush(&mut series)?;
-            write_checkpoint(d, &checkpoint::encode(&sys, &it))?;
-        }
-        if dir.is_some() && step.is_multiple_of(good_every) {
-            last_good = Some((step, checkpoint::encode(&sys, &it)));
-        }
-        if stop.load(Ordering::Relaxed) {
-            flush(&mut series)?;
+        RunEnd::Interrupted { step } => {
             let mut msg = format!("interrupted at step {step} (t = {:.6e} s)", sys.time);
             if let Some(d) = &dir {
-                write_checkpoint(d, &checkpoint::encode(&sys, &it))?;
                 msg.push_str(&format!(
                     "; checkpoint written to {}: continue with --resume {}",
                     checkpoint_path(d).display(),
                     d.display()
                 ));
             }
-            if let Some(b) = bar {
-                b.finish_and_clear();
-            }
             return Err(CliError::Interrupted(msg));
-        }
-        if show_progress && step.is_multiple_of(64) {
-            match &bar {
-                Some(b) => b.set_position(step),
-                None if start.elapsed() > Duration::from_secs(1) => {
-                    let b = ProgressBar::new(steps);
-                    b.set_style(
-                        ProgressStyle::with_template("{bar:40} {pos}/{len} steps  {per_sec}  ETA {eta}")
-                            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-                    );
-                    b.set_position(step);
-                    bar = Some(b);
-                }
-                None => {}
-            }
         }
     }
     let seconds = start.elapsed().as_secs_f64();
-    if let Some(b) = bar {
-        b.finish_and_clear();
-    }
-    flush(&mut series)?;
-    if let (Some(s), true, Some(d)) = (&series, o.plot, &dir) {
-        plot::series(&d.join("series.png"), &scenario.name, &SERIES_COLUMNS, &s.rows)?;
+    if let (Some(s), true, Some(d)) = (&series_out, o.plot, &dir) {
+        plot::series(&d.join("series.png"), &scenario.name, &SERIES_COLUMNS, &s.series.rows)?;
     }
     if o.snapshot
         && let Some(d) = &dir
@@ -449,4 +381,97 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
         changes: changes.iter().map(|c| format!("from step {}: {c}", first_step - 1)).collect(),
     };
     Ok((summary, sys))
+}
+
+fn output_error(e: CliError) -> OutputError {
+    match e {
+        CliError::Output(m) | CliError::Input(m) | CliError::BlowUp(m) | CliError::Interrupted(m) => OutputError(m),
+    }
+}
+
+/// The `.vtp` snapshots and their `.pvd` collection, every `every` steps.
+struct VtkOutput {
+    dir: PathBuf,
+    every: u64,
+    pvd: PvdEntries,
+}
+
+impl Output for VtkOutput {
+    fn record(&mut self, step: u64, sys: &System, it: &Integrator) -> Result<(), OutputError> {
+        if step.is_multiple_of(self.every) {
+            let name = format!("particles_{step:09}.vtp");
+            vtk::write_vtp(&self.dir.join(&name), sys, &it.contact_forces()).map_err(output_error)?;
+            self.pvd.push((sys.time, name));
+            vtk::write_pvd(&self.dir.join("particles.pvd"), &self.pvd).map_err(output_error)?;
+        }
+        Ok(())
+    }
+}
+
+/// The time series, `series.csv`, every `every` steps (its rows kept for the plot).
+struct SeriesOutput {
+    series: Series,
+    every: u64,
+}
+
+impl Output for SeriesOutput {
+    fn record(&mut self, step: u64, sys: &System, _: &Integrator) -> Result<(), OutputError> {
+        if step.is_multiple_of(self.every) {
+            let row = series_row(sys);
+            let line: Vec<String> = row.iter().map(|x| format!("{x:e}")).collect();
+            writeln!(self.series.out, "{}", line.join(","))
+                .map_err(|e| OutputError(format!("cannot write series.csv: {e}")))?;
+            self.series.rows.push(row);
+        }
+        Ok(())
+    }
+
+    /// The series reaches the disk before every checkpoint, so that a power loss keeps everything up to
+    /// the last checkpoint (the `.vtp`, `.pvd` and checkpoint files are synced as they are written).
+    fn flush(&mut self) -> Result<(), OutputError> {
+        let out = &mut self.series.out;
+        out.flush()
+            .and_then(|_| out.get_ref().sync_data())
+            .map_err(|e| OutputError(format!("cannot write series.csv: {e}")))
+    }
+}
+
+/// The progress bar on a terminal, shown once a run has lasted a second.
+struct Progress {
+    bar: Option<ProgressBar>,
+    start: Instant,
+    total: u64,
+    on: bool,
+}
+
+impl Output for Progress {
+    fn record(&mut self, step: u64, _: &System, _: &Integrator) -> Result<(), OutputError> {
+        if self.on && step > 0 && step.is_multiple_of(64) {
+            match &self.bar {
+                Some(b) => b.set_position(step),
+                None if self.start.elapsed() > Duration::from_secs(1) => {
+                    let b = ProgressBar::new(self.total);
+                    b.set_style(
+                        ProgressStyle::with_template("{bar:40} {pos}/{len} steps  {per_sec}  ETA {eta}")
+                            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+                    );
+                    b.set_position(step);
+                    self.bar = Some(b);
+                }
+                None => {}
+            }
+        }
+        Ok(())
+    }
+}
+
+/// `checkpoint.bin` in the output directory.
+struct DirStore {
+    dir: PathBuf,
+}
+
+impl CheckpointStore for DirStore {
+    fn store(&mut self, bytes: &[u8]) -> Result<(), OutputError> {
+        write_checkpoint(&self.dir, bytes).map_err(output_error)
+    }
 }

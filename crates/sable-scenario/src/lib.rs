@@ -524,6 +524,60 @@ impl Scenario {
         if (n - ratio).abs() <= 1e-9 * ratio { n as u64 } else { ratio.ceil() as u64 }
     }
 
+    /// The system at t = 0 with its integrator (the scenario's scheme, dt and domain) and checkpoint
+    /// interval: what [`sable::Simulation::run`] steps. A library user runs a scenario and reads the state
+    /// like this:
+    ///
+    /// ```
+    /// use sable::{Integrator, Output, RunEnd, System};
+    /// use sable::run::OutputError;
+    ///
+    /// let text = r#"
+    ///     [simulation]
+    ///     dt = 2e-7
+    ///     t_end = 1e-4
+    ///     [[material]]
+    ///     name = "steel"
+    ///     young = 2.1e11
+    ///     poisson = 0.29
+    ///     density = 7850.0
+    ///     restitution = 0.8
+    ///     friction = 0.3
+    ///     [[particles]]
+    ///     kind = "list"
+    ///     positions = [[-0.0101, 0.0, 0.0], [0.0, 0.0, 0.0]]
+    ///     velocities = [[2.0, 0.0, 0.0], [0.0, 0.0, 0.0]]
+    ///     radius = 0.005
+    /// "#;
+    /// let scenario = sable_scenario::Scenario::from_toml(text, std::path::Path::new("."), "impact")?;
+    /// let mut sim = scenario.simulation()?;
+    ///
+    /// /// The kinetic energy every 50 steps.
+    /// struct Energy(Vec<f64>);
+    /// impl Output for Energy {
+    ///     fn record(&mut self, step: u64, sys: &System, _: &Integrator) -> Result<(), OutputError> {
+    ///         if step % 50 == 0 {
+    ///             self.0.push(sys.particles().kinetic_energy());
+    ///         }
+    ///         Ok(())
+    ///     }
+    /// }
+    /// let mut energy = Energy(Vec::new());
+    /// let end = sim.run(scenario.steps(), &mut [&mut energy], None, None)?;
+    /// assert_eq!(end, RunEnd::Done);
+    /// assert_eq!(energy.0.len(), 11);
+    /// // A head-on impact with e = 0.8: the struck sphere leaves faster than the striker.
+    /// let v = &sim.system.particles().vel;
+    /// assert!(v[1].x > v[0].x && v[0].x > 0.0);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    pub fn simulation(&self) -> Result<sable::Simulation, ScenarioError> {
+        let integrator = sable::Integrator::new(self.scheme, self.dt)?.with_domain(self.domain);
+        let mut sim = sable::Simulation::new(self.build()?, integrator);
+        sim.checkpoint_every = self.output.checkpoint_every.filter(|&k| k > 0);
+        Ok(sim)
+    }
+
     /// The system at t = 0.
     pub fn build(&self) -> Result<System, ScenarioError> {
         let p = self.particles.clone();

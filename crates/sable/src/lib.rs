@@ -24,11 +24,13 @@ pub mod kernel;
 pub mod material;
 pub mod neighbor;
 pub mod par;
+pub mod run;
 pub mod state;
 pub mod system;
 
 pub use error::ParamError;
 pub use field::{FixedCharge, Fluid, ForceField};
 pub use integrate::{Integrator, Scheme};
+pub use run::{Output, RunEnd, Simulation};
 pub use state::{ParticleInit, Particles};
 pub use system::{EnergyWatch, Failure, System};

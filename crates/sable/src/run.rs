@@ -1,0 +1,175 @@
+//! The run loop: a [`Simulation`] steps its system to a given step, hands the state to its outputs after
+//! every step, writes checkpoints at their interval, keeps the last good state, watches for blow-ups
+//! (non-finite state, leaving the domain, overlaps beyond the limit, unexplained energy growth) and stops
+//! cleanly when a flag is raised (SIGINT, SIGTERM, a user's callback).
+//!
+//! The loop does no I/O itself: what is written, and where, is the business of the [`Output`]s and of the
+//! [`CheckpointStore`] it is given (the `sable` command writes VTK files, a CSV series and
+//! `checkpoint.bin`; a library user may keep the state in memory). One step of the loop, in order:
+//!
+//! 1. [`Integrator::step`];
+//! 2. the health check ([`System::health`]) and, every `good_every` steps, the [`EnergyWatch`]: on a
+//!    failure the outputs are flushed, the last good state is stored, and the run ends in
+//!    [`RunEnd::BlowUp`];
+//! 3. every output records the state ([`Output::record`]);
+//! 4. at the checkpoint interval: outputs flushed, then the checkpoint stored;
+//! 5. every `good_every` steps the last good state is kept (in memory);
+//! 6. when the stop flag is up: outputs flushed, checkpoint stored, [`RunEnd::Interrupted`].
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use thiserror::Error;
+
+use crate::checkpoint;
+use crate::integrate::Integrator;
+use crate::system::{EnergyWatch, Failure, System};
+
+/// A failure of an output or a checkpoint store, in its own words (`cannot write out/series.csv: ...`).
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+#[error("{0}")]
+pub struct OutputError(pub String);
+
+/// Something that records the state as a run goes: files, an in-memory series, a progress bar.
+pub trait Output {
+    /// Called with the state after step `step` (and with step 0, the initial state, when a run starts
+    /// from it); the output decides, from the step, whether to record anything.
+    fn record(&mut self, step: u64, sys: &System, it: &Integrator) -> Result<(), OutputError>;
+
+    /// Makes what was recorded durable: called before every checkpoint, on a blow-up or a stop, and at
+    /// the end of the run.
+    fn flush(&mut self) -> Result<(), OutputError> {
+        Ok(())
+    }
+}
+
+/// Where checkpoints go (a file, written atomically, for the `sable` command).
+pub trait CheckpointStore {
+    /// Stores the checkpoint `bytes` ([`checkpoint::encode`]), replacing the previous one.
+    fn store(&mut self, bytes: &[u8]) -> Result<(), OutputError>;
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RunEnd {
+    /// The last step was reached.
+    Done,
+    /// The stop flag was raised; the state after `step` was checkpointed (when there is a store).
+    Interrupted {
+        /// The last step taken.
+        step: u64,
+    },
+    /// The state after `step` failed a check; the last good state was stored (when there is a store).
+    BlowUp {
+        /// The step that failed.
+        step: u64,
+        /// What failed, with the limit or domain it broke (see [`describe`]).
+        cause: String,
+        /// The failure itself.
+        failure: Failure,
+        /// The step of the last good state stored, if any.
+        last_good: Option<u64>,
+    },
+}
+
+/// Describes a failure with the limit or the domain it broke (`... overlap by 62.0% of the smaller
+/// radius (limit 50%)`, `particle 3 left the domain, at [...] (domain [...])`).
+pub fn describe(failure: &Failure, sys: &System, it: &Integrator) -> String {
+    match failure {
+        Failure::Contact(_) => {
+            let limit = sys.contacts().map_or(crate::granular::DEFAULT_MAX_OVERLAP, |c| c.max_overlap());
+            format!("{failure} (limit {:.0}%)", 100.0 * limit)
+        }
+        Failure::OutOfDomain { .. } => {
+            let (lo, hi) = it.domain().unwrap_or_default();
+            format!("{failure} (domain [{lo}, {hi}])")
+        }
+        Failure::NonFinite { .. } | Failure::EnergyGrowth { .. } => failure.to_string(),
+    }
+}
+
+/// A system with its integrator, and what the loop needs to check and checkpoint it.
+#[derive(Debug, Clone)]
+pub struct Simulation {
+    /// The system advanced.
+    pub system: System,
+    /// The integrator that advances it (its domain is the one checked after every step).
+    pub integrator: Integrator,
+    /// Steps between checkpoints (`None`: none). The last good state is kept every
+    /// min(checkpoint interval, 100) steps.
+    pub checkpoint_every: Option<u64>,
+}
+
+impl Simulation {
+    /// A simulation of `system` advanced by `integrator`, without checkpoints.
+    pub fn new(system: System, integrator: Integrator) -> Self {
+        Simulation { system, integrator, checkpoint_every: None }
+    }
+
+    /// Steps between energy checks and saved last good states: the checkpoint interval, at most 100.
+    pub fn good_every(&self) -> u64 {
+        self.checkpoint_every.filter(|&k| k > 0).unwrap_or(100).min(100)
+    }
+
+    /// Steps the system up to step `last_step` (nothing when it is already there), handing the state to
+    /// `outputs` after every step (and the initial state first, when the system is at step 0). With a
+    /// `store`, checkpoints are written every `checkpoint_every` steps, the last good state is kept and
+    /// stored on a blow-up, and a checkpoint is stored when `stop` is raised. Fails only when an output
+    /// or the store fails.
+    pub fn run(
+        &mut self,
+        last_step: u64,
+        outputs: &mut [&mut dyn Output],
+        mut store: Option<&mut dyn CheckpointStore>,
+        stop: Option<&AtomicBool>,
+    ) -> Result<RunEnd, OutputError> {
+        let (sys, it) = (&mut self.system, &mut self.integrator);
+        let checkpoint_every = self.checkpoint_every.filter(|&k| k > 0 && store.is_some());
+        let good_every = checkpoint_every.unwrap_or(100).min(100);
+        let flush = |outputs: &mut [&mut dyn Output]| outputs.iter_mut().try_for_each(|o| o.flush());
+        if sys.steps == 0 {
+            for o in outputs.iter_mut() {
+                o.record(0, sys, it)?;
+            }
+        }
+        // The last state known to be healthy, kept in memory to be stored if the run blows up.
+        let mut last_good = store.as_ref().map(|_| (sys.steps, checkpoint::encode(sys, it)));
+        let energy = EnergyWatch::new(sys);
+        for step in sys.steps + 1..=last_step {
+            it.step(sys);
+            let failure = sys
+                .health(it.domain())
+                .or_else(|| if step.is_multiple_of(good_every) { energy.check(sys) } else { None });
+            if let Some(failure) = failure {
+                flush(outputs)?;
+                let cause = describe(&failure, sys, it);
+                let mut stored = None;
+                if let (Some(s), Some((good_step, bytes))) = (store.as_mut(), &last_good) {
+                    s.store(bytes)?;
+                    stored = Some(*good_step);
+                }
+                return Ok(RunEnd::BlowUp { step, cause, failure, last_good: stored });
+            }
+            for o in outputs.iter_mut() {
+                o.record(step, sys, it)?;
+            }
+            if let (Some(k), Some(s)) = (checkpoint_every, store.as_mut())
+                && step.is_multiple_of(k)
+            {
+                flush(outputs)?;
+                s.store(&checkpoint::encode(sys, it))?;
+            }
+            if store.is_some() && step.is_multiple_of(good_every) {
+                last_good = Some((step, checkpoint::encode(sys, it)));
+            }
+            if stop.is_some_and(|f| f.load(Ordering::Relaxed)) {
+                flush(outputs)?;
+                if let Some(s) = store.as_mut() {
+                    s.store(&checkpoint::encode(sys, it))?;
+                }
+                return Ok(RunEnd::Interrupted { step });
+            }
+        }
+        flush(outputs)?;
+        Ok(RunEnd::Done)
+    }
+}
