@@ -6,8 +6,10 @@
 //! arguments and writes tables, JSON, CSV and plots.
 //!
 //! Data flows one way: a [`System`] (particles in a [`ForceField`]) is advanced by an [`Integrator`]
-//! using one [`Scheme`]; [`exercise`] and [`convergence`] drive that loop and compare with [`exact`]
-//! solutions. SI units throughout.
+//! using one [`Scheme`]; a [`Simulation`] runs that loop with its checks, checkpoints and [`Output`]s
+//! ([`run`]); [`exercise`] and [`convergence`] drive it and compare with [`exact`] solutions. SI units
+//! throughout. `docs/ARCHITECTURE.md` is the map: the modules, one step in the order the code does it, and
+//! where to change what.
 
 pub mod checkpoint;
 pub mod codec;
