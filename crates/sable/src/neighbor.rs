@@ -14,7 +14,7 @@ use rayon::prelude::*;
 /// Most cells a grid may have; beyond it the cells grow (particles spread very far apart).
 const MAX_CELLS: usize = 1 << 24;
 
-/// Most cells of the grid for `n` particles: eight per particle (at least 4096, at most [`MAX_CELLS`]),
+/// Most cells of the grid for `n` particles: eight per particle (at least 4096, at most 2^24),
 /// so that the grid's memory is bounded by the particle count, whatever the particles' spread. A packed
 /// granular bed fills about one cell in two, so this bound never binds there; two particles far apart
 /// get a few large cells instead of millions of empty ones.
