@@ -57,7 +57,7 @@ pub fn write_vtp(path: &Path, sys: &System, force: &[DVec3]) -> Result<(), CliEr
         f64_array(&mut s, "force", 3, std::iter::repeat_n(0.0, 3 * n));
     }
     f64_array(&mut s, "material", 1, p.material.iter().map(|&m| m as f64));
-    f64_array(&mut s, "id", 1, (0..n).map(|i| i as f64));
+    f64_array(&mut s, "id", 1, p.id.iter().map(|&i| i as f64));
     s.push_str("</PointData>\n<Points>\n");
     vec_array(&mut s, "Points", &p.pos);
     s.push_str("</Points>\n<Verts>\n");

@@ -1,7 +1,7 @@
 //! Checkpoints: the complete dynamic state of a run, as versioned, checksummed bytes.
 //!
 //! A checkpoint holds what a run needs to go on exactly as if it had never stopped: step and time,
-//! positions, velocities and angular velocities, the neighbour list as built (pairs and the positions at
+//! positions, velocities and angular velocities, the particles' ids, the neighbour list as built (pairs and the positions at
 //! the build, so that it is rebuilt on the same steps), the contact history and contact flags (pairs and
 //! walls), and the integrator's force buffers (leapfrog-kdk reuses the end-of-step forces). The static data
 //! (particles' masses, radii, charges and materials, walls, skin, fields, fluid, materials and pair values,
@@ -214,6 +214,8 @@ pub fn encode(sys: &System, it: &Integrator) -> Vec<u8> {
     w.vec3s(&p.pos);
     w.vec3s(&p.vel);
     w.vec3s(&p.omega);
+    w.u64s(&p.id);
+    w.u64(p.next_id);
     match sys.contacts() {
         Some(c) => {
             w.u8(1);
@@ -329,6 +331,12 @@ pub fn decode_allowing(
     {
         return Err(err(format!("particle {i} at {} is outside the domain [{lo}, {hi}]", pos[i])));
     }
+    let (ids, next_id) = (r.u64s()?, r.u64()?);
+    let mut sorted = ids.clone();
+    sorted.sort_unstable();
+    if ids.len() != n || sorted.windows(2).any(|w| w[0] == w[1]) || sorted.last().is_some_and(|&m| m >= next_id) {
+        return Err(err("particle ids: not one unique id per particle, below the next id"));
+    }
     let has_contacts = r.u8()? == 1;
     if has_contacts != sys.contacts().is_some() {
         return Err(err("contacts on in one and off in the other"));
@@ -343,7 +351,7 @@ pub fn decode_allowing(
     if r.pos != payload.len() {
         return Err(err("trailing bytes"));
     }
-    sys.restore(pos, vel, omega, steps, time, contacts);
+    sys.restore((pos, vel, omega), (ids, next_id), steps, time, contacts);
     *it = it_new;
     Ok(accepted)
 }

@@ -398,9 +398,25 @@ impl Contacts {
         if !history.iter().chain(&wall_history).all(|h| h.is_finite()) {
             return Err(bad("a non-finite tangential history"));
         }
+        Ok(self.with_state(list, &touching, &history, wall_start, wall_ids, wall_touching, wall_history))
+    }
+
+    /// These contacts with another contact state: the list, the contact flag and history of each of its
+    /// slots, and the wall slots with theirs (as [`Contacts::save`] writes them).
+    #[allow(clippy::too_many_arguments)]
+    fn with_state(
+        &self,
+        list: NeighborList,
+        touching: &[bool],
+        history: &[DVec3],
+        wall_start: Vec<u32>,
+        wall_ids: Vec<u32>,
+        wall_touching: Vec<bool>,
+        wall_history: Vec<DVec3>,
+    ) -> Self {
         let mut contact_of = vec![NO_CONTACT; touching.len()];
         let mut compact = Vec::new();
-        for (s, (&t, h)) in touching.iter().zip(&history).enumerate() {
+        for (s, (&t, h)) in touching.iter().zip(history).enumerate() {
             if t {
                 contact_of[s] = compact.len() as u32;
                 compact.push(h.to_array());
@@ -422,7 +438,41 @@ impl Contacts {
         };
         contacts.index_crossing();
         contacts.wall_particle = csr_rows(&contacts.wall_start);
-        Ok(contacts)
+        contacts
+    }
+
+    /// The contacts of the particles kept (`new_index[i]`: the new index of particle `i`, `None` when it
+    /// is removed; the kept ones keep their order): every contact between kept particles, and between a
+    /// kept particle and a wall, keeps its flag and tangential history, whatever the new indices.
+    pub(crate) fn retain(&self, new_index: &[Option<u32>]) -> Self {
+        let (list, old_slot) = self.list.retain(new_index);
+        let (touching_all, history_all) = (self.pair_touching(), self.pair_history());
+        let touching: Vec<bool> = old_slot.iter().map(|&s| touching_all[s]).collect();
+        let history: Vec<DVec3> = old_slot.iter().map(|&s| history_all[s]).collect();
+        let (mut wall_start, mut wall_ids, mut wall_touching, mut wall_history) =
+            (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        if self.wall_start.len() == new_index.len() + 1 {
+            wall_start.push(0);
+            for (i, kept) in new_index.iter().enumerate() {
+                if kept.is_some() {
+                    for ws in self.wall_start[i] as usize..self.wall_start[i + 1] as usize {
+                        wall_ids.push(self.wall_ids[ws]);
+                        wall_touching.push(self.wall_touching[ws]);
+                        wall_history.push(self.wall_history[ws]);
+                    }
+                    wall_start.push(wall_ids.len() as u32);
+                }
+            }
+        }
+        let mut c = self.with_state(list, &touching, &history, wall_start, wall_ids, wall_touching, wall_history);
+        (c.bad_slot, c.bad_wall) = (usize::MAX, usize::MAX);
+        c.rebuild_due = None;
+        c
+    }
+
+    /// Drops the rebuild test made for the next evaluation (the particles changed since).
+    pub(crate) fn forget_rebuild_test(&mut self) {
+        self.rebuild_due = None;
     }
 
     /// Finds the slots whose pair crosses chunks, by second particle (a counting sort of those slots on

@@ -450,6 +450,39 @@ impl Integrator {
     }
 
     /// Writes the integrator state (for a checkpoint).
+    /// Follows a removal of particles (`keep`: per old index, whether the particle stays): the per-particle
+    /// buffers are compacted, so that leapfrog-dkd goes on exactly as if the removed particles had never
+    /// been there; leapfrog-kdk evaluates its first forces again (they held the removed particles' share).
+    /// The next step drifts from the current positions.
+    pub(crate) fn retain(&mut self, keep: &[bool]) {
+        fn filter<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
+            if v.len() == keep.len() {
+                let mut k = keep.iter();
+                v.retain(|_| *k.next().unwrap_or(&true));
+            } else {
+                v.clear();
+            }
+        }
+        let b = &mut self.buf;
+        for v in [&mut b.acc, &mut b.force, &mut b.torque] {
+            filter(v, keep);
+        }
+        filter(&mut b.has_force, keep);
+        // The look-ahead positions' rebuild test counted the removed particles: drift again instead (the
+        // same operation, x + v Δt/2, so the same bits).
+        b.ahead.clear();
+        self.ahead_at_step = None;
+        self.acc_at_step = None;
+    }
+
+    /// Follows an addition of particles: the next step evaluates every force and drifts from the
+    /// current positions.
+    pub(crate) fn particles_added(&mut self) {
+        self.acc_at_step = None;
+        self.ahead_at_step = None;
+        self.buf.ahead.clear();
+    }
+
     /// The domain checked in the last pass of each step (see [`Integrator::with_domain`]), m.
     pub fn domain(&self) -> Option<(DVec3, DVec3)> {
         self.domain

@@ -303,6 +303,36 @@ impl NeighborList {
         Ok(NeighborList { skin, row_start, cols, rows, positions_at_build, builds, cells: 0 })
     }
 
+    /// The list restricted to the particles kept: `new_index[i]` is the new index of particle `i`, or
+    /// `None` when it is removed (the kept ones keep their order). It stays a valid Verlet list for the
+    /// kept particles (same positions at the build, same skin). Returns it with, for each of its slots,
+    /// the slot it had in `self`.
+    pub(crate) fn retain(&self, new_index: &[Option<u32>]) -> (NeighborList, Vec<usize>) {
+        let mut list = NeighborList { skin: self.skin, builds: self.builds, cells: self.cells, ..Default::default() };
+        let mut old_slot = Vec::new();
+        if self.builds == 0 || self.row_start.len() != new_index.len() + 1 {
+            // Not built for these particles: the next evaluation builds it.
+            list.builds = 0;
+            return (list, old_slot);
+        }
+        list.row_start.push(0);
+        for (i, kept) in new_index.iter().enumerate() {
+            if kept.is_none() {
+                continue;
+            }
+            for s in self.row(i) {
+                if let Some(j) = new_index[self.cols[s] as usize] {
+                    list.cols.push(j);
+                    old_slot.push(s);
+                }
+            }
+            list.row_start.push(list.cols.len() as u32);
+            list.positions_at_build.push(self.positions_at_build[i]);
+        }
+        list.rows = csr_rows(&list.row_start);
+        (list, old_slot)
+    }
+
     /// The slots of row `i`.
     #[inline]
     pub fn row(&self, i: usize) -> std::ops::Range<usize> {

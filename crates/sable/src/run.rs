@@ -105,6 +105,23 @@ impl Simulation {
         Simulation { system, integrator, checkpoint_every: None }
     }
 
+    /// Removes the particles with these ids between steps (an unknown id is an error, and nothing is
+    /// removed); every other contact keeps its tangential history, and with leapfrog-dkd the others move
+    /// on exactly as if the removed ones had never been there. Returns the number removed.
+    pub fn remove_particles(&mut self, ids: &[u64]) -> Result<usize, crate::ParamError> {
+        let keep = self.system.remove_particles(ids)?;
+        self.integrator.retain(&keep);
+        Ok(keep.iter().filter(|k| !**k).count())
+    }
+
+    /// Adds particles between steps, checked as a new system's (finite state, mass > 0; with contacts,
+    /// radius > 0 and a known, non-rigid material); returns their ids (never used before).
+    pub fn add_particles(&mut self, new: &[crate::ParticleInit]) -> Result<Vec<u64>, crate::ParamError> {
+        let ids = self.system.add_particles(new)?;
+        self.integrator.particles_added();
+        Ok(ids)
+    }
+
     /// Steps between energy checks and saved last good states: the checkpoint interval, at most 100.
     pub fn good_every(&self) -> u64 {
         self.checkpoint_every.filter(|&k| k > 0).unwrap_or(100).min(100)

@@ -30,6 +30,12 @@ pub struct Particles {
     pub inertia: Vec<f64>,
     /// Material index (into the scenario's material table; 0 when there is a single material).
     pub material: Vec<u32>,
+    /// Persistent id of each particle: given at [`Particles::push`] (0, 1, 2... in order), kept when other
+    /// particles are removed, never reused. Empty is allowed when the arrays are filled by hand:
+    /// [`crate::System::new`] then numbers the particles 0..n.
+    pub id: Vec<u64>,
+    /// The id the next pushed particle gets.
+    pub next_id: u64,
 }
 
 /// Everything needed to add one particle to [`Particles`]. `Default` is a resting point particle of zero
@@ -68,7 +74,31 @@ impl Particles {
         self.omega.push(p.omega);
         self.inertia.push(0.4 * p.mass * p.radius * p.radius);
         self.material.push(p.material);
+        self.id.push(self.next_id);
+        self.next_id += 1;
         self.pos.len() - 1
+    }
+
+    /// Keeps the particles where `keep` is true, in their order (with their ids).
+    pub fn retain(&mut self, keep: &[bool]) {
+        fn filter<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
+            let mut k = keep.iter();
+            v.retain(|_| *k.next().unwrap_or(&true));
+        }
+        filter(&mut self.pos, keep);
+        filter(&mut self.vel, keep);
+        filter(&mut self.mass, keep);
+        filter(&mut self.radius, keep);
+        filter(&mut self.charge, keep);
+        filter(&mut self.omega, keep);
+        filter(&mut self.inertia, keep);
+        filter(&mut self.material, keep);
+        filter(&mut self.id, keep);
+    }
+
+    /// The index of the particle with id `id`, if any.
+    pub fn index_of(&self, id: u64) -> Option<usize> {
+        self.id.iter().position(|&x| x == id)
     }
 
     /// Number of particles.

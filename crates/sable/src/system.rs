@@ -3,7 +3,7 @@
 use crate::error::ParamError;
 use crate::field::{Coefficients, ForceField, potential_energy};
 use crate::granular::Contacts;
-use crate::state::Particles;
+use crate::state::{ParticleInit, Particles};
 
 /// Why a state is not fit to go on with: the blow-up causes a run checks after every step.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -83,9 +83,29 @@ pub struct System {
 impl System {
     /// A system at time 0. Fails when a mass, radius, charge, position or velocity is not finite or out of
     /// range (mass > 0; radius ≥ 0, and > 0 in a fluid), or when the field is invalid.
-    pub fn new(particles: Particles, field: ForceField) -> Result<Self, ParamError> {
+    pub fn new(mut particles: Particles, field: ForceField) -> Result<Self, ParamError> {
         field.validate()?;
         let n = particles.len();
+        if particles.id.is_empty() && n > 0 {
+            particles.id = (0..n as u64).collect();
+            particles.next_id = particles.next_id.max(n as u64);
+        }
+        if particles.id.len() != n {
+            return Err(ParamError::new(
+                "particle ids",
+                format!("{} for {n} particles", particles.id.len()),
+                "one per particle",
+            ));
+        }
+        let mut sorted = particles.id.clone();
+        sorted.sort_unstable();
+        if sorted.windows(2).any(|w| w[0] == w[1]) || sorted.last().is_some_and(|&m| m >= particles.next_id) {
+            return Err(ParamError::new(
+                "particle ids",
+                "a repeated id or one not below next_id",
+                "unique ids below next_id",
+            ));
+        }
         let lens = [
             particles.vel.len(),
             particles.mass.len(),
@@ -170,6 +190,60 @@ impl System {
         self.contacts.as_ref().and_then(|c| c.violation(p, self.time)).map(Failure::Contact)
     }
 
+    /// Removes the particles whose ids are in `ids` (unknown ids are an error, and nothing is removed);
+    /// every contact between the others, and with the walls, keeps its history. Returns, per old index,
+    /// whether the particle was kept. Use [`crate::Simulation::remove_particles`], which also updates the
+    /// integrator.
+    pub(crate) fn remove_particles(&mut self, ids: &[u64]) -> Result<Vec<bool>, ParamError> {
+        let p = &self.particles;
+        let mut keep = vec![true; p.len()];
+        for &id in ids {
+            let i = p
+                .index_of(id)
+                .ok_or_else(|| ParamError::new("particle id", id.to_string(), "the id of a particle of the system"))?;
+            keep[i] = false;
+        }
+        let mut next = 0u32;
+        let new_index: Vec<Option<u32>> = keep
+            .iter()
+            .map(|&k| {
+                k.then(|| {
+                    next += 1;
+                    next - 1
+                })
+            })
+            .collect();
+        self.particles.retain(&keep);
+        self.contacts = self.contacts.as_ref().map(|c| c.retain(&new_index));
+        self.coef = Coefficients::new(&self.particles, &self.field);
+        self.checked = None;
+        Ok(keep)
+    }
+
+    /// Appends particles, checked as [`System::new`] and [`System::with_contacts`] check them; returns
+    /// their ids. Use [`crate::Simulation::add_particles`], which also updates the integrator.
+    pub(crate) fn add_particles(&mut self, new: &[ParticleInit]) -> Result<Vec<u64>, ParamError> {
+        let mut probe = Particles::new();
+        for p in new {
+            probe.push(*p);
+        }
+        // The same checks as a new system's, on the new particles alone.
+        let check = System::new(probe.clone(), self.field.clone())?;
+        if let Some(c) = &self.contacts {
+            c.validate_particles(check.particles())?;
+        }
+        let ids = (0..new.len() as u64).map(|k| self.particles.next_id + k).collect();
+        for p in new {
+            self.particles.push(*p);
+        }
+        if let Some(c) = self.contacts.as_mut() {
+            c.forget_rebuild_test();
+        }
+        self.coef = Coefficients::new(&self.particles, &self.field);
+        self.checked = None;
+        Ok(ids)
+    }
+
     /// Contacts and the largest overlap at the current positions (zero without contacts).
     pub fn contact_stats(&self) -> crate::granular::ContactStats {
         self.contacts.as_ref().map(|c| c.stats(&self.particles, self.time)).unwrap_or_default()
@@ -178,9 +252,8 @@ impl System {
     /// Replaces the dynamic state (checkpoint restore).
     pub(crate) fn restore(
         &mut self,
-        pos: Vec<glam::DVec3>,
-        vel: Vec<glam::DVec3>,
-        omega: Vec<glam::DVec3>,
+        (pos, vel, omega): (Vec<glam::DVec3>, Vec<glam::DVec3>, Vec<glam::DVec3>),
+        (id, next_id): (Vec<u64>, u64),
         steps: u64,
         time: f64,
         contacts: Option<Contacts>,
@@ -189,6 +262,8 @@ impl System {
         self.particles.pos = pos;
         self.particles.vel = vel;
         self.particles.omega = omega;
+        self.particles.id = id;
+        self.particles.next_id = next_id;
         self.steps = steps;
         self.time = time;
         if contacts.is_some() {

@@ -128,6 +128,7 @@ fn damaged_or_foreign_checkpoints_are_refused() {
         v.pop();
     }
     p.material.pop();
+    p.id.pop();
     let c = sys.contacts().unwrap();
     let contacts = Contacts::new(*c.model(), c.materials().clone(), c.walls().to_vec(), 0.3e-3).unwrap();
     let mut other = System::with_contacts(p, sys.field().clone(), contacts).unwrap();

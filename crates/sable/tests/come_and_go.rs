@@ -1,0 +1,166 @@
+//! Particles that come and go between steps: persistent ids, and contact history that follows the
+//! particles, not their indices.
+
+use std::collections::HashMap;
+
+use glam::DVec3;
+use sable::contact::{ContactLaw, ContactModel, Wall};
+use sable::granular::Contacts;
+use sable::material::{Material, MaterialTable};
+use sable::state::sphere_mass;
+use sable::{ForceField, Integrator, ParticleInit, Particles, Scheme, Simulation, System};
+
+/// 144 frictional spheres settling in a box, with particle 50 (id 50) a sphere 10 m above them that
+/// never touches anything.
+fn pile_with_a_stranger() -> Simulation {
+    let mut p = Particles::new();
+    let mut seed = 11u64;
+    let mut rand = move || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    let mut k = 0;
+    for z in 0..4 {
+        for y in 0..6 {
+            for x in 0..6 {
+                if k == 50 {
+                    let (r, pos) = (0.5e-3, DVec3::new(3e-3, 3e-3, 10.0));
+                    p.push(ParticleInit { pos, mass: sphere_mass(2500.0, r), radius: r, ..Default::default() });
+                }
+                let r = 0.5e-3 * (1.0 + 0.3 * rand());
+                let pos = DVec3::new(1.1e-3 * (x as f64 + 0.6), 1.1e-3 * (y as f64 + 0.6), 1.05e-3 * (z as f64 + 0.6));
+                let vel = DVec3::new(rand(), rand(), rand()) * 0.2 - DVec3::new(0.0, 0.0, 0.5);
+                p.push(ParticleInit { pos, vel, mass: sphere_mass(2500.0, r), radius: r, ..Default::default() });
+                k += 1;
+            }
+        }
+    }
+    let table = MaterialTable::new(vec![Material::new("m", 5e6, 0.45, 2500.0, 0.3, 0.5)], &[]).unwrap();
+    let walls = Wall::open_box(DVec3::ZERO, DVec3::new(7.2e-3, 7.2e-3, 0.02), false, 0);
+    let contacts = Contacts::new(ContactModel { law: ContactLaw::HertzMindlin, rolling: false }, table, walls, 0.3e-3);
+    let field = ForceField { gravity: DVec3::new(0.0, 0.0, -9.81), ..Default::default() };
+    let sys = System::with_contacts(p, field, contacts.unwrap()).unwrap();
+    Simulation::new(sys, Integrator::new(Scheme::LeapfrogDkd, 5e-6).unwrap())
+}
+
+fn run_to(sim: &mut Simulation, step: u64) {
+    sim.run(step, &mut [], None, None).unwrap();
+}
+
+/// Touching pairs by ids, with their tangential history (bits).
+fn histories(sys: &System) -> HashMap<(u64, u64), [u64; 3]> {
+    let c = sys.contacts().unwrap();
+    let id = &sys.particles().id;
+    let (touching, history) = (c.pair_touching(), c.pair_history());
+    c.neighbor_list()
+        .pairs()
+        .filter(|&(s, _, _)| touching[s])
+        .map(|(s, i, j)| ((id[i], id[j]), history[s].to_array().map(f64::to_bits)))
+        .collect()
+}
+
+/// Wall contacts by (particle id, wall), with their history (bits).
+fn wall_histories(sys: &System) -> HashMap<(u64, usize), [u64; 3]> {
+    let c = sys.contacts().unwrap();
+    let id = &sys.particles().id;
+    c.wall_slots()
+        .filter(|&(s, _, _)| c.wall_touching()[s])
+        .map(|(s, i, w)| ((id[i], w), c.wall_history()[s].to_array().map(f64::to_bits)))
+        .collect()
+}
+
+/// Positions, velocities and spins by id (bits).
+fn state(sys: &System) -> HashMap<u64, [[u64; 3]; 3]> {
+    let p = sys.particles();
+    (0..p.len()).map(|i| (p.id[i], [p.pos[i], p.vel[i], p.omega[i]].map(|v| v.to_array().map(f64::to_bits)))).collect()
+}
+
+#[test]
+fn a_particle_deleted_mid_run_leaves_the_others_as_if_it_had_never_interacted() {
+    let mut kept = pile_with_a_stranger();
+    let mut cut = pile_with_a_stranger();
+    run_to(&mut kept, 10000);
+    run_to(&mut cut, 10000);
+    assert_eq!(histories(&kept.system), histories(&cut.system));
+    let before = histories(&cut.system);
+    assert!(before.len() > 100, "a pile with contacts: {} touching pairs", before.len());
+    assert_eq!(cut.remove_particles(&[50]).unwrap(), 1);
+    // Right after the removal every contact keeps its history, although 93 particles changed index.
+    assert_eq!(histories(&cut.system), before);
+    assert_eq!(cut.system.particles().len(), 144);
+    assert_eq!(cut.system.particles().index_of(51), Some(50));
+    assert_eq!(cut.system.particles().index_of(50), None);
+    // And the run goes on exactly as the run where the stranger stays, bit for bit.
+    run_to(&mut kept, 12000);
+    run_to(&mut cut, 12000);
+    let mut expected = state(&kept.system);
+    expected.remove(&50);
+    assert_eq!(state(&cut.system), expected);
+    let mut pairs = histories(&kept.system);
+    pairs.retain(|(a, b), _| *a != 50 && *b != 50);
+    assert_eq!(histories(&cut.system), pairs);
+    assert_eq!(wall_histories(&cut.system), wall_histories(&kept.system));
+}
+
+#[test]
+fn deleting_touching_particles_keeps_every_other_contact() {
+    let mut sim = pile_with_a_stranger();
+    run_to(&mut sim, 10000);
+    let before = histories(&sim.system);
+    let walls_before = wall_histories(&sim.system);
+    // Two particles of the pile, each touching others.
+    let victims: Vec<u64> = {
+        let mut touched: Vec<u64> = before.keys().map(|k| k.0).collect();
+        touched.sort_unstable();
+        vec![touched[10], touched[40]]
+    };
+    assert_eq!(sim.remove_particles(&victims).unwrap(), 2);
+    let mut expected = before.clone();
+    expected.retain(|(a, b), _| !victims.contains(a) && !victims.contains(b));
+    assert!(expected.len() < before.len(), "the victims had contacts");
+    assert_eq!(histories(&sim.system), expected);
+    let mut walls = walls_before;
+    walls.retain(|(a, _), _| !victims.contains(a));
+    assert_eq!(wall_histories(&sim.system), walls);
+    // An unknown id removes nothing.
+    assert!(sim.remove_particles(&[victims[0], 1]).is_err());
+    assert_eq!(sim.system.particles().len(), 143);
+    // The run goes on, and the surviving contacts carry on from their histories.
+    run_to(&mut sim, 11000);
+    assert!(sim.system.health(None).is_none());
+}
+
+#[test]
+fn added_particles_get_new_ids_and_leave_every_contact_its_history() {
+    let mut sim = pile_with_a_stranger();
+    let mut reference = pile_with_a_stranger();
+    run_to(&mut sim, 10000);
+    run_to(&mut reference, 10000);
+    sim.remove_particles(&[50]).unwrap();
+    reference.remove_particles(&[50]).unwrap();
+    let before = histories(&sim.system);
+    // A newcomer far away: ids are never reused.
+    let r = 0.5e-3;
+    let far = ParticleInit {
+        pos: DVec3::new(3e-3, 3e-3, 5.0),
+        mass: sphere_mass(2500.0, r),
+        radius: r,
+        ..Default::default()
+    };
+    let ids = sim.add_particles(&[far]).unwrap();
+    assert_eq!(ids, vec![145]);
+    assert_eq!(histories(&sim.system), before);
+    // Bad newcomers are refused, and nothing is added.
+    let bad = ParticleInit { mass: -1.0, ..far };
+    assert!(sim.add_particles(&[far, bad]).is_err());
+    let pointlike = ParticleInit { radius: 0.0, ..far };
+    assert!(sim.add_particles(&[pointlike]).is_err());
+    assert_eq!(sim.system.particles().len(), 145);
+    // The others move on as without the newcomer (the list is rebuilt for it, the history carried over).
+    run_to(&mut sim, 12000);
+    run_to(&mut reference, 12000);
+    let mut got = state(&sim.system);
+    assert!(got.remove(&145).is_some());
+    assert_eq!(got, state(&reference.system));
+    assert_eq!(histories(&sim.system), histories(&reference.system));
+}
