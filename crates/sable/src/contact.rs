@@ -143,9 +143,74 @@ impl ForceLaw for Hooke {
     }
 }
 
-/// Resolves one contact: normal force, tangential history update with Coulomb truncation, torques and
-/// optional rolling resistance. `hist` is the tangential history ξ (m), updated in place; `dt` the time
-/// since the previous force evaluation (the history increment is `v_t dt`).
+/// What the contact formula gives for one contact, before rolling resistance.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Resolved {
+    /// Force on i, N.
+    pub force: DVec3,
+    /// Torque on i, N·m.
+    pub torque_i: DVec3,
+    /// Torque on j, N·m.
+    pub torque_j: DVec3,
+    /// The updated tangential history ξ, m.
+    pub hist: DVec3,
+    /// Normal force (signed; positive pushes the particles apart), N.
+    pub f_n: f64,
+}
+
+/// The contact formula, written once: normal force, tangential history update with Coulomb truncation,
+/// and the torques of the tangential force, for history `hist` (m) and `dt` the time since the previous
+/// force evaluation (the history increment is `v_t dt`). With `SELECT` it is branch-free (the Coulomb
+/// test is a select), so that the batched kernel ([`crate::kernel`]) compiles it, lane by lane, into
+/// vector instructions; the scalar [`resolve`] takes the branch instead, and gives the same bits.
+#[inline(always)]
+pub fn resolve_core<L: ForceLaw, const SELECT: bool>(
+    law: L,
+    pair: &PairParams,
+    c: &ContactInput,
+    hist: DVec3,
+    dt: f64,
+) -> Resolved {
+    let (kn, gn, kt, gt) = law.coefficients(pair, c.r_eff, c.m_eff, c.delta);
+    let n = c.n;
+    let vn = c.v_rel.dot(n);
+    let vc = c.v_rel - (c.ri * c.w_i + c.rj * c.w_j).cross(n);
+    let vt = vc - vc.dot(n) * n;
+    let f_n = kn * c.delta - gn * vn;
+    let xi = hist - hist.dot(n) * n + vt * dt;
+    let ft = -kt * xi;
+    let limit = pair.friction * f_n.abs();
+    let spring2 = ft.length_squared();
+    // Sliding: the spring and the history scaled back to the Coulomb limit; sticking: the spring and the
+    // damper. The batched kernel computes both and selects one (`SELECT`), so that its lanes vectorise;
+    // one contact at a time takes the branch, which spares the square root and division of sticking
+    // contacts. The same values either way.
+    let slip = spring2 > limit * limit;
+    let (xi, ft) = if SELECT {
+        let scale = limit / spring2.sqrt();
+        let s = glam::BVec3::splat(slip);
+        (DVec3::select(s, xi * scale, xi), DVec3::select(s, ft * scale, ft - gt * vt))
+    } else if slip {
+        let scale = limit / spring2.sqrt();
+        (xi * scale, ft * scale)
+    } else {
+        (xi, ft - gt * vt)
+    };
+    let arm = n.cross(ft);
+    Resolved { force: f_n * n + ft, torque_i: -c.ri * arm, torque_j: -c.rj * arm, hist: xi, f_n }
+}
+
+/// The rolling resistance torque on i (the opposite acts on j), N·m: a constant torque μ_r R* |f_n|
+/// opposing the relative spin `w_i − w_j` (zero without relative spin or rolling friction).
+#[inline(always)]
+pub fn rolling_torque(mu_r: f64, r_eff: f64, f_n: f64, w_i: DVec3, w_j: DVec3) -> DVec3 {
+    let wr = w_i - w_j;
+    let len = wr.length();
+    if mu_r > 0.0 && len > 0.0 { (mu_r * r_eff * f_n.abs() / len) * wr } else { DVec3::ZERO }
+}
+
+/// Resolves one contact: [`resolve_core`], and the rolling resistance torque when `rolling`. `hist` is
+/// the tangential history ξ (m), updated in place.
 #[inline(always)]
 pub fn resolve<L: ForceLaw>(
     law: L,
@@ -155,34 +220,13 @@ pub fn resolve<L: ForceLaw>(
     hist: &mut DVec3,
     dt: f64,
 ) -> ContactOutput {
-    let (kn, gn, kt, gt) = law.coefficients(pair, c.r_eff, c.m_eff, c.delta);
-    let n = c.n;
-    let vn = c.v_rel.dot(n);
-    let vc = c.v_rel - (c.ri * c.w_i + c.rj * c.w_j).cross(n);
-    let vt = vc - vc.dot(n) * n;
-    let f_n = kn * c.delta - gn * vn;
-    let mut xi = *hist - hist.dot(n) * n + vt * dt;
-    let mut ft = -kt * xi;
-    let limit = pair.friction * f_n.abs();
-    let spring2 = ft.length_squared();
-    if spring2 > limit * limit {
-        let scale = limit / spring2.sqrt();
-        xi *= scale;
-        ft *= scale;
-    } else {
-        ft -= gt * vt;
-    }
-    *hist = xi;
-    let arm = n.cross(ft);
-    let mut out = ContactOutput { force: f_n * n + ft, torque_i: -c.ri * arm, torque_j: -c.rj * arm };
-    if rolling && pair.rolling_friction > 0.0 {
-        let wr = c.w_i - c.w_j;
-        let len = wr.length();
-        if len > 0.0 {
-            let m = (pair.rolling_friction * c.r_eff * f_n.abs() / len) * wr;
-            out.torque_i -= m;
-            out.torque_j += m;
-        }
+    let r = resolve_core::<L, false>(law, pair, c, *hist, dt);
+    *hist = r.hist;
+    let mut out = ContactOutput { force: r.force, torque_i: r.torque_i, torque_j: r.torque_j };
+    if rolling {
+        let m = rolling_torque(pair.rolling_friction, c.r_eff, r.f_n, c.w_i, c.w_j);
+        out.torque_i -= m;
+        out.torque_j += m;
     }
     out
 }

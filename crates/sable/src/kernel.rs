@@ -2,8 +2,8 @@
 //! once, over plain arrays and without branches, so that the compiler turns each operation into one
 //! vector instruction.
 //!
-//! It computes exactly what [`crate::contact::resolve`] computes (the same operations in the same order,
-//! the Coulomb test as a select), bit for bit; `tests` check it on random contacts. Rolling resistance is
+//! Each lane runs the one contact formula, [`crate::contact::resolve_core`], which the scalar
+//! [`crate::contact::resolve`] runs too: the same bits; `tests` check it on random contacts. Rolling resistance is
 //! not in it: the caller adds it per contact from `f_n` (see [`Lanes::rolling_torque`]).
 
 use glam::DVec3;
@@ -264,43 +264,21 @@ impl Lanes {
     pub fn resolve<L: ForceLaw>(&mut self, law: L, dt: f64) {
         for l in 0..LANES {
             let c = self.input(l);
-            let (kn, gn, kt, gt) = law.coefficients(&self.pair(l), c.r_eff, c.m_eff, c.delta);
-            let n = c.n;
-            let vn = c.v_rel.dot(n);
-            let vc = c.v_rel - (c.ri * c.w_i + c.rj * c.w_j).cross(n);
-            let vt = vc - vc.dot(n) * n;
-            let f_n = kn * c.delta - gn * vn;
-            let hist = lane(&self.hist, l);
-            let xi = hist - hist.dot(n) * n + vt * dt;
-            let ft = -kt * xi;
-            let limit = self.friction[l] * f_n.abs();
-            let spring2 = ft.length_squared();
-            // The Coulomb test as a select: both branches are computed, one is kept.
-            let slip = spring2 > limit * limit;
-            let scale = limit / spring2.sqrt();
-            let xi = DVec3::select(glam::BVec3::splat(slip), xi * scale, xi);
-            let ft = DVec3::select(glam::BVec3::splat(slip), ft * scale, ft - gt * vt);
-            set(&mut self.hist, l, xi);
-            let arm = n.cross(ft);
-            set(&mut self.force, l, f_n * n + ft);
-            set(&mut self.torque_i, l, -c.ri * arm);
-            set(&mut self.torque_j, l, -c.rj * arm);
+            let r = crate::contact::resolve_core::<L, true>(law, &self.pair(l), &c, lane(&self.hist, l), dt);
+            set(&mut self.hist, l, r.hist);
+            set(&mut self.force, l, r.force);
+            set(&mut self.torque_i, l, r.torque_i);
+            set(&mut self.torque_j, l, r.torque_j);
             self.delta[l] = c.delta;
-            self.f_n[l] = f_n;
+            self.f_n[l] = r.f_n;
         }
     }
 
     /// The rolling resistance torque on i of lane `l` (the opposite acts on j), N·m, for rolling friction
     /// `mu_r`, as [`crate::contact::resolve`] adds it.
     pub fn rolling_torque(&self, l: usize, mu_r: f64) -> DVec3 {
-        let wr = lane(&self.wi, l) - lane(&self.wj, l);
-        let len = wr.length();
-        if mu_r > 0.0 && len > 0.0 {
-            let c = self.input(l);
-            (mu_r * c.r_eff * self.f_n[l].abs() / len) * wr
-        } else {
-            DVec3::ZERO
-        }
+        let c = self.input(l);
+        crate::contact::rolling_torque(mu_r, c.r_eff, self.f_n[l], c.w_i, c.w_j)
     }
 }
 
