@@ -81,6 +81,16 @@ pub struct ContactSection {
     pub kt: Option<f64>,
     /// Characteristic impact speed for the derived Hooke stiffness, m/s (default 1).
     pub characteristic_velocity: Option<f64>,
+    /// No attractive normal force from the dashpot (LIGGGHTS' `limitForce on`; default false).
+    #[serde(default)]
+    pub limit_force: bool,
+    /// The tangential dashpot (LIGGGHTS' `tangential_damping`; default true).
+    #[serde(default = "default_true")]
+    pub tangential_damping: bool,
+}
+
+fn default_true() -> bool {
+    true
 }
 
 fn default_law() -> String {
@@ -89,7 +99,15 @@ fn default_law() -> String {
 
 impl Default for ContactSection {
     fn default() -> Self {
-        ContactSection { law: default_law(), rolling: false, kn: None, kt: None, characteristic_velocity: None }
+        ContactSection {
+            law: default_law(),
+            rolling: false,
+            kn: None,
+            kt: None,
+            characteristic_velocity: None,
+            limit_force: false,
+            tangential_damping: true,
+        }
     }
 }
 

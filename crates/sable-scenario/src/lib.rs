@@ -435,7 +435,17 @@ impl Scenario {
             };
             let r_max = particles.radius.iter().copied().fold(0.0, f64::max);
             let skin = sim.skin.unwrap_or(DEFAULT_SKIN_FRACTION * 2.0 * r_max);
-            Some(Granular { model: ContactModel { law, rolling: f.contact.rolling }, materials: table, walls, skin })
+            Some(Granular {
+                model: ContactModel {
+                    law,
+                    rolling: f.contact.rolling,
+                    limit_force: f.contact.limit_force,
+                    tangential_damping: f.contact.tangential_damping,
+                },
+                materials: table,
+                walls,
+                skin,
+            })
         } else {
             if !f.walls.is_empty() || f.box_walls.is_some() {
                 return Err(ScenarioError::Invalid(

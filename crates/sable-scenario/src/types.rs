@@ -49,7 +49,18 @@ pub(crate) const SECTIONS: &[(&str, &[(&str, Ty)])] = &[
             ("domain_max", Vec3),
         ],
     ),
-    ("contact", &[("law", Str), ("rolling", Bool), ("kn", Num), ("kt", Num), ("characteristic_velocity", Num)]),
+    (
+        "contact",
+        &[
+            ("law", Str),
+            ("rolling", Bool),
+            ("kn", Num),
+            ("kt", Num),
+            ("characteristic_velocity", Num),
+            ("limit_force", Bool),
+            ("tangential_damping", Bool),
+        ],
+    ),
     (
         "material.*",
         &[

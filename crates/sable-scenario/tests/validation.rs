@@ -251,3 +251,18 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn liggghts_contact_options_are_read_and_checked() {
+    let on = FULL
+        .replace("law = \"hertz-mindlin\"", "law = \"hertz-mindlin\"\nlimit_force = true\ntangential_damping = false");
+    let model = parse(&on).unwrap().granular.unwrap().model;
+    assert!(model.limit_force && !model.tangential_damping);
+    let model = parse(FULL).unwrap().granular.unwrap().model;
+    assert!(!model.limit_force && model.tangential_damping, "the defaults are LIGGGHTS'");
+    let bad = FULL
+        .replace("law = \"hertz-mindlin\"", "law = \"hertz-mindlin\"\nlimit_force = \"on\"\ntangential_damping = 0");
+    let err = parse(&bad).unwrap_err().to_string();
+    assert!(err.contains("line 8: contact.limit_force: expected true or false"), "{err}");
+    assert!(err.contains("line 9: contact.tangential_damping: expected true or false"), "{err}");
+}

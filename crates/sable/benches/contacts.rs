@@ -45,7 +45,8 @@ fn system(n: usize) -> System {
     let table = MaterialTable::new(vec![Material::new("bench", 5e6, 0.45, 2500.0, 0.3, 0.5)], &[]).unwrap();
     let walls = Wall::open_box(DVec3::ZERO, hi, false, 0);
     let contacts =
-        Contacts::new(ContactModel { law: ContactLaw::HertzMindlin, rolling: false }, table, walls, 0.5e-3).unwrap();
+        Contacts::new(ContactModel { law: ContactLaw::HertzMindlin, ..Default::default() }, table, walls, 0.5e-3)
+            .unwrap();
     System::with_contacts(p, ForceField { gravity: DVec3::new(0.0, 0.0, -9.81), ..Default::default() }, contacts)
         .unwrap()
 }

@@ -170,6 +170,8 @@ fn fingerprints(sys: &System, it: &Integrator) -> [u64; 9] {
             }
         };
         contact.u(u64::from(model.rolling));
+        // The options, as one more number.
+        contact.u(u64::from(model.limit_force) | (u64::from(!model.tangential_damping) << 1));
         max_overlap.f(c.max_overlap());
     }
     let f = sys.field();

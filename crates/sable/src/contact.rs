@@ -52,11 +52,17 @@ pub struct ContactModel {
     pub law: ContactLaw,
     /// Apply the rolling resistance torque (μ_r of the materials).
     pub rolling: bool,
+    /// No attractive normal force: the dashpot may not pull the particles together at the end of a
+    /// contact (LIGGGHTS' `limitForce on`), f_n = max(0, k_n δ − γ_n v_n).
+    pub limit_force: bool,
+    /// The tangential dashpot γ_t (LIGGGHTS' `tangential_damping on`, the default); off, the tangential
+    /// force is the spring alone (below the Coulomb limit).
+    pub tangential_damping: bool,
 }
 
 impl Default for ContactModel {
     fn default() -> Self {
-        ContactModel { law: ContactLaw::HertzMindlin, rolling: false }
+        ContactModel { law: ContactLaw::HertzMindlin, rolling: false, limit_force: false, tangential_damping: true }
     }
 }
 
@@ -98,6 +104,32 @@ pub struct ContactOutput {
 pub trait ForceLaw: Copy + Send + Sync {
     /// `(k_n, γ_n, k_t, γ_t)`: normal force `k_n δ − γ_n v_n`, tangential spring `k_t`, damping `γ_t`.
     fn coefficients(&self, pair: &PairParams, r_eff: f64, m_eff: f64, delta: f64) -> (f64, f64, f64, f64);
+
+    /// Whether the normal force is kept ≥ 0 ([`ContactModel::limit_force`]).
+    #[inline(always)]
+    fn limit_force(&self) -> bool {
+        false
+    }
+}
+
+/// A force law with the options of [`ContactModel`] fixed at compile time, so that the contact loops are
+/// compiled once per combination and test nothing per contact.
+#[derive(Debug, Clone, Copy)]
+pub struct WithOptions<L, const LIMIT_FORCE: bool, const TANGENTIAL_DAMPING: bool>(pub L);
+
+impl<L: ForceLaw, const LIMIT_FORCE: bool, const TANGENTIAL_DAMPING: bool> ForceLaw
+    for WithOptions<L, LIMIT_FORCE, TANGENTIAL_DAMPING>
+{
+    #[inline(always)]
+    fn coefficients(&self, pair: &PairParams, r_eff: f64, m_eff: f64, delta: f64) -> (f64, f64, f64, f64) {
+        let (kn, gn, kt, gt) = self.0.coefficients(pair, r_eff, m_eff, delta);
+        (kn, gn, kt, if TANGENTIAL_DAMPING { gt } else { 0.0 })
+    }
+
+    #[inline(always)]
+    fn limit_force(&self) -> bool {
+        LIMIT_FORCE
+    }
 }
 
 /// Hertz–Mindlin (see the module documentation).
@@ -177,6 +209,7 @@ pub fn resolve_core<L: ForceLaw, const SELECT: bool>(
     let vc = c.v_rel - (c.ri * c.w_i + c.rj * c.w_j).cross(n);
     let vt = vc - vc.dot(n) * n;
     let f_n = kn * c.delta - gn * vn;
+    let f_n = if law.limit_force() { f_n.max(0.0) } else { f_n };
     let xi = hist - hist.dot(n) * n + vt * dt;
     let ft = -kt * xi;
     let limit = pair.friction * f_n.abs();

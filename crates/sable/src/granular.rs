@@ -25,7 +25,7 @@
 use glam::DVec3;
 use rayon::prelude::*;
 
-use crate::contact::{ContactInput, ContactLaw, ContactModel, ForceLaw, Hertz, Hooke, Wall, resolve};
+use crate::contact::{ContactInput, ContactLaw, ContactModel, ForceLaw, Hertz, Hooke, Wall, WithOptions, resolve};
 use crate::error::ParamError;
 use crate::kernel::{LANES, Lanes, Sources, lane};
 use crate::material::MaterialTable;
@@ -533,12 +533,32 @@ impl Contacts {
         }
         self.contact_of.resize(self.list.len(), NO_CONTACT);
         let rolling = self.model.rolling;
-        // The law is chosen once here; the loops below are monomorphised for it.
+        // The law and its options are chosen once here; the loops below are monomorphised for them.
         match self.model.law {
-            ContactLaw::HertzMindlin => self.run(Hertz, rolling, p, (t, dt), force, torque, has),
+            ContactLaw::HertzMindlin => self.run_with(Hertz, rolling, p, (t, dt), force, torque, has),
             ContactLaw::Hooke { kn, kt, characteristic_velocity } => {
-                self.run(Hooke { kn, kt, characteristic_velocity }, rolling, p, (t, dt), force, torque, has)
+                self.run_with(Hooke { kn, kt, characteristic_velocity }, rolling, p, (t, dt), force, torque, has)
             }
+        }
+    }
+
+    /// [`Contacts::run`] with `law` wrapped in the model's options.
+    #[allow(clippy::too_many_arguments)]
+    fn run_with<L: ForceLaw>(
+        &mut self,
+        law: L,
+        rolling: bool,
+        p: &Particles,
+        times: (f64, f64),
+        force: &mut [DVec3],
+        torque: &mut [DVec3],
+        has: &mut [bool],
+    ) {
+        match (self.model.limit_force, self.model.tangential_damping) {
+            (false, true) => self.run(WithOptions::<L, false, true>(law), rolling, p, times, force, torque, has),
+            (true, true) => self.run(WithOptions::<L, true, true>(law), rolling, p, times, force, torque, has),
+            (false, false) => self.run(WithOptions::<L, false, false>(law), rolling, p, times, force, torque, has),
+            (true, false) => self.run(WithOptions::<L, true, false>(law), rolling, p, times, force, torque, has),
         }
     }
 

@@ -28,7 +28,7 @@ fn pile() -> System {
     }
     let table = MaterialTable::new(vec![Material::new("m", 5e6, 0.45, 2500.0, 0.3, 0.5)], &[]).unwrap();
     let walls = Wall::open_box(DVec3::ZERO, DVec3::new(7.2e-3, 7.2e-3, 0.02), false, 0);
-    let model = ContactModel { law: ContactLaw::HertzMindlin, rolling: false };
+    let model = ContactModel { law: ContactLaw::HertzMindlin, ..Default::default() };
     let contacts = Contacts::new(model, table, walls, 0.3e-3).unwrap();
     System::with_contacts(p, ForceField { gravity: DVec3::new(0.0, 0.0, -9.81), ..Default::default() }, contacts)
         .unwrap()

@@ -37,7 +37,8 @@ fn pile_with_a_stranger() -> Simulation {
     }
     let table = MaterialTable::new(vec![Material::new("m", 5e6, 0.45, 2500.0, 0.3, 0.5)], &[]).unwrap();
     let walls = Wall::open_box(DVec3::ZERO, DVec3::new(7.2e-3, 7.2e-3, 0.02), false, 0);
-    let contacts = Contacts::new(ContactModel { law: ContactLaw::HertzMindlin, rolling: false }, table, walls, 0.3e-3);
+    let contacts =
+        Contacts::new(ContactModel { law: ContactLaw::HertzMindlin, ..Default::default() }, table, walls, 0.3e-3);
     let field = ForceField { gravity: DVec3::new(0.0, 0.0, -9.81), ..Default::default() };
     let sys = System::with_contacts(p, field, contacts.unwrap()).unwrap();
     Simulation::new(sys, Integrator::new(Scheme::LeapfrogDkd, 5e-6).unwrap())

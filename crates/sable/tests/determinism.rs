@@ -37,7 +37,8 @@ fn dense_box() -> System {
     let hi = DVec3::new(n_side as f64 * spacing + r, n_side as f64 * spacing + r, 0.05);
     let walls = Wall::open_box(DVec3::ZERO, hi, false, 0);
     let contacts =
-        Contacts::new(ContactModel { law: ContactLaw::HertzMindlin, rolling: false }, table, walls, 0.5e-3).unwrap();
+        Contacts::new(ContactModel { law: ContactLaw::HertzMindlin, ..Default::default() }, table, walls, 0.5e-3)
+            .unwrap();
     System::with_contacts(p, ForceField { gravity: DVec3::new(0.0, 0.0, -9.81), ..Default::default() }, contacts)
         .unwrap()
 }

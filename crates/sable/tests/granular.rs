@@ -30,7 +30,7 @@ fn system(
         p.push(*s);
     }
     let table = MaterialTable::new(materials, &[]).unwrap();
-    let contacts = Contacts::new(ContactModel { law, rolling: false }, table, walls, 1e-3).unwrap();
+    let contacts = Contacts::new(ContactModel { law, ..Default::default() }, table, walls, 1e-3).unwrap();
     System::with_contacts(p, ForceField { gravity, ..Default::default() }, contacts).unwrap()
 }
 
@@ -395,7 +395,7 @@ fn tangential_history_stays_consistent_with_positions_at_size_ratio_10() {
             p.push(small);
             p.push(large);
             let table = MaterialTable::new(vec![mat.clone()], &[]).unwrap();
-            let contacts = Contacts::new(ContactModel { law, rolling: false }, table, vec![], 1e-3).unwrap();
+            let contacts = Contacts::new(ContactModel { law, ..Default::default() }, table, vec![], 1e-3).unwrap();
             let field = ForceField { trap_stiffness: k_trap, ..Default::default() };
             let mut sys = System::with_contacts(p, field, contacts).unwrap();
             let mut it = Integrator::new(scheme, dt).unwrap();
@@ -564,4 +564,106 @@ fn an_overlap_with_a_wall_beyond_the_limit_names_the_particle_and_the_wall() {
         }
         other => panic!("expected the wall overlap of particle 2, got {other:?}"),
     }
+}
+
+/// Restitution of a head-on impact at relative speed `v` of the one-dimensional contact equation
+/// m* δ'' = −f_n, f_n = k_n(δ) δ + γ_n(δ) δ' (limited to f_n ≥ 0 when `limit`), integrated by RK4 with
+/// 200 000 steps per contact: the reference for the step loop's restitution. The coefficients are the
+/// force law's; the integration and the limit are this function's own.
+fn restitution_of_the_contact_equation(
+    law: sable::contact::Hertz,
+    pair: &sable::material::PairParams,
+    r_eff: f64,
+    m_eff: f64,
+    v: f64,
+    limit: bool,
+) -> f64 {
+    use sable::contact::ForceLaw;
+    let accel = |d: f64, dv: f64| {
+        if d <= 0.0 {
+            return 0.0;
+        }
+        let (kn, gn, _, _) = law.coefficients(pair, r_eff, m_eff, d);
+        let f = kn * d + gn * dv;
+        -(if limit { f.max(0.0) } else { f }) / m_eff
+    };
+    let (_, _, tc) = hertz_theory(pair.e_star, r_eff, m_eff, v);
+    let h = tc / 200_000.0;
+    let (mut d, mut dv) = (0.0, v);
+    for _ in 0..10_000_000 {
+        let (k1d, k1v) = (dv, accel(d, dv));
+        let (k2d, k2v) = (dv + 0.5 * h * k1v, accel(d + 0.5 * h * k1d, dv + 0.5 * h * k1v));
+        let (k3d, k3v) = (dv + 0.5 * h * k2v, accel(d + 0.5 * h * k2d, dv + 0.5 * h * k2v));
+        let (k4d, k4v) = (dv + h * k3v, accel(d + h * k3d, dv + h * k3v));
+        d += h / 6.0 * (k1d + 2.0 * k2d + 2.0 * k3d + k4d);
+        dv += h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
+        if d <= 0.0 && dv < 0.0 {
+            break;
+        }
+    }
+    -dv / v
+}
+
+#[test]
+fn limit_force_gives_the_higher_restitution_of_a_dashpot_that_cannot_pull() {
+    // Chung & Ooi's normal impact set-up of `measured_restitution`, sphere against sphere, Hertz.
+    let (r, v) = (0.005f64, 1.0);
+    let m = 2500.0 * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+    for (e, published_free) in [(0.2, 0.2), (0.5, 0.5), (0.9, 0.9)] {
+        let mat = Material::new("m", 1e8, 0.3, 2500.0, e, 0.5);
+        let table = MaterialTable::new(vec![mat.clone()], &[]).unwrap();
+        let pair = *table.pair(0, 0);
+        let reference =
+            restitution_of_the_contact_equation(sable::contact::Hertz, &pair, r / 2.0, m / 2.0, 2.0 * v, true);
+        let free = restitution_of_the_contact_equation(sable::contact::Hertz, &pair, r / 2.0, m / 2.0, 2.0 * v, false);
+        // Without the limit the equation gives the input e (the damping was fitted to it).
+        assert_within(&format!("e = {e}, contact equation without limit"), free, published_free, 0.002);
+        let a = sphere(DVec3::new(-r - 1e-7, 0.0, 0.0), DVec3::new(v, 0.0, 0.0), r, 2500.0, 0);
+        let b = sphere(DVec3::new(r + 1e-7, 0.0, 0.0), DVec3::new(-v, 0.0, 0.0), r, 2500.0, 0);
+        let mut p = Particles::new();
+        p.push(a);
+        p.push(b);
+        let model = ContactModel { law: ContactLaw::HertzMindlin, limit_force: true, ..Default::default() };
+        let contacts = Contacts::new(model, table, vec![], 1e-3).unwrap();
+        let sys = System::with_contacts(p, ForceField::default(), contacts).unwrap();
+        let (_, _, tc) = hertz_theory(pair.e_star, r / 2.0, m / 2.0, 2.0 * v);
+        let overlap = |s: &System| 2.0 * r - (s.particles().pos[0] - s.particles().pos[1]).length();
+        let imp = run_impact(sys, tc / 2000.0, overlap, Scheme::LeapfrogDkd);
+        let q = imp.sys.particles();
+        let got = (q.vel[1].x - q.vel[0].x) / (2.0 * v);
+        assert_within(&format!("e = {e}, limit_force: step loop against the contact equation"), got, reference, 0.005);
+        assert!(reference > e, "e = {e}: the limited dashpot gives more ({reference})");
+        eprintln!("e = {e}: effective restitution with limit_force {reference:.4} (step loop {got:.4})");
+    }
+}
+
+#[test]
+fn without_tangential_damping_the_tangential_force_is_the_spring_alone() {
+    use sable::contact::{ContactInput, Hertz, WithOptions, resolve};
+    let table = MaterialTable::new(vec![Material::new("m", 1e8, 0.3, 2500.0, 0.5, 0.5)], &[]).unwrap();
+    let pair = table.pair(0, 0);
+    let c = ContactInput {
+        n: DVec3::X,
+        delta: 1e-5,
+        ri: 0.005,
+        rj: 0.005,
+        r_eff: 0.0025,
+        m_eff: 1e-3,
+        v_rel: DVec3::new(-0.1, 0.02, 0.0),
+        w_i: DVec3::ZERO,
+        w_j: DVec3::ZERO,
+    };
+    let dt = 1e-7;
+    let (mut h_on, mut h_off) = (DVec3::new(0.0, 1e-8, 0.0), DVec3::new(0.0, 1e-8, 0.0));
+    let on = resolve(WithOptions::<Hertz, false, true>(Hertz), pair, &c, false, &mut h_on, dt);
+    let off = resolve(WithOptions::<Hertz, false, false>(Hertz), pair, &c, false, &mut h_off, dt);
+    use sable::contact::ForceLaw;
+    let (_, _, kt, gt) = Hertz.coefficients(pair, c.r_eff, c.m_eff, c.delta);
+    let xi = DVec3::new(0.0, 1e-8 + 0.02 * dt, 0.0);
+    // Sticking: the spring −k_t ξ, and with damping also −γ_t v_t.
+    assert_eq!(h_on, h_off);
+    assert!((off.force.y - (-kt * xi.y)).abs() <= 1e-12 * (kt * xi.y).abs(), "{} vs {}", off.force.y, -kt * xi.y);
+    assert!((on.force.y - (-kt * xi.y - gt * 0.02)).abs() <= 1e-12 * on.force.y.abs(), "{}", on.force.y);
+    assert!(gt != 0.0 && on.force.y != off.force.y);
+    assert_eq!(on.force.x, off.force.x);
 }
