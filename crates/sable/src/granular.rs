@@ -26,6 +26,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use crate::contact::{ContactInput, ContactLaw, ContactModel, ForceLaw, Hertz, Hooke, Wall, WithOptions, resolve};
+use crate::domain::{Image, NoImage, Periodic};
 use crate::error::ParamError;
 use crate::kernel::{LANES, Lanes, Sources, lane};
 use crate::material::MaterialTable;
@@ -124,6 +125,8 @@ pub struct Contacts {
     bad_wall: usize,
     /// The neighbour list's rebuild test, done by [`Contacts::drift`] for the next evaluation.
     rebuild_due: Option<bool>,
+    /// The periodic box, if any axis is periodic.
+    periodic: Option<Periodic>,
 }
 
 impl Contacts {
@@ -171,6 +174,7 @@ impl Contacts {
             bad_slot: usize::MAX,
             bad_wall: usize::MAX,
             rebuild_due: None,
+            periodic: None,
         })
     }
 
@@ -208,10 +212,10 @@ impl Contacts {
 
     fn energy_bound_with<L: ForceLaw>(&self, law: L, p: &Particles, t: f64) -> f64 {
         let mut list = NeighborList::new(0.0);
-        list.build(&p.pos, &p.radius);
+        self.build_list(&mut list, p);
         let mut e = 0.0;
         for (_, i, j) in list.pairs() {
-            let delta = p.radius[i] + p.radius[j] - (p.pos[i] - p.pos[j]).length();
+            let delta = p.radius[i] + p.radius[j] - self.separation(p.pos[i], p.pos[j]).length();
             if delta > 0.0 {
                 let r_eff = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
                 let m_eff = p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j]);
@@ -231,6 +235,62 @@ impl Contacts {
         e
     }
 
+    /// Makes the axes of `periodic` periodic: contacts across its faces by minimum image, positions
+    /// wrapped into it at each neighbour-list build. Walls must not face a periodic axis.
+    pub fn with_periodic(mut self, periodic: Option<Periodic>) -> Result<Self, ParamError> {
+        if let Some(box_) = &periodic {
+            let axes = box_.axes();
+            for (k, w) in self.walls.iter().enumerate() {
+                if (0..3).any(|a| axes[a] && w.normal[a] != 0.0) {
+                    return Err(ParamError::new(
+                        format!("wall[{k}]"),
+                        format!("normal {}", w.normal),
+                        "a wall across a periodic axis is not allowed (its normal must be 0 along every periodic axis)",
+                    ));
+                }
+            }
+        }
+        self.periodic = periodic;
+        Ok(self)
+    }
+
+    /// The periodic box, if any.
+    pub fn periodic(&self) -> Option<&Periodic> {
+        self.periodic.as_ref()
+    }
+
+    /// The separation x_i − x_j of two particles (m), by minimum image in a periodic box.
+    #[inline]
+    pub fn separation(&self, xi: DVec3, xj: DVec3) -> DVec3 {
+        match &self.periodic {
+            Some(b) => b.apply(xi - xj),
+            None => xi - xj,
+        }
+    }
+
+    /// Builds `list` for particles `p`, in the periodic box when there is one.
+    fn build_list(&self, list: &mut NeighborList, p: &Particles) {
+        match &self.periodic {
+            Some(b) => list.build_periodic(&p.pos, &p.radius, b),
+            None => list.build(&p.pos, &p.radius),
+        }
+    }
+
+    /// In a periodic box, wraps `pos` into it when the next evaluation rebuilds the neighbour list (the
+    /// list is then built from the wrapped positions); otherwise does nothing. Called just before
+    /// [`Contacts::evaluate`] with the positions it will see.
+    pub(crate) fn wrap_for_rebuild(&mut self, pos: &mut [DVec3]) {
+        let Some(b) = self.periodic else { return };
+        let rebuild = self.rebuild_due.unwrap_or_else(|| self.list.needs_rebuild(pos));
+        if rebuild {
+            for x in pos.iter_mut() {
+                *x = b.wrap(*x);
+            }
+        }
+        // Wrapping moves a particle by a box length: the list must (and will) be rebuilt anyway.
+        self.rebuild_due = Some(rebuild);
+    }
+
     /// The overlap limit, as a fraction of the smaller radius (see [`Contacts::with_max_overlap`]).
     pub fn max_overlap(&self) -> f64 {
         self.max_overlap
@@ -241,7 +301,7 @@ impl Contacts {
     pub fn violation(&self, p: &Particles, t: f64) -> Option<Violation> {
         if self.bad_slot != usize::MAX && self.bad_slot < self.list.len() {
             let (i, j) = (self.list.row_of(self.bad_slot), self.list.cols[self.bad_slot] as usize);
-            let delta = p.radius[i] + p.radius[j] - (p.pos[i] - p.pos[j]).length();
+            let delta = p.radius[i] + p.radius[j] - self.separation(p.pos[i], p.pos[j]).length();
             return Some(Violation::PairOverlap { i, j, ratio: delta / p.radius[i].min(p.radius[j]) });
         }
         if self.bad_wall != usize::MAX && self.bad_wall < self.wall_particle.len() {
@@ -336,7 +396,7 @@ impl Contacts {
         let list = &self.list;
         if list.row_start.len() == p.len() + 1 {
             for (_, i, j) in list.pairs() {
-                let delta = p.radius[i] + p.radius[j] - (p.pos[i] - p.pos[j]).length();
+                let delta = p.radius[i] + p.radius[j] - self.separation(p.pos[i], p.pos[j]).length();
                 if delta > 0.0 {
                     st.pair_contacts += 1;
                     st.max_overlap_ratio = st.max_overlap_ratio.max(delta / p.radius[i].min(p.radius[j]));
@@ -520,7 +580,9 @@ impl Contacts {
             // Keep only what the merge of the contact indices needs of the old list.
             let old_rows = std::mem::take(&mut self.list.row_start);
             let old_cols = std::mem::take(&mut self.list.cols);
-            self.list.build(&p.pos, &p.radius);
+            let mut list = std::mem::take(&mut self.list);
+            self.build_list(&mut list, p);
+            self.list = list;
             // The contacts stay where they are; only the slots pointing to them move.
             let mut contact_of = Vec::new();
             self.list.remap_rows(&old_rows, &old_cols, &self.contact_of, NO_CONTACT, &mut contact_of);
@@ -555,10 +617,28 @@ impl Contacts {
         has: &mut [bool],
     ) {
         match (self.model.limit_force, self.model.tangential_damping) {
-            (false, true) => self.run(WithOptions::<L, false, true>(law), rolling, p, times, force, torque, has),
-            (true, true) => self.run(WithOptions::<L, true, true>(law), rolling, p, times, force, torque, has),
-            (false, false) => self.run(WithOptions::<L, false, false>(law), rolling, p, times, force, torque, has),
-            (true, false) => self.run(WithOptions::<L, true, false>(law), rolling, p, times, force, torque, has),
+            (false, true) => self.run_in(WithOptions::<L, false, true>(law), rolling, p, times, force, torque, has),
+            (true, true) => self.run_in(WithOptions::<L, true, true>(law), rolling, p, times, force, torque, has),
+            (false, false) => self.run_in(WithOptions::<L, false, false>(law), rolling, p, times, force, torque, has),
+            (true, false) => self.run_in(WithOptions::<L, true, false>(law), rolling, p, times, force, torque, has),
+        }
+    }
+
+    /// [`Contacts::run`] with the separations measured in the periodic box, if any.
+    #[allow(clippy::too_many_arguments)]
+    fn run_in<L: ForceLaw>(
+        &mut self,
+        law: L,
+        rolling: bool,
+        p: &Particles,
+        times: (f64, f64),
+        force: &mut [DVec3],
+        torque: &mut [DVec3],
+        has: &mut [bool],
+    ) {
+        match self.periodic {
+            None => self.run(law, NoImage, rolling, p, times, force, torque, has),
+            Some(b) => self.run(law, b, rolling, p, times, force, torque, has),
         }
     }
 
@@ -587,9 +667,10 @@ impl Contacts {
     }
 
     #[allow(clippy::too_many_arguments)]
-    fn run<L: ForceLaw>(
+    fn run<L: ForceLaw, I: Image>(
         &mut self,
         law: L,
+        image: I,
         rolling: bool,
         p: &Particles,
         (t, dt): (f64, f64),
@@ -676,7 +757,7 @@ impl Contacts {
                     }
                 }
                 let several = (!one_material).then_some((materials, &p.material[..]));
-                let ctx = FlushContext { law, rolling, dt, limit, src, materials: several };
+                let ctx = FlushContext { law, image, rolling, dt, limit, src, materials: several };
                 let mut m = 0;
                 // Each group of rows is scanned without a branch on the distance test: every pair is
                 // written to the staging area and only the touching ones are kept (the index moves on by
@@ -701,7 +782,10 @@ impl Contacts {
                         // at the top of `run`).
                         let (d, touch) = unsafe {
                             let (x, r) = (&p.pos, &p.radius);
-                            (*x.get_unchecked(i) - *x.get_unchecked(j), *r.get_unchecked(i) + *r.get_unchecked(j))
+                            (
+                                image.apply(*x.get_unchecked(i) - *x.get_unchecked(j)),
+                                *r.get_unchecked(i) + *r.get_unchecked(j),
+                            )
                         };
                         let dist2 = d.length_squared();
                         let prev = std::mem::replace(c, NO_CONTACT);
@@ -877,8 +961,9 @@ struct Staged {
 /// What a batch needs besides its contacts: the law, the time step (s), the overlap limit (fraction of
 /// the smaller radius), the particle arrays, and the material table with the particles' materials when
 /// there are several materials.
-struct FlushContext<'a, L> {
+struct FlushContext<'a, L, I> {
     law: L,
+    image: I,
     rolling: bool,
     dt: f64,
     limit: f64,
@@ -904,13 +989,22 @@ impl Batch {
     /// Resolves the batch, whose contacts are the last ones before the chunk-local contact index `end`,
     /// and adds its results to `out` in slot order; notes the first slot whose overlap exceeds the limit.
     #[inline(always)]
-    fn flush<L: ForceLaw>(&mut self, ctx: &FlushContext<'_, L>, end: usize, out: &mut Chunk<'_>, bad_slot: &mut usize) {
+    fn flush<L: ForceLaw, I: Image>(
+        &mut self,
+        ctx: &FlushContext<'_, L, I>,
+        end: usize,
+        out: &mut Chunk<'_>,
+        bad_slot: &mut usize,
+    ) {
         // A partial batch repeats its first contact, so that every lane computes finite values.
         for l in self.len..LANES {
             (self.i[l], self.j[l], self.h[l]) = (self.i[0], self.j[0], self.h[0]);
         }
         let lanes = &mut self.lanes;
         lanes.gather(&ctx.src, &self.i, &self.j, &self.h);
+        if I::ACTIVE {
+            lanes.apply_image(&ctx.image);
+        }
         if let Some((materials, material)) = ctx.materials {
             for l in 0..LANES {
                 let pair = materials.pair(material[self.i[l] as usize], material[self.j[l] as usize]);

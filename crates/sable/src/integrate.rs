@@ -161,12 +161,18 @@ impl Buffers {
     /// Evaluates every force at the current state, positions being those of time `t`.
     fn evaluate(
         &mut self,
-        p: &Particles,
+        p: &mut Particles,
         field: &ForceField,
         coef: &Coefficients,
-        contacts: Option<&mut Contacts>,
+        mut contacts: Option<&mut Contacts>,
         t: f64,
     ) {
+        // In a periodic box the positions are wrapped when the list is about to be rebuilt, before any
+        // force sees them.
+        if let Some(c) = contacts.as_deref_mut() {
+            c.wrap_for_rebuild(&mut p.pos);
+        }
+        let p = &*p;
         let n = p.len();
         if field.position_dependent() {
             self.acc.resize(n, DVec3::ZERO);

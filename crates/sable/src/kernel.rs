@@ -206,6 +206,17 @@ impl Lanes {
         }
     }
 
+    /// Replaces every lane's separation by its image (the minimum image in a periodic box), with its
+    /// square length.
+    #[inline(always)]
+    pub fn apply_image<I: crate::domain::Image>(&mut self, image: &I) {
+        for l in 0..LANES {
+            let d = image.apply(lane(&self.d, l));
+            set(&mut self.d, l, d);
+            self.dist2[l] = d.length_squared();
+        }
+    }
+
     /// Fills lanes `from..LANES` with copies of lane 0, so that a partial batch computes only finite
     /// values (their outputs are ignored).
     pub fn pad(&mut self, from: usize) {

@@ -16,6 +16,7 @@ pub mod codec;
 pub mod constants;
 pub mod contact;
 pub mod convergence;
+pub mod domain;
 pub mod error;
 pub mod exact;
 pub mod exercise;

@@ -11,6 +11,8 @@
 use glam::DVec3;
 use rayon::prelude::*;
 
+use crate::domain::{Image, Periodic};
+
 /// Most cells a grid may have; beyond it the cells grow (particles spread very far apart).
 const MAX_CELLS: usize = 1 << 24;
 
@@ -245,6 +247,168 @@ impl NeighborList {
             }
         }
         self.rows = csr_rows(&self.row_start);
+    }
+
+    /// Builds the list in a box with periodic axes: pairs are found across the periodic faces, by
+    /// minimum image, each once. Positions must be wrapped into the box on the periodic axes (within half
+    /// the skin), and each periodic length must be at least three cells of 2 R_max + skin (see
+    /// [`NeighborList::periodic_length_needed`]), so that the three cells around a particle's own are
+    /// distinct and the minimum image is the only image within the cut-off.
+    pub fn build_periodic(&mut self, pos: &[DVec3], radius: &[f64], box_: &Periodic) {
+        let n = pos.len();
+        self.builds += 1;
+        self.positions_at_build.clear();
+        self.positions_at_build.extend_from_slice(pos);
+        self.row_start.clear();
+        self.cols.clear();
+        if n == 0 {
+            self.row_start.push(0);
+            self.rows.clear();
+            return;
+        }
+        let r_max = radius.iter().copied().filter(|r| r.is_finite()).fold(0.0, f64::max);
+        let cut = (2.0 * r_max + self.skin).max(f64::MIN_POSITIVE);
+        let axes = box_.axes();
+        let (len, plo) = (box_.lengths(), box_.lo());
+        // Per axis: origin, cell size and cell count. Periodic axes: the box cut into whole cells of at
+        // least the cut-off; the others: the finite positions' extent, as `build` does.
+        let finite = pos.iter().filter(|x| x.is_finite());
+        let (flo, fhi) = finite
+            .fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(a, b), x| (a.min(*x), b.max(*x)));
+        let mut origin = [0.0; 3];
+        let mut cell = [cut; 3];
+        let mut dims = [1usize; 3];
+        for k in 0..3 {
+            if axes[k] {
+                origin[k] = plo[k];
+                dims[k] = ((len[k] / cut).floor() as usize).max(1);
+                cell[k] = len[k] / dims[k] as f64;
+            } else if flo[k] <= fhi[k] {
+                origin[k] = flo[k];
+                let span = fhi[k] * 0.5 - flo[k] * 0.5;
+                dims[k] = ((span / (0.5 * cut)).floor() as usize).saturating_add(1);
+            }
+        }
+        let max = max_cells(n);
+        while dims.iter().map(|&d| d as f64).product::<f64>() > max as f64 {
+            // Coarser cells: periodic axes keep whole cells (at least three), the others double.
+            let k = (0..3).max_by_key(|&k| dims[k]).unwrap_or(0);
+            if axes[k] {
+                dims[k] = (dims[k] / 2).max(3).min(dims[k]);
+                cell[k] = len[k] / dims[k] as f64;
+                if dims.iter().enumerate().all(|(a, &d)| axes[a] && d <= 3 || !axes[a] && d == 1) {
+                    break;
+                }
+            } else {
+                cell[k] *= 2.0;
+                let span = fhi[k] * 0.5 - flo[k] * 0.5;
+                dims[k] = ((span / (0.5 * cell[k])).floor() as usize).saturating_add(1);
+            }
+        }
+        let [nx, ny, nz] = dims;
+        let coord = |x: f64, k: usize| {
+            let c = if axes[k] {
+                ((x - origin[k]) / cell[k]).floor()
+            } else {
+                ((x * 0.5 - origin[k] * 0.5) / (0.5 * cell[k])).floor()
+            };
+            (c as usize).min(dims[k] - 1)
+        };
+        let cell_of = |x: DVec3| (coord(x.x, 0), coord(x.y, 1), coord(x.z, 2));
+        let n_cells = nx * ny * nz;
+        self.cells = n_cells;
+        let mut cell_start = vec![0u32; n_cells + 1];
+        let cell_index: Vec<usize> = pos
+            .iter()
+            .map(|x| {
+                let (cx, cy, cz) = cell_of(*x);
+                (cz * ny + cy) * nx + cx
+            })
+            .collect();
+        for &c in &cell_index {
+            cell_start[c + 1] += 1;
+        }
+        for c in 0..n_cells {
+            cell_start[c + 1] += cell_start[c];
+        }
+        let mut fill = cell_start.clone();
+        let mut sorted = vec![0u32; n];
+        for (i, &c) in cell_index.iter().enumerate() {
+            sorted[fill[c] as usize] = i as u32;
+            fill[c] += 1;
+        }
+        let skin = self.skin;
+        // The neighbouring cells along one axis: wrapped on a periodic axis, clipped on the others, each once.
+        let around = |c: usize, k: usize| -> ([usize; 3], usize) {
+            let d = dims[k];
+            if axes[k] && d >= 3 {
+                ([(c + d - 1) % d, c, (c + 1) % d], 3)
+            } else if axes[k] {
+                // Fewer than three cells: every cell of the axis, once.
+                let mut out = [0; 3];
+                for (m, o) in out.iter_mut().enumerate().take(d) {
+                    *o = m;
+                }
+                (out, d)
+            } else {
+                let (lo, hi) = (c.saturating_sub(1), (c + 1).min(d - 1));
+                let mut out = [0; 3];
+                for (m, o) in (lo..=hi).zip(out.iter_mut()) {
+                    *o = m;
+                }
+                (out, hi - lo + 1)
+            }
+        };
+        const BLOCK: usize = 1024;
+        let blocks: Vec<(Vec<u32>, Vec<u32>)> = (0..n.div_ceil(BLOCK))
+            .into_par_iter()
+            .map(|b| {
+                let (i0, i1) = (b * BLOCK, ((b + 1) * BLOCK).min(n));
+                let mut cols = Vec::with_capacity((i1 - i0) * 8);
+                let mut lens = Vec::with_capacity(i1 - i0);
+                for i in i0..i1 {
+                    let start = cols.len();
+                    let (xi, ri) = (pos[i], radius[i]);
+                    let (cx, cy, cz) = cell_of(xi);
+                    let ((zs, nzs), (ys, nys), (xs, nxs)) = (around(cz, 2), around(cy, 1), around(cx, 0));
+                    for &z in &zs[..nzs] {
+                        for &y in &ys[..nys] {
+                            for &x in &xs[..nxs] {
+                                let c = (z * ny + y) * nx + x;
+                                for &j in &sorted[cell_start[c] as usize..cell_start[c + 1] as usize] {
+                                    let d = box_.apply(xi - pos[j as usize]);
+                                    let cut = ri + radius[j as usize] + skin;
+                                    if j as usize > i && d.length_squared() < cut * cut {
+                                        cols.push(j);
+                                    }
+                                }
+                            }
+                        }
+                    }
+                    cols[start..].sort_unstable();
+                    lens.push((cols.len() - start) as u32);
+                }
+                (cols, lens)
+            })
+            .collect();
+        let total: usize = blocks.iter().map(|b| b.0.len()).sum();
+        self.cols.reserve_exact(total);
+        self.row_start.reserve_exact(n + 1);
+        self.row_start.push(0);
+        for (cols, lens) in blocks {
+            self.cols.extend_from_slice(&cols);
+            for len in lens {
+                let last = *self.row_start.last().unwrap_or(&0);
+                self.row_start.push(last + len);
+            }
+        }
+        self.rows = csr_rows(&self.row_start);
+    }
+
+    /// The shortest periodic length a box needs for particles of largest radius `r_max` (m) with this
+    /// list's skin: three cut-offs, 3 (2 R_max + skin), m.
+    pub fn periodic_length_needed(&self, r_max: f64) -> f64 {
+        3.0 * (2.0 * r_max + self.skin)
     }
 
     /// Every listed pair as (slot, i, j), i < j, in slot order.
