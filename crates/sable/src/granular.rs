@@ -315,6 +315,20 @@ impl Contacts {
 
     /// Checks that the particles can take part in contacts: radius > 0, a known material.
     pub fn validate_particles(&self, p: &Particles) -> Result<(), ParamError> {
+        if let Some(b) = &self.periodic {
+            let r_max = p.radius.iter().copied().fold(0.0, f64::max);
+            let need = self.list.periodic_length_needed(r_max);
+            for k in 0..3 {
+                let len = b.lengths()[k];
+                if len > 0.0 && len < need {
+                    return Err(ParamError::new(
+                        format!("periodic length along axis {k}"),
+                        format!("{len:e} m"),
+                        format!("at least 3 (2 R_max + skin) = {need:e} m"),
+                    ));
+                }
+            }
+        }
         let n_mat = self.materials.materials().len();
         for i in 0..p.len() {
             ParamError::check_positive(&format!("particle {i} radius"), p.radius[i])?;
