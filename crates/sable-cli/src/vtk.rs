@@ -59,7 +59,12 @@ pub fn write_vtp(path: &Path, sys: &System, force: &[DVec3]) -> Result<(), CliEr
     f64_array(&mut s, "material", 1, p.material.iter().map(|&m| m as f64));
     f64_array(&mut s, "id", 1, p.id.iter().map(|&i| i as f64));
     s.push_str("</PointData>\n<Points>\n");
-    vec_array(&mut s, "Points", &p.pos);
+    // In a periodic box the positions are written wrapped into it (between neighbour-list builds a
+    // particle may be up to half the skin beyond a periodic face).
+    match sys.contacts().and_then(|c| c.periodic()) {
+        Some(b) => vec_array(&mut s, "Points", &p.pos.iter().map(|x| b.wrap(*x)).collect::<Vec<_>>()),
+        None => vec_array(&mut s, "Points", &p.pos),
+    }
     s.push_str("</Points>\n<Verts>\n");
     let conn: Vec<u8> = (0..n as i64).flat_map(i64::to_le_bytes).collect();
     let offs: Vec<u8> = (1..=n as i64).flat_map(i64::to_le_bytes).collect();

@@ -32,6 +32,8 @@ pub struct ScenarioFile {
     /// A box of walls (shorthand).
     #[serde(rename = "box")]
     pub box_walls: Option<BoxSection>,
+    /// The domain, with its periodic axes.
+    pub domain: Option<DomainSection>,
     /// Particle sources, in order.
     #[serde(default)]
     pub particles: Vec<ParticleSection>,
@@ -217,6 +219,19 @@ pub struct BoxSection {
     pub closed_top: bool,
     /// Material name (default: the first material).
     pub material: Option<String>,
+}
+
+/// `[domain]`: the box of the run, periodic on some axes. A particle leaving it through a non-periodic face
+/// stops the run; through a periodic face it comes back through the opposite one.
+#[derive(Debug, Clone, Deserialize)]
+pub struct DomainSection {
+    /// Lower corner, m.
+    pub min: Vec3,
+    /// Upper corner, m.
+    pub max: Vec3,
+    /// Periodic axes (x, y, z; default none).
+    #[serde(default)]
+    pub periodic: [bool; 3],
 }
 
 /// `[[particles]]`: one source of particles.

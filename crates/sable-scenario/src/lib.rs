@@ -86,6 +86,8 @@ pub struct Scenario {
     pub max_overlap: f64,
     /// The largest initial overlap: (overlap over the smaller radius, i, j).
     pub initial_overlap: Option<(f64, usize, usize)>,
+    /// The periodic box, when `[domain]` has periodic axes.
+    pub periodic: Option<sable::domain::Periodic>,
 }
 
 /// serde reports an unknown key of a `[[particles]]` source at the table's header; add the key's own line.
@@ -124,8 +126,19 @@ fn report(errors: &[String]) -> String {
     s
 }
 
-/// The domain: `domain_min`/`domain_max` when given, else the `[box]` (open top: unbounded above).
-fn domain_of(sim: &file::SimulationSection, box_walls: &Option<file::BoxSection>) -> Option<(DVec3, DVec3)> {
+/// The domain of the blow-up check: `[domain]` (unbounded along its periodic axes), else
+/// `domain_min`/`domain_max` when given, else the `[box]` (open top: unbounded above).
+fn domain_of(f: &ScenarioFile) -> Option<(DVec3, DVec3)> {
+    let (sim, box_walls) = (&f.simulation, &f.box_walls);
+    if let Some(d) = &f.domain {
+        let (mut lo, mut hi) = (vec3(d.min), vec3(d.max));
+        for k in 0..3 {
+            if d.periodic[k] {
+                (lo[k], hi[k]) = (f64::NEG_INFINITY, f64::INFINITY);
+            }
+        }
+        return Some((lo, hi));
+    }
     match (sim.domain_min, sim.domain_max, box_walls) {
         (Some(lo), Some(hi), _) => Some((vec3(lo), vec3(hi))),
         (None, None, Some(b)) => {
@@ -136,16 +149,23 @@ fn domain_of(sim: &file::SimulationSection, box_walls: &Option<file::BoxSection>
     }
 }
 
-/// The largest overlap between particles of radius > 0: (overlap over the smaller radius, i, j).
-fn largest_overlap(p: &Particles) -> Option<(f64, usize, usize)> {
+/// The largest overlap between particles of radius > 0: (overlap over the smaller radius, i, j), by
+/// minimum image in a periodic box.
+fn largest_overlap(p: &Particles, periodic: Option<&sable::domain::Periodic>) -> Option<(f64, usize, usize)> {
+    use sable::domain::Image;
     if p.is_empty() || p.radius.iter().all(|&r| r <= 0.0) {
         return None;
     }
     let mut list = sable::neighbor::NeighborList::new(0.0);
-    list.build(&p.pos, &p.radius);
+    match periodic {
+        Some(b) => list.build_periodic(&p.pos, &p.radius, b),
+        None => list.build(&p.pos, &p.radius),
+    }
     let mut best: Option<(f64, usize, usize)> = None;
     for (_, i, j) in list.pairs() {
-        let delta = p.radius[i] + p.radius[j] - (p.pos[i] - p.pos[j]).length();
+        let d = p.pos[i] - p.pos[j];
+        let d = periodic.map_or(d, |b| b.apply(d));
+        let delta = p.radius[i] + p.radius[j] - d.length();
         let ratio = delta / p.radius[i].min(p.radius[j]);
         if ratio > 0.0 && best.is_none_or(|b| ratio > b.0) {
             best = Some((ratio, i, j));
@@ -455,11 +475,37 @@ impl Scenario {
             None
         };
         let max_overlap = sim.max_overlap.unwrap_or(sable::granular::DEFAULT_MAX_OVERLAP);
-        let domain = domain_of(sim, &f.box_walls);
+        let domain = domain_of(&f);
         // Checks on the particles as placed: inside the domain, clear of the walls, overlaps.
         let mut placed = validate::Errors::new(&loc);
         let at = |i: usize| format!("particles.{}", source_of[i]);
-        let initial_overlap = largest_overlap(&particles);
+        // Periodic axes: positions wrapped into the box, overlaps by minimum image.
+        let periodic = match &f.domain {
+            Some(d) => sable::domain::Periodic::new(vec3(d.min), vec3(d.max), d.periodic)?,
+            None => None,
+        };
+        if let Some(b) = &periodic {
+            for x in &mut particles.pos {
+                *x = b.wrap(*x);
+            }
+            if let Some(g) = &granular {
+                let r_max = particles.radius.iter().copied().fold(0.0, f64::max);
+                let need = 3.0 * (2.0 * r_max + g.skin);
+                for k in 0..3 {
+                    let len = b.lengths()[k];
+                    if len > 0.0 && len < need {
+                        placed.add(
+                            "domain.max",
+                            format!(
+                                "the periodic length {len:e} m along axis {k} is below three cut-offs, 3 (2 R_max + \
+                                 skin) = {need:e} m"
+                            ),
+                        );
+                    }
+                }
+            }
+        }
+        let initial_overlap = largest_overlap(&particles, periodic.as_ref());
         if let Some((ratio, i, j)) = initial_overlap
             && ratio > 0.01
             && !sim.allow_overlap
@@ -522,6 +568,7 @@ impl Scenario {
             domain,
             max_overlap,
             initial_overlap,
+            periodic,
         };
         scenario.build()?;
         Ok(scenario)
@@ -594,7 +641,8 @@ impl Scenario {
         Ok(match &self.granular {
             Some(g) => {
                 let contacts = Contacts::new(g.model, g.materials.clone(), g.walls.clone(), g.skin)?
-                    .with_max_overlap(self.max_overlap)?;
+                    .with_max_overlap(self.max_overlap)?
+                    .with_periodic(self.periodic)?;
                 System::with_contacts(p, self.field.clone(), contacts)?
             }
             None => System::new(p, self.field.clone())?,

@@ -28,6 +28,8 @@ pub(crate) enum Ty {
     Count3,
     /// Two strings.
     Str2,
+    /// Three booleans.
+    Bool3,
 }
 
 use Ty::*;
@@ -80,6 +82,7 @@ pub(crate) const SECTIONS: &[(&str, &[(&str, Ty)])] = &[
     ("fluid", &[("density", Num), ("viscosity", Num), ("velocity", Vec3), ("added_mass", Bool)]),
     ("wall.*", &[("point", Vec3), ("normal", Vec3), ("velocity", Vec3), ("material", Str)]),
     ("box", &[("min", Vec3), ("max", Vec3), ("closed_top", Bool), ("material", Str)]),
+    ("domain", &[("min", Vec3), ("max", Vec3), ("periodic", Bool3)]),
     (
         "output",
         &[
@@ -159,6 +162,7 @@ fn fits(v: &DeValue<'_>, ty: Ty) -> bool {
         Nums => all_of(v, None, is_num),
         Count3 => all_of(v, Some(3), is_count),
         Str2 => all_of(v, Some(2), |x| x.is_str()),
+        Bool3 => all_of(v, Some(3), |x| x.is_bool()),
     }
 }
 
@@ -173,6 +177,7 @@ fn expected(ty: Ty) -> &'static str {
         Nums => "a list of numbers",
         Count3 => "[nx, ny, nz] (three whole numbers >= 0)",
         Str2 => "two strings",
+        Bool3 => "[x, y, z] (three booleans)",
     }
 }
 

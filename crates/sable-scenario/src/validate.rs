@@ -191,6 +191,58 @@ pub fn check_file(f: &ScenarioFile, errors: &mut Errors<'_>) {
         _ => errors.add("simulation", "give both domain_min and domain_max, or neither"),
     }
 
+    if let Some(d) = &f.domain {
+        errors.vec("domain.min", d.min);
+        errors.vec("domain.max", d.max);
+        if !(0..3).all(|k| d.min[k] < d.max[k]) || !(0..3).all(|k| (d.max[k] - d.min[k]).is_finite()) {
+            errors.add(
+                "domain.max",
+                format!("{:?} must be above min {:?} on every axis, by a finite length", d.max, d.min),
+            );
+        }
+        if sim.domain_min.is_some() || sim.domain_max.is_some() {
+            errors.add("domain", "give the domain once: [domain], or simulation.domain_min/domain_max");
+        }
+        let periodic = d.periodic.iter().any(|&p| p);
+        if periodic {
+            if f.materials.is_empty() {
+                errors.add("domain.periodic", "periodic boundaries need contacts (at least one [[material]])");
+            }
+            if f.box_walls.is_some() {
+                errors.add(
+                    "box",
+                    "a [box] puts walls on every side, across the periodic axes too: use [[wall]]s on the \
+                     non-periodic axes",
+                );
+            }
+            if f.fields.coulomb {
+                errors.add(
+                    "fields.coulomb",
+                    "Coulomb forces between particles are not periodic: not allowed with periodic axes",
+                );
+            }
+            for (k, w) in f.walls.iter().enumerate() {
+                if (0..3).any(|a| d.periodic[a] && w.normal[a] != 0.0) {
+                    errors.add(
+                        &format!("wall.{k}.normal"),
+                        format!(
+                            "{:?} crosses a periodic axis: a wall's normal must be 0 along every periodic axis",
+                            w.normal
+                        ),
+                    );
+                }
+            }
+            for (k, src) in f.particles.iter().enumerate() {
+                if let ParticleSection::Csv { walls_from_box: true, .. } = src {
+                    errors.add(
+                        &format!("particles.{k}.walls_from_box"),
+                        "puts walls across the periodic axes: not allowed with periodic axes",
+                    );
+                }
+            }
+        }
+    }
+
     let c = &f.contact;
     if c.law != "hertz-mindlin" && c.law != "hooke" {
         errors.add("contact.law", format!("'{}' is not a contact law (valid laws: hertz-mindlin, hooke)", c.law));

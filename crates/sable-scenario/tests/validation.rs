@@ -266,3 +266,56 @@ fn liggghts_contact_options_are_read_and_checked() {
     assert!(err.contains("line 8: contact.limit_force: expected true or false"), "{err}");
     assert!(err.contains("line 9: contact.tangential_damping: expected true or false"), "{err}");
 }
+
+#[test]
+fn a_periodic_domain_is_read_checked_and_wraps_the_particles() {
+    let bed =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/periodic-bed.toml")).unwrap();
+    // A lattice source that reaches beyond the periodic faces: its particles are wrapped into the box.
+    let lattice = bed.replace(
+        "kind = \"random\"",
+        "kind = \"lattice\"\norigin = [0.015, 0.015, 0.003]\nspacing = 0.0033\ncount = [6, 6, 2]\nradius = 0.0012\n# ",
+    );
+    let lattice: String = lattice
+        .lines()
+        .filter(|l| !["count = 600", "region_", "radius_m", "seed"].iter().any(|k| l.starts_with(k)))
+        .collect::<Vec<_>>()
+        .join("\n");
+    let s = parse(&lattice).unwrap();
+    let b = s.periodic.expect("periodic in x and y");
+    assert_eq!(b.axes(), [true, true, false]);
+    for x in &s.particles.pos {
+        assert!(x.x >= 0.0 && x.x < 0.02 && x.y >= 0.0 && x.y < 0.02, "{x}");
+    }
+    assert!(s.particles.pos.iter().any(|x| x.x < 0.005), "some were wrapped from beyond x = 0.02");
+    // The health check's domain is unbounded along the periodic axes.
+    let (lo, hi) = s.domain.unwrap();
+    assert!(lo.x.is_infinite() && hi.y.is_infinite() && lo.z == 0.0 && hi.z == 0.1);
+    // A run: the bed settles on the floor, the particles stay in the box (within half a skin).
+    let mut sim = s.simulation().unwrap();
+    sim.run(3000, &mut [], None, None).unwrap();
+    assert!(sim.system.health(s.domain).is_none());
+    let skin = s.granular.as_ref().unwrap().skin;
+    for x in &sim.system.particles().pos {
+        assert!(x.x > -0.5 * skin && x.x < 0.02 + 0.5 * skin, "{x}");
+    }
+    // What periodic axes do not allow, each with its line.
+    for (edit, want) in [
+        ("[[wall]]\npoint = [0.0, 0.0, 0.0]\nnormal = [0.0, 0.0, 1.0]", "line 24: wall.0.normal"),
+        ("[domain]", "line 23: box"),
+        ("[fields]", "line 8: fields.coulomb"),
+        ("[simulation]", "line 5: domain"),
+        ("max = [0.02, 0.02, 0.1]", "line 22: domain.max"),
+    ] {
+        let to = match want {
+            "line 24: wall.0.normal" => "[[wall]]\npoint = [0.0, 0.0, 0.0]\nnormal = [1.0, 0.0, 1.0]".to_string(),
+            "line 23: box" => "[box]\nmin = [0.0, 0.0, 0.0]\nmax = [0.02, 0.02, 0.1]\n[domain]".to_string(),
+            "line 8: fields.coulomb" => "[fields]\ncoulomb = true".to_string(),
+            "line 5: domain" => "[simulation]\ndomain_min = [0.0, 0.0, 0.0]\ndomain_max = [1.0, 1.0, 1.0]".to_string(),
+            _ => "max = [0.005, 0.02, 0.1]".to_string(),
+        };
+        let err = parse(&bed.replacen(edit, &to, 1)).unwrap_err().to_string();
+        let key = want.split(": ").nth(1).unwrap();
+        assert!(err.contains(key) && err.lines().any(|l| l.contains(key) && l.contains("line ")), "{want}: {err}");
+    }
+}

@@ -189,6 +189,9 @@ fn fingerprints(sys: &System, it: &Integrator) -> [u64; 9] {
     if let Some((lo, hi)) = it.domain() {
         domain.u(1).v(lo).v(hi);
     }
+    if let Some(b) = c.and_then(|c| c.periodic()) {
+        domain.u(2).v(b.lo()).v(b.lengths());
+    }
     [
         particles.done(),
         walls.done(),
