@@ -87,6 +87,7 @@ fn a_lattice_moving_through_a_periodic_box_keeps_every_contact_and_its_history()
     }
     assert!(moving.contacts().unwrap().neighbor_list().builds() > 10, "particles crossed faces and lists were rebuilt");
     assert!(largest > 1e-8, "the spins load the springs: largest history {largest:e} m");
+    eprintln!("lattice: largest history {largest:e} m, {} builds", moving.contacts().unwrap().neighbor_list().builds());
     // Positions stay in the box (wrapped at each rebuild, within half the skin of it between rebuilds).
     for x in &moving.particles().pos {
         assert!(x.cmpge(DVec3::splat(-1e-4)).all() && x.cmple(len + DVec3::splat(1e-4)).all(), "{x}");
@@ -146,6 +147,7 @@ fn an_elastic_gas_in_a_periodic_box_conserves_momentum_and_energy() {
     assert!(dp1 < 1e-12 && dp2 < 1e-12, "momentum to round-off: {dp1:e}, {dp2:e}");
     // Energy between collisions: the leapfrog's second order.
     let order = (e1 / e2).log2();
+    eprintln!("gas: momentum {dp1:e} / {dp2:e}, energy drift {e1:e} / {e2:e}, order {order:.3}, {c1} contact-steps");
     assert!(e1 < 1e-3 && order > 1.7, "energy drift {e1:e} at dt, {e2:e} at dt/2: order {order:.2}");
 }
 
