@@ -123,7 +123,7 @@ fn a_resume_refuses_an_edited_scenario_unless_the_change_is_allowed() {
         ("[box]", "[contact]\nrolling = true\n[box]", "contact law"),
         ("[box]", "[fluid]\ndensity = 1000.0\nviscosity = 1e-3\n[box]", "fluid"),
         ("gravity = [0.0, 0.0, -9.81]", "gravity = [0.0, 0.0, -9.81]\nelectric = [1.0, 0.0, 0.0]", "fields"),
-        ("threads = 1", "threads = 1\nskin = 1e-4", "neighbour skin"),
+        ("threads = 1", "threads = 1\nskin = 1e-4", "neighbour list (skin"),
         ("dt = 1e-5", "dt = 5e-6", "dt: 1e-5 s -> 5e-6 s"),
     ] {
         let edited = write(&dir, "edited.toml", &text.replace(from, to));

@@ -96,7 +96,7 @@ impl std::fmt::Display for Change {
 const PARTS: [(&str, Option<Change>); 9] = [
     ("particles (count, masses, radii, charges, inertia, materials)", None),
     ("walls", None),
-    ("neighbour skin", None),
+    ("neighbour list (skin, periodic box)", None),
     ("fields", Some(Change::Fields)),
     ("fluid", Some(Change::Fluid)),
     ("materials", Some(Change::Materials)),
@@ -189,8 +189,9 @@ fn fingerprints(sys: &System, it: &Integrator) -> [u64; 9] {
     if let Some((lo, hi)) = it.domain() {
         domain.u(1).v(lo).v(hi);
     }
+    // The periodic box shapes the neighbour list: it belongs with the skin, which cannot change.
     if let Some(b) = c.and_then(|c| c.periodic()) {
-        domain.u(2).v(b.lo()).v(b.lengths());
+        skin.u(2).v(b.lo()).v(b.lengths());
     }
     [
         particles.done(),

@@ -240,3 +240,25 @@ fn walls_across_a_periodic_axis_and_boxes_too_small_are_refused() {
     let err = System::with_contacts(p, ForceField::default(), contacts).unwrap_err().to_string();
     assert!(err.contains("periodic"), "{err}");
 }
+
+#[test]
+fn a_checkpoint_resumes_only_in_the_same_periodic_box() {
+    use sable::checkpoint::{self, Change};
+    let (p, len) = gas(30, 3);
+    let mut sys = granular(p.clone(), fully_periodic(len), 0.8, 0.3, DVec3::ZERO);
+    let mut it = Integrator::new(Scheme::LeapfrogDkd, 2e-7).unwrap();
+    for _ in 0..500 {
+        it.step(&mut sys);
+    }
+    let bytes = checkpoint::encode(&sys, &it);
+    let fresh = || Integrator::new(Scheme::LeapfrogDkd, 2e-7).unwrap();
+    let mut same = granular(p.clone(), fully_periodic(len), 0.8, 0.3, DVec3::ZERO);
+    checkpoint::decode_into(&bytes, &mut same, &mut fresh()).unwrap();
+    assert_eq!(same.particles().pos, sys.particles().pos);
+    // Another box, or none: the neighbour list was built for this one, so no --allow-change accepts it.
+    for other in [None, fully_periodic(len * 1.5)] {
+        let mut s = granular(p.clone(), other, 0.8, 0.3, DVec3::ZERO);
+        let e = checkpoint::decode_allowing(&bytes, &mut s, &mut fresh(), &Change::ALL).unwrap_err().to_string();
+        assert!(e.contains("neighbour list") && e.contains("cannot change"), "{e}");
+    }
+}
