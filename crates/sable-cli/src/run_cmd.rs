@@ -236,6 +236,11 @@ pub fn check(a: CheckArgs) -> Result<(), CliError> {
                 g.walls.len(),
                 g.skin
             );
+            if let Some(b) = &s.periodic {
+                let axes: Vec<&str> =
+                    ["x", "y", "z"].into_iter().zip(b.axes()).filter(|(_, p)| *p).map(|(a, _)| a).collect();
+                println!("  periodic along {} (box lengths {} m)", axes.join(", "), b.lengths());
+            }
             if let Some(adv) = advise(&s) {
                 print_advice(&s, &adv);
                 warn_dt(&s, &adv);

@@ -199,3 +199,12 @@ fn scaling_runs_each_packing_and_plots_time_per_step() {
     assert_eq!(&ns[..2], ["8", "64"], "{text}");
     assert_eq!(&std::fs::read(&png).unwrap()[..4], b"\x89PNG");
 }
+
+#[test]
+fn check_shows_the_periodic_axes() {
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/periodic-bed.toml");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_sable")).args(["check", file]).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = String::from_utf8(o.stdout).unwrap();
+    assert!(out.contains("periodic along x, y (box lengths [0.02, 0.02, 0] m)"), "{out}");
+}
