@@ -515,27 +515,36 @@ impl Contacts {
         contacts
     }
 
-    /// The contacts of the particles kept (`new_index[i]`: the new index of particle `i`, `None` when it
-    /// is removed; the kept ones keep their order): every contact between kept particles, and between a
-    /// kept particle and a wall, keeps its flag and tangential history, whatever the new indices.
-    pub(crate) fn retain(&self, new_index: &[Option<u32>]) -> Self {
-        let (list, old_slot) = self.list.retain(new_index);
+    /// The contacts of the particles renumbered by `new_index` (`new_index[i]`: the new index of
+    /// particle `i`, `None` when it is removed; the new indices are 0..m, each once): every contact between
+    /// kept particles, and between a kept particle and a wall, keeps its flag and tangential history,
+    /// whatever the new indices (a pair whose particles swap roles gets its history negated, as ξ is
+    /// measured from the first particle's side).
+    pub(crate) fn renumber(&self, new_index: &[Option<u32>]) -> Self {
+        let (list, old_slot) = self.list.renumber(new_index);
         let (touching_all, history_all) = (self.pair_touching(), self.pair_history());
-        let touching: Vec<bool> = old_slot.iter().map(|&s| touching_all[s]).collect();
-        let history: Vec<DVec3> = old_slot.iter().map(|&s| history_all[s]).collect();
+        let touching: Vec<bool> = old_slot.iter().map(|&(s, _)| touching_all[s]).collect();
+        let history: Vec<DVec3> =
+            old_slot.iter().map(|&(s, flip)| if flip { -history_all[s] } else { history_all[s] }).collect();
         let (mut wall_start, mut wall_ids, mut wall_touching, mut wall_history) =
             (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         if self.wall_start.len() == new_index.len() + 1 {
-            wall_start.push(0);
-            for (i, kept) in new_index.iter().enumerate() {
-                if kept.is_some() {
-                    for ws in self.wall_start[i] as usize..self.wall_start[i + 1] as usize {
-                        wall_ids.push(self.wall_ids[ws]);
-                        wall_touching.push(self.wall_touching[ws]);
-                        wall_history.push(self.wall_history[ws]);
-                    }
-                    wall_start.push(wall_ids.len() as u32);
+            // The old index of each new particle.
+            let m = new_index.iter().flatten().count();
+            let mut old_of = vec![0usize; m];
+            for (i, k) in new_index.iter().enumerate() {
+                if let Some(k) = k {
+                    old_of[*k as usize] = i;
                 }
+            }
+            wall_start.push(0);
+            for &i in &old_of {
+                for ws in self.wall_start[i] as usize..self.wall_start[i + 1] as usize {
+                    wall_ids.push(self.wall_ids[ws]);
+                    wall_touching.push(self.wall_touching[ws]);
+                    wall_history.push(self.wall_history[ws]);
+                }
+                wall_start.push(wall_ids.len() as u32);
             }
         }
         let mut c = self.with_state(list, &touching, &history, wall_start, wall_ids, wall_touching, wall_history);

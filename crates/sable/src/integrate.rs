@@ -481,6 +481,27 @@ impl Integrator {
         self.acc_at_step = None;
     }
 
+    /// Follows a reordering of the particles (`order[k]`: the old index of the particle now at k): the
+    /// per-particle buffers follow them; the next step evaluates every force and drifts from the current
+    /// positions.
+    pub(crate) fn reorder(&mut self, order: &[usize]) {
+        fn take<T: Copy>(v: &mut Vec<T>, order: &[usize]) {
+            if v.len() == order.len() {
+                *v = order.iter().map(|&i| v[i]).collect();
+            } else {
+                v.clear();
+            }
+        }
+        let b = &mut self.buf;
+        for v in [&mut b.acc, &mut b.force, &mut b.torque] {
+            take(v, order);
+        }
+        take(&mut b.has_force, order);
+        b.ahead.clear();
+        self.ahead_at_step = None;
+        self.acc_at_step = None;
+    }
+
     /// Follows an addition of particles: the next step evaluates every force and drifts from the
     /// current positions.
     pub(crate) fn particles_added(&mut self) {

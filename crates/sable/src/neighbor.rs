@@ -467,34 +467,45 @@ impl NeighborList {
         Ok(NeighborList { skin, row_start, cols, rows, positions_at_build, builds, cells: 0 })
     }
 
-    /// The list restricted to the particles kept: `new_index[i]` is the new index of particle `i`, or
-    /// `None` when it is removed (the kept ones keep their order). It stays a valid Verlet list for the
-    /// kept particles (same positions at the build, same skin). Returns it with, for each of its slots,
-    /// the slot it had in `self`.
-    pub(crate) fn retain(&self, new_index: &[Option<u32>]) -> (NeighborList, Vec<usize>) {
+    /// The list for the particles renumbered by `new_index` (`new_index[i]`: the new index of particle
+    /// `i`, or `None` when it is removed; the new indices are 0..m, each once). It stays a valid Verlet
+    /// list for them (same positions at the build, same skin): each pair keeps its slot's data. Returns
+    /// it with, for each of its slots, the slot it had in `self` and whether its two particles swapped
+    /// roles (the pair's first particle is always the lower index, so a renumbering can turn a pair round).
+    pub(crate) fn renumber(&self, new_index: &[Option<u32>]) -> (NeighborList, Vec<(usize, bool)>) {
         let mut list = NeighborList { skin: self.skin, builds: self.builds, cells: self.cells, ..Default::default() };
-        let mut old_slot = Vec::new();
+        let m = new_index.iter().flatten().count();
         if self.builds == 0 || self.row_start.len() != new_index.len() + 1 {
             // Not built for these particles: the next evaluation builds it.
             list.builds = 0;
-            return (list, old_slot);
+            return (list, Vec::new());
         }
-        list.row_start.push(0);
-        for (i, kept) in new_index.iter().enumerate() {
-            if kept.is_none() {
-                continue;
+        let mut pairs: Vec<(u32, u32, usize, bool)> = Vec::with_capacity(self.len());
+        for (s, i, j) in self.pairs() {
+            if let (Some(a), Some(b)) = (new_index[i], new_index[j]) {
+                pairs.push(if a < b { (a, b, s, false) } else { (b, a, s, true) });
             }
-            for s in self.row(i) {
-                if let Some(j) = new_index[self.cols[s] as usize] {
-                    list.cols.push(j);
-                    old_slot.push(s);
-                }
+        }
+        // Already in order when the kept particles keep theirs (a removal): then the slots keep their order.
+        if !pairs.windows(2).all(|w| (w[0].0, w[0].1) < (w[1].0, w[1].1)) {
+            pairs.sort_unstable_by_key(|p| (p.0, p.1));
+        }
+        list.row_start = vec![0; m + 1];
+        for p in &pairs {
+            list.row_start[p.0 as usize + 1] += 1;
+        }
+        for k in 0..m {
+            list.row_start[k + 1] += list.row_start[k];
+        }
+        list.cols = pairs.iter().map(|p| p.1).collect();
+        list.positions_at_build = vec![DVec3::ZERO; m];
+        for (i, k) in new_index.iter().enumerate() {
+            if let Some(k) = k {
+                list.positions_at_build[*k as usize] = self.positions_at_build[i];
             }
-            list.row_start.push(list.cols.len() as u32);
-            list.positions_at_build.push(self.positions_at_build[i]);
         }
         list.rows = csr_rows(&list.row_start);
-        (list, old_slot)
+        (list, pairs.iter().map(|p| (p.2, p.3)).collect())
     }
 
     /// The slots of row `i`.

@@ -114,6 +114,16 @@ impl Simulation {
         Ok(keep.iter().filter(|k| !**k).count())
     }
 
+    /// Puts the particles in another order between steps (`order[k]`: the current index of the particle
+    /// that goes to index k; a permutation), for memory locality or to hand them to another process:
+    /// ids, contact and wall histories follow the particles. The trajectory is the same up to round-off
+    /// (the forces on a particle are then summed in another order).
+    pub fn reorder_particles(&mut self, order: &[usize]) -> Result<(), crate::ParamError> {
+        self.system.reorder_particles(order)?;
+        self.integrator.reorder(order);
+        Ok(())
+    }
+
     /// Adds particles between steps, checked as a new system's (finite state, mass > 0; with contacts,
     /// radius > 0 and a known, non-rigid material); returns their ids (never used before).
     pub fn add_particles(&mut self, new: &[crate::ParticleInit]) -> Result<Vec<u64>, crate::ParamError> {

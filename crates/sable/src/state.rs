@@ -96,6 +96,23 @@ impl Particles {
         filter(&mut self.id, keep);
     }
 
+    /// Puts the particles in the order `order` (`order[k]`: the index of the particle that goes to k;
+    /// a permutation of 0..n, which the caller has checked).
+    pub fn permute(&mut self, order: &[usize]) {
+        fn take<T: Copy>(v: &mut Vec<T>, order: &[usize]) {
+            *v = order.iter().map(|&i| v[i]).collect();
+        }
+        take(&mut self.pos, order);
+        take(&mut self.vel, order);
+        take(&mut self.mass, order);
+        take(&mut self.radius, order);
+        take(&mut self.charge, order);
+        take(&mut self.omega, order);
+        take(&mut self.inertia, order);
+        take(&mut self.material, order);
+        take(&mut self.id, order);
+    }
+
     /// The index of the particle with id `id`, if any.
     pub fn index_of(&self, id: u64) -> Option<usize> {
         self.id.iter().position(|&x| x == id)

@@ -214,10 +214,40 @@ impl System {
             })
             .collect();
         self.particles.retain(&keep);
-        self.contacts = self.contacts.as_ref().map(|c| c.retain(&new_index));
+        self.contacts = self.contacts.as_ref().map(|c| c.renumber(&new_index));
         self.coef = Coefficients::new(&self.particles, &self.field);
         self.checked = None;
         Ok(keep)
+    }
+
+    /// Puts the particles in the order `order` (`order[k]`: the current index of the particle that goes
+    /// to index k; a permutation), with their ids; every contact keeps its history. Returns the new index
+    /// of each old one. Use [`crate::Simulation::reorder_particles`], which also updates the integrator.
+    pub(crate) fn reorder_particles(&mut self, order: &[usize]) -> Result<Vec<Option<u32>>, ParamError> {
+        let n = self.particles.len();
+        let mut new_index = vec![None; n];
+        for (k, &i) in order.iter().enumerate() {
+            if i >= n || new_index[i].is_some() {
+                return Err(ParamError::new(
+                    "particle order",
+                    format!("index {i} at {k}"),
+                    format!("a permutation of 0..{n}"),
+                ));
+            }
+            new_index[i] = Some(k as u32);
+        }
+        if order.len() != n {
+            return Err(ParamError::new(
+                "particle order",
+                format!("{} entries", order.len()),
+                format!("{n}, a permutation"),
+            ));
+        }
+        self.particles.permute(order);
+        self.contacts = self.contacts.as_ref().map(|c| c.renumber(&new_index));
+        self.coef = Coefficients::new(&self.particles, &self.field);
+        self.checked = None;
+        Ok(new_index)
     }
 
     /// Appends particles, checked as [`System::new`] and [`System::with_contacts`] check them; returns

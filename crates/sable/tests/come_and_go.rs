@@ -165,3 +165,53 @@ fn added_particles_get_new_ids_and_leave_every_contact_its_history() {
     assert_eq!(got, state(&reference.system));
     assert_eq!(histories(&sim.system), histories(&reference.system));
 }
+
+#[test]
+fn reordering_the_particles_mid_run_keeps_every_contact_and_the_trajectory() {
+    let mut plain = pile_with_a_stranger();
+    let mut shuffled = pile_with_a_stranger();
+    run_to(&mut plain, 10000);
+    run_to(&mut shuffled, 10000);
+    let before = histories(&shuffled.system);
+    let walls_before = wall_histories(&shuffled.system);
+    // A fixed shuffle: reversed, then every third pair swapped (pairs turn round, so histories flip sign
+    // internally and must come back the same by ids).
+    let n = shuffled.system.particles().len();
+    let mut order: Vec<usize> = (0..n).rev().collect();
+    for k in (0..n - 1).step_by(3) {
+        order.swap(k, k + 1);
+    }
+    shuffled.reorder_particles(&order).unwrap();
+    // Histories are keyed here by (lower id, higher id) of the pair as the list now holds it.
+    let canon = |h: HashMap<(u64, u64), [u64; 3]>| -> HashMap<(u64, u64), DVec3> {
+        h.into_iter()
+            .map(|((a, b), bits)| {
+                let v = DVec3::from_array(bits.map(f64::from_bits));
+                if a < b { ((a, b), v) } else { ((b, a), -v) }
+            })
+            .collect()
+    };
+    assert_eq!(canon(histories(&shuffled.system)), canon(before));
+    assert_eq!(wall_histories(&shuffled.system), walls_before);
+    assert_eq!(shuffled.system.particles().id[0], plain.system.particles().id[order[0]]);
+    assert!(shuffled.reorder_particles(&[0, 0, 1]).is_err());
+    // The run goes on as the unshuffled one, to round-off (the sums per particle change order).
+    run_to(&mut plain, 12000);
+    run_to(&mut shuffled, 12000);
+    let (a, b) = (state(&plain.system), state(&shuffled.system));
+    let p = plain.system.particles();
+    for i in 0..p.len() {
+        let [x, v, _] = b[&p.id[i]].map(|c| DVec3::from_array(c.map(f64::from_bits)));
+        let [x0, v0, _] = a[&p.id[i]].map(|c| DVec3::from_array(c.map(f64::from_bits)));
+        assert!((x - x0).length() < 1e-12, "id {}: {x} against {x0}", p.id[i]);
+        assert!((v - v0).length() < 1e-8, "id {}: {v} against {v0}", p.id[i]);
+    }
+    let (ca, cb) = (canon(histories(&plain.system)), canon(histories(&shuffled.system)));
+    assert_eq!(ca.len(), cb.len());
+    // Against the largest history: sliding contacts amplify round-off (their spring is rescaled to the
+    // Coulomb limit each step), a sign error would be twice the history.
+    let largest = ca.values().map(|h| h.length()).fold(0.0, f64::max);
+    for (k, h) in &ca {
+        assert!((cb[k] - *h).length() <= 1e-6 * largest, "pair {k:?}: {} against {h}", cb[k]);
+    }
+}
