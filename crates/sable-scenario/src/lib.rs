@@ -490,7 +490,7 @@ impl Scenario {
             }
             if let Some(g) = &granular {
                 let r_max = particles.radius.iter().copied().fold(0.0, f64::max);
-                let need = 3.0 * (2.0 * r_max + g.skin);
+                let need = sable::neighbor::periodic_length_needed(r_max, g.skin);
                 for k in 0..3 {
                     let len = b.lengths()[k];
                     if len > 0.0 && len < need {

@@ -455,38 +455,15 @@ impl Integrator {
         self.dt
     }
 
-    /// Writes the integrator state (for a checkpoint).
-    /// Follows a removal of particles (`keep`: per old index, whether the particle stays): the per-particle
-    /// buffers are compacted, so that leapfrog-dkd goes on exactly as if the removed particles had never
-    /// been there; leapfrog-kdk evaluates its first forces again (they held the removed particles' share).
-    /// The next step drifts from the current positions.
-    pub(crate) fn retain(&mut self, keep: &[bool]) {
-        fn filter<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
-            if v.len() == keep.len() {
-                let mut k = keep.iter();
-                v.retain(|_| *k.next().unwrap_or(&true));
-            } else {
-                v.clear();
-            }
-        }
-        let b = &mut self.buf;
-        for v in [&mut b.acc, &mut b.force, &mut b.torque] {
-            filter(v, keep);
-        }
-        filter(&mut b.has_force, keep);
-        // The look-ahead positions' rebuild test counted the removed particles: drift again instead (the
-        // same operation, x + v Δt/2, so the same bits).
-        b.ahead.clear();
-        self.ahead_at_step = None;
-        self.acc_at_step = None;
-    }
-
-    /// Follows a reordering of the particles (`order[k]`: the old index of the particle now at k): the
-    /// per-particle buffers follow them; the next step evaluates every force and drifts from the current
-    /// positions.
-    pub(crate) fn reorder(&mut self, order: &[usize]) {
-        fn take<T: Copy>(v: &mut Vec<T>, order: &[usize]) {
-            if v.len() == order.len() {
+    /// Follows a selection of the particles (`order[k]`: the old index of the particle now at k, each
+    /// at most once, of `n_old`; those not listed were removed): the per-particle buffers follow them, so
+    /// that leapfrog-dkd goes on exactly as if removed particles had never been there; leapfrog-kdk
+    /// evaluates its first forces again (they held the removed particles' share). The look-ahead
+    /// positions' rebuild test counted the old particles, so the next step drifts again from the current
+    /// positions instead (the same operation, x + v Δt/2, so the same bits).
+    pub(crate) fn select(&mut self, order: &[usize], n_old: usize) {
+        fn take<T: Copy>(v: &mut Vec<T>, order: &[usize], n_old: usize) {
+            if v.len() == n_old {
                 *v = order.iter().map(|&i| v[i]).collect();
             } else {
                 v.clear();
@@ -494,9 +471,9 @@ impl Integrator {
         }
         let b = &mut self.buf;
         for v in [&mut b.acc, &mut b.force, &mut b.torque] {
-            take(v, order);
+            take(v, order, n_old);
         }
-        take(&mut b.has_force, order);
+        take(&mut b.has_force, order, n_old);
         b.ahead.clear();
         self.ahead_at_step = None;
         self.acc_at_step = None;
@@ -515,6 +492,7 @@ impl Integrator {
         self.domain
     }
 
+    /// Writes the integrator state (for a checkpoint).
     pub(crate) fn save(&self, w: &mut crate::codec::Writer) {
         w.f64(self.buf.since_eval);
         match self.acc_at_step {

@@ -124,17 +124,43 @@ impl NeighborList {
         }
     }
 
-    /// Builds the list for particles at `pos` with radii `radius`.
-    pub fn build(&mut self, pos: &[DVec3], radius: &[f64]) {
-        let n = pos.len();
+    /// Starts a build for particles at `pos`: counts it, keeps the positions, empties the rows; false
+    /// (with an empty list) when there are no particles.
+    fn start_build(&mut self, pos: &[DVec3]) -> bool {
         self.builds += 1;
         self.positions_at_build.clear();
         self.positions_at_build.extend_from_slice(pos);
         self.row_start.clear();
         self.cols.clear();
-        if n == 0 {
+        if pos.is_empty() {
             self.row_start.push(0);
             self.rows.clear();
+        }
+        !pos.is_empty()
+    }
+
+    /// Ends a build: the rows found per block of particles (their columns, and each row's length),
+    /// concatenated in block order.
+    fn assemble(&mut self, blocks: Vec<(Vec<u32>, Vec<u32>)>) {
+        let total: usize = blocks.iter().map(|b| b.0.len()).sum();
+        let rows: usize = blocks.iter().map(|b| b.1.len()).sum();
+        self.cols.reserve_exact(total);
+        self.row_start.reserve_exact(rows + 1);
+        self.row_start.push(0);
+        for (cols, lens) in blocks {
+            self.cols.extend_from_slice(&cols);
+            for len in lens {
+                let last = *self.row_start.last().unwrap_or(&0);
+                self.row_start.push(last + len);
+            }
+        }
+        self.rows = csr_rows(&self.row_start);
+    }
+
+    /// Builds the list for particles at `pos` with radii `radius`.
+    pub fn build(&mut self, pos: &[DVec3], radius: &[f64]) {
+        let n = pos.len();
+        if !self.start_build(pos) {
             return;
         }
         let r_max = radius.iter().copied().filter(|r| r.is_finite()).fold(0.0, f64::max);
@@ -171,26 +197,13 @@ impl NeighborList {
         // Counting sort of particles by cell.
         let n_cells = nx * ny * nz;
         self.cells = n_cells;
-        let mut cell_start = vec![0u32; n_cells + 1];
-        let cell_index: Vec<usize> = pos
-            .iter()
-            .map(|x| {
+        let (cell_start, sorted) = sort_by_cell(
+            pos.iter().map(|x| {
                 let (cx, cy, cz) = cell_of(*x);
                 (cz * ny + cy) * nx + cx
-            })
-            .collect();
-        for &c in &cell_index {
-            cell_start[c + 1] += 1;
-        }
-        for c in 0..n_cells {
-            cell_start[c + 1] += cell_start[c];
-        }
-        let mut fill = cell_start.clone();
-        let mut sorted = vec![0u32; n];
-        for (i, &c) in cell_index.iter().enumerate() {
-            sorted[fill[c] as usize] = i as u32;
-            fill[c] += 1;
-        }
+            }),
+            n_cells,
+        );
         let skin = self.skin;
         // Positions and radii in cell order: the candidates of one x-row of cells are then read as one
         // contiguous run instead of gathered from the particle arrays.
@@ -235,18 +248,7 @@ impl NeighborList {
                 (cols, lens)
             })
             .collect();
-        let total: usize = blocks.iter().map(|b| b.0.len()).sum();
-        self.cols.reserve_exact(total);
-        self.row_start.reserve_exact(n + 1);
-        self.row_start.push(0);
-        for (cols, lens) in blocks {
-            self.cols.extend_from_slice(&cols);
-            for len in lens {
-                let last = *self.row_start.last().unwrap_or(&0);
-                self.row_start.push(last + len);
-            }
-        }
-        self.rows = csr_rows(&self.row_start);
+        self.assemble(blocks);
     }
 
     /// Builds the list in a box with periodic axes: pairs are found across the periodic faces, by
@@ -256,14 +258,7 @@ impl NeighborList {
     /// distinct and the minimum image is the only image within the cut-off.
     pub fn build_periodic(&mut self, pos: &[DVec3], radius: &[f64], box_: &Periodic) {
         let n = pos.len();
-        self.builds += 1;
-        self.positions_at_build.clear();
-        self.positions_at_build.extend_from_slice(pos);
-        self.row_start.clear();
-        self.cols.clear();
-        if n == 0 {
-            self.row_start.push(0);
-            self.rows.clear();
+        if !self.start_build(pos) {
             return;
         }
         let r_max = radius.iter().copied().filter(|r| r.is_finite()).fold(0.0, f64::max);
@@ -317,26 +312,13 @@ impl NeighborList {
         let cell_of = |x: DVec3| (coord(x.x, 0), coord(x.y, 1), coord(x.z, 2));
         let n_cells = nx * ny * nz;
         self.cells = n_cells;
-        let mut cell_start = vec![0u32; n_cells + 1];
-        let cell_index: Vec<usize> = pos
-            .iter()
-            .map(|x| {
+        let (cell_start, sorted) = sort_by_cell(
+            pos.iter().map(|x| {
                 let (cx, cy, cz) = cell_of(*x);
                 (cz * ny + cy) * nx + cx
-            })
-            .collect();
-        for &c in &cell_index {
-            cell_start[c + 1] += 1;
-        }
-        for c in 0..n_cells {
-            cell_start[c + 1] += cell_start[c];
-        }
-        let mut fill = cell_start.clone();
-        let mut sorted = vec![0u32; n];
-        for (i, &c) in cell_index.iter().enumerate() {
-            sorted[fill[c] as usize] = i as u32;
-            fill[c] += 1;
-        }
+            }),
+            n_cells,
+        );
         let skin = self.skin;
         // The neighbouring cells along one axis: wrapped on a periodic axis, clipped on the others, each once.
         let around = |c: usize, k: usize| -> ([usize; 3], usize) {
@@ -391,24 +373,13 @@ impl NeighborList {
                 (cols, lens)
             })
             .collect();
-        let total: usize = blocks.iter().map(|b| b.0.len()).sum();
-        self.cols.reserve_exact(total);
-        self.row_start.reserve_exact(n + 1);
-        self.row_start.push(0);
-        for (cols, lens) in blocks {
-            self.cols.extend_from_slice(&cols);
-            for len in lens {
-                let last = *self.row_start.last().unwrap_or(&0);
-                self.row_start.push(last + len);
-            }
-        }
-        self.rows = csr_rows(&self.row_start);
+        self.assemble(blocks);
     }
 
     /// The shortest periodic length a box needs for particles of largest radius `r_max` (m) with this
     /// list's skin: three cut-offs, 3 (2 R_max + skin), m.
     pub fn periodic_length_needed(&self, r_max: f64) -> f64 {
-        3.0 * (2.0 * r_max + self.skin)
+        periodic_length_needed(r_max, self.skin)
     }
 
     /// Every listed pair as (slot, i, j), i < j, in slot order.
@@ -531,6 +502,32 @@ impl NeighborList {
     ) {
         remap_csr(&self.row_start, &self.cols, old_row_start, old_cols, old_values, default, out);
     }
+}
+
+/// Counting sort of particles by cell: `cells` gives each particle's cell (below `n_cells`); returns
+/// where each cell's particles start in the sorted order (`n_cells + 1` entries) and the sorted particles.
+fn sort_by_cell(cells: impl Iterator<Item = usize>, n_cells: usize) -> (Vec<u32>, Vec<u32>) {
+    let cell_index: Vec<usize> = cells.collect();
+    let mut cell_start = vec![0u32; n_cells + 1];
+    for &c in &cell_index {
+        cell_start[c + 1] += 1;
+    }
+    for c in 0..n_cells {
+        cell_start[c + 1] += cell_start[c];
+    }
+    let mut fill = cell_start.clone();
+    let mut sorted = vec![0u32; cell_index.len()];
+    for (i, &c) in cell_index.iter().enumerate() {
+        sorted[fill[c] as usize] = i as u32;
+        fill[c] += 1;
+    }
+    (cell_start, sorted)
+}
+
+/// The shortest periodic length a box needs for particles of largest radius `r_max` with a Verlet skin
+/// `skin` (both m): three cut-offs, 3 (2 R_max + skin), m.
+pub fn periodic_length_needed(r_max: f64, skin: f64) -> f64 {
+    3.0 * (2.0 * r_max + skin)
 }
 
 /// The row of each entry of a compressed-row table whose row `i` holds the entries

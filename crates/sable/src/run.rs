@@ -109,9 +109,10 @@ impl Simulation {
     /// removed); every other contact keeps its tangential history, and with leapfrog-dkd the others move
     /// on exactly as if the removed ones had never been there. Returns the number removed.
     pub fn remove_particles(&mut self, ids: &[u64]) -> Result<usize, crate::ParamError> {
-        let keep = self.system.remove_particles(ids)?;
-        self.integrator.retain(&keep);
-        Ok(keep.iter().filter(|k| !**k).count())
+        let n_old = self.system.particles().len();
+        let order = self.system.remove_particles(ids)?;
+        self.integrator.select(&order, n_old);
+        Ok(n_old - order.len())
     }
 
     /// Puts the particles in another order between steps (`order[k]`: the current index of the particle
@@ -120,7 +121,7 @@ impl Simulation {
     /// (the forces on a particle are then summed in another order).
     pub fn reorder_particles(&mut self, order: &[usize]) -> Result<(), crate::ParamError> {
         self.system.reorder_particles(order)?;
-        self.integrator.reorder(order);
+        self.integrator.select(order, order.len());
         Ok(())
     }
 

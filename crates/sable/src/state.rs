@@ -79,26 +79,10 @@ impl Particles {
         self.pos.len() - 1
     }
 
-    /// Keeps the particles where `keep` is true, in their order (with their ids).
-    pub fn retain(&mut self, keep: &[bool]) {
-        fn filter<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
-            let mut k = keep.iter();
-            v.retain(|_| *k.next().unwrap_or(&true));
-        }
-        filter(&mut self.pos, keep);
-        filter(&mut self.vel, keep);
-        filter(&mut self.mass, keep);
-        filter(&mut self.radius, keep);
-        filter(&mut self.charge, keep);
-        filter(&mut self.omega, keep);
-        filter(&mut self.inertia, keep);
-        filter(&mut self.material, keep);
-        filter(&mut self.id, keep);
-    }
-
-    /// Puts the particles in the order `order` (`order[k]`: the index of the particle that goes to k;
-    /// a permutation of 0..n, which the caller has checked).
-    pub fn permute(&mut self, order: &[usize]) {
+    /// Keeps the particles `order` lists, in that order (`order[k]`: the index of the particle that goes
+    /// to k, each at most once, which the caller has checked), with their ids: a removal, a reordering,
+    /// or both.
+    pub fn select(&mut self, order: &[usize]) {
         fn take<T: Copy>(v: &mut Vec<T>, order: &[usize]) {
             *v = order.iter().map(|&i| v[i]).collect();
         }

@@ -191,10 +191,10 @@ impl System {
     }
 
     /// Removes the particles whose ids are in `ids` (unknown ids are an error, and nothing is removed);
-    /// every contact between the others, and with the walls, keeps its history. Returns, per old index,
-    /// whether the particle was kept. Use [`crate::Simulation::remove_particles`], which also updates the
+    /// every contact between the others, and with the walls, keeps its history. Returns the old index of
+    /// each particle kept, in order. Use [`crate::Simulation::remove_particles`], which also updates the
     /// integrator.
-    pub(crate) fn remove_particles(&mut self, ids: &[u64]) -> Result<Vec<bool>, ParamError> {
+    pub(crate) fn remove_particles(&mut self, ids: &[u64]) -> Result<Vec<usize>, ParamError> {
         let p = &self.particles;
         let mut keep = vec![true; p.len()];
         for &id in ids {
@@ -203,38 +203,26 @@ impl System {
                 .ok_or_else(|| ParamError::new("particle id", id.to_string(), "the id of a particle of the system"))?;
             keep[i] = false;
         }
-        let mut next = 0u32;
-        let new_index: Vec<Option<u32>> = keep
-            .iter()
-            .map(|&k| {
-                k.then(|| {
-                    next += 1;
-                    next - 1
-                })
-            })
-            .collect();
-        self.particles.retain(&keep);
-        self.contacts = self.contacts.as_ref().map(|c| c.renumber(&new_index));
-        self.coef = Coefficients::new(&self.particles, &self.field);
-        self.checked = None;
-        Ok(keep)
+        let order: Vec<usize> = (0..p.len()).filter(|&i| keep[i]).collect();
+        self.select(&order);
+        Ok(order)
     }
 
     /// Puts the particles in the order `order` (`order[k]`: the current index of the particle that goes
-    /// to index k; a permutation), with their ids; every contact keeps its history. Returns the new index
-    /// of each old one. Use [`crate::Simulation::reorder_particles`], which also updates the integrator.
-    pub(crate) fn reorder_particles(&mut self, order: &[usize]) -> Result<Vec<Option<u32>>, ParamError> {
+    /// to index k; a permutation), with their ids; every contact keeps its history. Use
+    /// [`crate::Simulation::reorder_particles`], which also updates the integrator.
+    pub(crate) fn reorder_particles(&mut self, order: &[usize]) -> Result<(), ParamError> {
         let n = self.particles.len();
-        let mut new_index = vec![None; n];
+        let mut seen = vec![false; n];
         for (k, &i) in order.iter().enumerate() {
-            if i >= n || new_index[i].is_some() {
+            if i >= n || seen[i] {
                 return Err(ParamError::new(
                     "particle order",
                     format!("index {i} at {k}"),
                     format!("a permutation of 0..{n}"),
                 ));
             }
-            new_index[i] = Some(k as u32);
+            seen[i] = true;
         }
         if order.len() != n {
             return Err(ParamError::new(
@@ -243,11 +231,20 @@ impl System {
                 format!("{n}, a permutation"),
             ));
         }
-        self.particles.permute(order);
+        self.select(order);
+        Ok(())
+    }
+
+    /// Keeps the particles `order` lists, in that order (each at most once), with their contact state.
+    fn select(&mut self, order: &[usize]) {
+        let mut new_index = vec![None; self.particles.len()];
+        for (k, &i) in order.iter().enumerate() {
+            new_index[i] = Some(k as u32);
+        }
+        self.particles.select(order);
         self.contacts = self.contacts.as_ref().map(|c| c.renumber(&new_index));
         self.coef = Coefficients::new(&self.particles, &self.field);
         self.checked = None;
-        Ok(new_index)
     }
 
     /// Appends particles, checked as [`System::new`] and [`System::with_contacts`] check them; returns
@@ -258,7 +255,7 @@ impl System {
             probe.push(*p);
         }
         // The same checks as a new system's, on the new particles alone.
-        let check = System::new(probe.clone(), self.field.clone())?;
+        let check = System::new(probe, self.field.clone())?;
         if let Some(c) = &self.contacts {
             c.validate_particles(check.particles())?;
         }
