@@ -133,7 +133,7 @@ fn resume_from(
     sys: &mut System,
     it: &mut Integrator,
     allow: &[checkpoint::Change],
-) -> Result<Vec<String>, CliError> {
+) -> Result<Vec<(checkpoint::Change, String)>, CliError> {
     let path = checkpoint_path(dir);
     let bytes = std::fs::read(&path)
         .map_err(|e| CliError::Input(format!("cannot resume: cannot read {}: {e}", path.display())))?;
@@ -248,15 +248,13 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
         }
         let mut rows = Vec::new();
         if opts.resume {
-            changes = resume_from(d, sys, it, &opts.allow)?;
-            if changes.iter().any(|c| c.starts_with("dt:")) {
+            let accepted = resume_from(d, sys, it, &opts.allow)?;
+            if accepted.iter().any(|(c, _)| *c == checkpoint::Change::Dt) {
                 // Steps of the new dt from the checkpoint's time to t_end (the step count so far is in
                 // the old dt's steps).
-                let left = ((scenario.t_end - sys.time) / scenario.dt).max(0.0);
-                let n = left.round();
-                let left = if (n - left).abs() <= 1e-9 * left.max(1.0) { n } else { left.ceil() };
-                steps = sys.steps.saturating_add(left as u64);
+                steps = sys.steps.saturating_add(sable_scenario::steps_to(scenario.t_end - sys.time, scenario.dt));
             }
+            changes = accepted.into_iter().map(|(_, what)| what).collect();
             if sys.steps > steps {
                 return Err(CliError::Input(format!(
                     "cannot resume: the checkpoint is at step {} (t = {:e} s), past the scenario's end (t_end = {:e} s, \

@@ -576,9 +576,7 @@ impl Scenario {
 
     /// Number of steps to reach `t_end` (rounded up).
     pub fn steps(&self) -> u64 {
-        let ratio = self.t_end / self.dt;
-        let n = ratio.round();
-        if (n - ratio).abs() <= 1e-9 * ratio { n as u64 } else { ratio.ceil() as u64 }
+        steps_to(self.t_end, self.dt)
     }
 
     /// The system at t = 0 with its integrator (the scenario's scheme, dt and domain) and checkpoint
@@ -648,6 +646,15 @@ impl Scenario {
             None => System::new(p, self.field.clone())?,
         })
     }
+}
+
+/// Steps of `dt` to cover `duration` (s): the nearest whole number when the ratio is within 1e-9 (relative,
+/// or absolute below 1) of one,
+/// else rounded up; 0 for a duration ≤ 0.
+pub fn steps_to(duration: f64, dt: f64) -> u64 {
+    let ratio = (duration / dt).max(0.0);
+    let n = ratio.round();
+    if (n - ratio).abs() <= 1e-9 * ratio.max(1.0) { n as u64 } else { ratio.ceil() as u64 }
 }
 
 /// Per-source values that are not geometry.

@@ -249,14 +249,14 @@ pub fn decode_into(bytes: &[u8], sys: &mut System, it: &mut Integrator) -> Resul
 
 /// [`decode_into`], accepting the differences `allow` names between the checkpoint's run and the
 /// scenario of `sys` and `it` (whose values then apply from the checkpoint on). Returns the accepted
-/// differences, one line each (`dt: 1e-5 s -> 5e-6 s`, `materials`); any other difference is refused with
+/// differences, each with a line describing it (`dt: 1e-5 s -> 5e-6 s`, `materials`); any other difference is refused with
 /// a message that lists every one.
 pub fn decode_allowing(
     bytes: &[u8],
     sys: &mut System,
     it: &mut Integrator,
     allow: &[Change],
-) -> Result<Vec<String>, CheckpointError> {
+) -> Result<Vec<(Change, String)>, CheckpointError> {
     if bytes.len() < HEADER || &bytes[..8] != MAGIC {
         return Err(err("not a sable checkpoint (bad magic)"));
     }
@@ -296,12 +296,16 @@ pub fn decode_allowing(
     let mut accepted = Vec::new();
     if dt.to_bits() != it.dt().to_bits() {
         let what = format!("dt: {dt:e} s -> {:e} s", it.dt());
-        if allow.contains(&Change::Dt) { accepted.push(what) } else { refused.push((what, Some(Change::Dt))) }
+        if allow.contains(&Change::Dt) {
+            accepted.push((Change::Dt, what))
+        } else {
+            refused.push((what, Some(Change::Dt)))
+        }
     }
     for ((name, change), (a, b)) in PARTS.iter().zip(saved.iter().zip(fingerprints(sys, it))) {
         if *a != b {
             match change {
-                Some(c) if allow.contains(c) => accepted.push(name.to_string()),
+                Some(c) if allow.contains(c) => accepted.push((*c, name.to_string())),
                 _ => refused.push((name.to_string(), *change)),
             }
         }

@@ -244,7 +244,8 @@ fn edits_to_the_physics_are_refused_unless_allowed() {
     assert!(e.to_string().contains("fields") && !e.to_string().contains("materials"), "{e}");
     let accepted =
         checkpoint::decode_allowing(&good, &mut s, &mut fresh_it(), &[Change::Materials, Change::Fields]).unwrap();
-    assert_eq!(accepted, vec!["fields".to_string(), "materials".to_string()]);
+    let accepted: Vec<(Change, &str)> = accepted.iter().map(|(c, w)| (*c, w.as_str())).collect();
+    assert_eq!(accepted, vec![(Change::Fields, "fields"), (Change::Materials, "materials")]);
     assert_eq!(s.steps, 50);
     // The walls can never change: another box.
     let p = pile();
