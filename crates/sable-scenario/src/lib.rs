@@ -648,9 +648,8 @@ impl Scenario {
     }
 }
 
-/// Steps of `dt` to cover `duration` (s): the nearest whole number when the ratio is within 1e-9 (relative,
-/// or absolute below 1) of one,
-/// else rounded up; 0 for a duration ≤ 0.
+/// Steps of `dt` to cover `duration` (s): the nearest whole number when the ratio is within 1e-9 of one
+/// (relative, or absolute below 1), else rounded up; 0 for a duration ≤ 0.
 pub fn steps_to(duration: f64, dt: f64) -> u64 {
     let ratio = (duration / dt).max(0.0);
     let n = ratio.round();
