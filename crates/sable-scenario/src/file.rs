@@ -89,6 +89,20 @@ pub struct ContactSection {
     /// The tangential dashpot (LIGGGHTS' `tangential_damping`; default true).
     #[serde(default = "default_true")]
     pub tangential_damping: bool,
+    /// `none` (default), `jkr` or `sjkr`.
+    #[serde(default = "default_cohesion")]
+    pub cohesion: String,
+    /// `constant` (default) or `epsd2`: the rolling resistance model when `rolling` is on.
+    #[serde(default = "default_rolling_model")]
+    pub rolling_model: String,
+}
+
+fn default_cohesion() -> String {
+    "none".into()
+}
+
+fn default_rolling_model() -> String {
+    "constant".into()
 }
 
 fn default_true() -> bool {
@@ -109,6 +123,8 @@ impl Default for ContactSection {
             characteristic_velocity: None,
             limit_force: false,
             tangential_damping: true,
+            cohesion: default_cohesion(),
+            rolling_model: default_rolling_model(),
         }
     }
 }
@@ -134,6 +150,12 @@ pub struct MaterialSection {
     /// Rigid (walls only).
     #[serde(default)]
     pub rigid: bool,
+    /// Surface energy γ, J/m² (JKR cohesion; default 0).
+    #[serde(default)]
+    pub surface_energy: f64,
+    /// Cohesion energy density, J/m³ (SJKR cohesion; default 0).
+    #[serde(default)]
+    pub cohesion_energy_density: f64,
 }
 
 /// `[[pair]]`.
@@ -147,6 +169,10 @@ pub struct PairSection {
     pub friction: Option<f64>,
     /// Rolling friction of the pair.
     pub rolling_friction: Option<f64>,
+    /// Work of adhesion of the pair, J/m² (JKR; default 2 √(γ_i γ_j)).
+    pub work_of_adhesion: Option<f64>,
+    /// Cohesion energy density of the pair, J/m³ (SJKR; default √(k_i k_j)).
+    pub cohesion_energy_density: Option<f64>,
 }
 
 /// `[fields]`.

@@ -15,7 +15,7 @@ pub mod validate;
 use std::path::{Path, PathBuf};
 
 use glam::DVec3;
-use sable::contact::{ContactLaw, ContactModel, Wall};
+use sable::contact::{Cohesion, ContactLaw, ContactModel, RollingModel, Wall};
 use sable::granular::{Contacts, DEFAULT_SKIN_FRACTION};
 use sable::material::{Material, MaterialTable, PairOverride};
 use sable::{FixedCharge, Fluid, ForceField, ParamError, ParticleInit, Particles, Scheme, System};
@@ -232,10 +232,17 @@ impl Scenario {
         let mut materials = Vec::new();
         for m in &f.materials {
             let mat = if m.rigid {
-                Material { rolling_friction: m.rolling_friction, ..Material::rigid(&m.name, m.restitution, m.friction) }
+                Material {
+                    rolling_friction: m.rolling_friction,
+                    surface_energy: m.surface_energy,
+                    cohesion_energy_density: m.cohesion_energy_density,
+                    ..Material::rigid(&m.name, m.restitution, m.friction)
+                }
             } else {
                 Material {
                     rolling_friction: m.rolling_friction,
+                    surface_energy: m.surface_energy,
+                    cohesion_energy_density: m.cohesion_energy_density,
                     ..Material::new(
                         &m.name,
                         m.young.unwrap_or(f64::NAN),
@@ -436,6 +443,8 @@ impl Scenario {
                         restitution: p.restitution,
                         friction: p.friction,
                         rolling_friction: p.rolling_friction,
+                        work_of_adhesion: p.work_of_adhesion,
+                        cohesion_energy_density: p.cohesion_energy_density,
                     },
                 ));
             }
@@ -459,6 +468,15 @@ impl Scenario {
                 model: ContactModel {
                     law,
                     rolling: f.contact.rolling,
+                    cohesion: match f.contact.cohesion.as_str() {
+                        "jkr" => Cohesion::Jkr,
+                        "sjkr" => Cohesion::Sjkr,
+                        _ => Cohesion::None,
+                    },
+                    rolling_model: match f.contact.rolling_model.as_str() {
+                        "epsd2" => RollingModel::Epsd2,
+                        _ => RollingModel::Constant,
+                    },
                     limit_force: f.contact.limit_force,
                     tangential_damping: f.contact.tangential_damping,
                 },

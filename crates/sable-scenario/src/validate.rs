@@ -250,6 +250,36 @@ pub fn check_file(f: &ScenarioFile, errors: &mut Errors<'_>) {
     errors.optional("contact.kn", c.kn, Errors::positive);
     errors.optional("contact.kt", c.kt, Errors::non_negative);
     errors.optional("contact.characteristic_velocity", c.characteristic_velocity, Errors::positive);
+    match c.cohesion.as_str() {
+        "none" | "sjkr" => {}
+        "jkr" if c.law == "hooke" => errors.add(
+            "contact.cohesion",
+            "'jkr' replaces the Hertz normal force: it needs law = \"hertz-mindlin\" (sjkr works with hooke)",
+        ),
+        "jkr" => {}
+        other => errors.add("contact.cohesion", format!("'{other}' is not a cohesion model (valid: none, jkr, sjkr)")),
+    }
+    if !matches!(c.rolling_model.as_str(), "constant" | "epsd2") {
+        errors.add(
+            "contact.rolling_model",
+            format!("'{}' is not a rolling model (valid: constant, epsd2)", c.rolling_model),
+        );
+    }
+    // A cohesion model without anything cohesive would run silently without cohesion.
+    let (jkr, sjkr) = (c.cohesion == "jkr", c.cohesion == "sjkr");
+    let any_w = f.materials.iter().any(|m| m.surface_energy > 0.0)
+        || f.pairs.iter().any(|p| p.work_of_adhesion.is_some_and(|w| w > 0.0));
+    let any_k = f.materials.iter().any(|m| m.cohesion_energy_density > 0.0)
+        || f.pairs.iter().any(|p| p.cohesion_energy_density.is_some_and(|k| k > 0.0));
+    if jkr && !any_w && !f.materials.is_empty() {
+        errors.add(
+            "contact.cohesion",
+            "'jkr' needs a material surface_energy or a [[pair]] work_of_adhesion above 0 (J/m²)",
+        );
+    }
+    if sjkr && !any_k && !f.materials.is_empty() {
+        errors.add("contact.cohesion", "'sjkr' needs a material or [[pair]] cohesion_energy_density above 0 (J/m³)");
+    }
 
     let names: Vec<&str> = f.materials.iter().map(|m| m.name.as_str()).collect();
     for (k, m) in f.materials.iter().enumerate() {
@@ -274,6 +304,8 @@ pub fn check_file(f: &ScenarioFile, errors: &mut Errors<'_>) {
         errors.restitution(&at("restitution"), m.restitution);
         errors.non_negative(&at("friction"), m.friction);
         errors.non_negative(&at("rolling_friction"), m.rolling_friction);
+        errors.non_negative(&at("surface_energy"), m.surface_energy);
+        errors.non_negative(&at("cohesion_energy_density"), m.cohesion_energy_density);
     }
     let known = |errors: &mut Errors<'_>, path: &str, name: &Option<String>| {
         if let Some(n) = name
@@ -295,6 +327,8 @@ pub fn check_file(f: &ScenarioFile, errors: &mut Errors<'_>) {
         }
         errors.optional(&format!("pair.{k}.friction"), p.friction, Errors::non_negative);
         errors.optional(&format!("pair.{k}.rolling_friction"), p.rolling_friction, Errors::non_negative);
+        errors.optional(&format!("pair.{k}.work_of_adhesion"), p.work_of_adhesion, Errors::non_negative);
+        errors.optional(&format!("pair.{k}.cohesion_energy_density"), p.cohesion_energy_density, Errors::non_negative);
     }
 
     errors.vec("fields.gravity", f.fields.gravity);

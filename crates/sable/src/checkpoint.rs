@@ -21,8 +21,11 @@ use crate::system::System;
 
 /// File magic.
 pub const MAGIC: &[u8; 8] = b"SABLECKP";
-/// Version of the format written by this build.
-pub const VERSION: u32 = 3;
+/// Version of the format written by this build. Version 4 added the contacts' rolling histories (EPSD2);
+/// this build also reads version 3 (whose contacts have none).
+pub const VERSION: u32 = 4;
+/// The oldest version this build reads.
+pub const OLDEST_VERSION: u32 = 3;
 const HEADER: usize = 8 + 4 + 8 + 4;
 
 pub use crate::codec::CheckpointError;
@@ -154,12 +157,19 @@ fn fingerprints(sys: &System, it: &Integrator) -> [u64; 9] {
             materials.0.update(m.name.as_bytes());
             materials.f(m.young).f(m.poisson).f(m.density).f(m.restitution).f(m.friction).f(m.rolling_friction);
             materials.u(u64::from(m.rigid));
+            // Cohesion came with format 4: hashed only when set, so that older checkpoints still match.
+            if m.surface_energy != 0.0 || m.cohesion_energy_density != 0.0 {
+                materials.u(3).f(m.surface_energy).f(m.cohesion_energy_density);
+            }
         }
         for a in 0..n as u32 {
             for b in a..n as u32 {
                 let q = table.pair(a, b);
                 materials.f(q.e_star).f(q.g_star).f(q.restitution).f(q.beta).f(q.friction).f(q.rolling_friction);
                 materials.f(q.damping_ratio_tn);
+                if q.work_of_adhesion != 0.0 || q.cohesion_energy_density != 0.0 {
+                    materials.u(3).f(q.work_of_adhesion).f(q.cohesion_energy_density);
+                }
             }
         }
         let model = c.model();
@@ -172,6 +182,12 @@ fn fingerprints(sys: &System, it: &Integrator) -> [u64; 9] {
         contact.u(u64::from(model.rolling));
         // The options, as one more number.
         contact.u(u64::from(model.limit_force) | (u64::from(!model.tangential_damping) << 1));
+        // Likewise cohesion and the rolling model, hashed only when not the defaults.
+        if model.cohesion != crate::contact::Cohesion::None
+            || model.rolling_model != crate::contact::RollingModel::Constant
+        {
+            contact.u(3).u(model.cohesion as u64).u(model.rolling_model as u64);
+        }
         max_overlap.f(c.max_overlap());
     }
     let f = sys.field();
@@ -261,8 +277,8 @@ pub fn decode_allowing(
         return Err(err("not a sable checkpoint (bad magic)"));
     }
     let version = u32::from_le_bytes(bytes[8..12].try_into().map_err(|_| err("truncated"))?);
-    if version != VERSION {
-        return Err(err(format!("format version {version}, this build reads version {VERSION}")));
+    if !(OLDEST_VERSION..=VERSION).contains(&version) {
+        return Err(err(format!("format version {version}, this build reads versions {OLDEST_VERSION} to {VERSION}")));
     }
     let len = u64::from_le_bytes(bytes[12..20].try_into().map_err(|_| err("truncated"))?);
     let crc = u32::from_le_bytes(bytes[20..24].try_into().map_err(|_| err("truncated"))?);
@@ -353,7 +369,7 @@ pub fn decode_allowing(
     }
     // Decode everything before changing anything.
     let contacts = match sys.contacts() {
-        Some(c) => Some(c.load(&mut r, n)?),
+        Some(c) => Some(c.load(&mut r, n, version >= 4)?),
         None => None,
     };
     let mut it_new = it.clone();

@@ -22,8 +22,11 @@
 //! characteristic impact speed `v_c` matches Hertz: `k_n = 16/15 √R* E* (15 m* v_c² / (16 √R* E*))^(1/5)`
 //! (LIGGGHTS' `hooke` rule), and `k_t = 2/7 k_n` (equal normal and tangential periods for a solid sphere).
 //!
-//! **Rolling resistance** (optional, constant directional torque): `M_r = −μ_r R* |F_n| ω_r / |ω_r|`
-//! with `ω_r = ω_i − ω_j`, on `i` (and the opposite on `j`).
+//! **Cohesion** (optional, [`crate::cohesion`]): JKR replaces the Hertz normal force by the
+//! Johnson–Kendall–Roberts one, with its hysteresis; SJKR adds LIGGGHTS' cohesion force `k A` to either law.
+//!
+//! **Rolling resistance** (optional, [`crate::rolling`]): a constant directional torque, or LIGGGHTS'
+//! elastic–plastic spring EPSD2.
 
 use glam::DVec3;
 
@@ -45,13 +48,40 @@ pub enum ContactLaw {
     },
 }
 
+/// Which cohesion a scenario's contacts have (see [`crate::cohesion`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Cohesion {
+    /// No cohesion.
+    #[default]
+    None,
+    /// Johnson–Kendall–Roberts, with the pairs' work of adhesion (Hertz–Mindlin law only).
+    Jkr,
+    /// LIGGGHTS' simplified JKR: an attractive force k A, k the pair's cohesion energy density.
+    Sjkr,
+}
+
+/// Which rolling resistance model a scenario uses when [`ContactModel::rolling`] is on (see
+/// [`crate::rolling`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RollingModel {
+    /// A constant torque μ_r R* |F_n| opposing the relative spin (LIGGGHTS' `cdt`).
+    #[default]
+    Constant,
+    /// The elastic–plastic spring EPSD2 (LIGGGHTS' `epsd2`), with a rolling history per contact.
+    Epsd2,
+}
+
 /// The contact model of a scenario.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ContactModel {
     /// The force law.
     pub law: ContactLaw,
+    /// Cohesion between touching surfaces.
+    pub cohesion: Cohesion,
     /// Apply the rolling resistance torque (μ_r of the materials).
     pub rolling: bool,
+    /// The rolling resistance model (when `rolling`).
+    pub rolling_model: RollingModel,
     /// No attractive normal force: the dashpot may not pull the particles together at the end of a
     /// contact (LIGGGHTS' `limitForce on`), f_n = max(0, k_n δ − γ_n v_n).
     pub limit_force: bool,
@@ -62,7 +92,14 @@ pub struct ContactModel {
 
 impl Default for ContactModel {
     fn default() -> Self {
-        ContactModel { law: ContactLaw::HertzMindlin, rolling: false, limit_force: false, tangential_damping: true }
+        ContactModel {
+            law: ContactLaw::HertzMindlin,
+            cohesion: Cohesion::None,
+            rolling: false,
+            rolling_model: RollingModel::Constant,
+            limit_force: false,
+            tangential_damping: true,
+        }
     }
 }
 
@@ -87,6 +124,8 @@ pub struct ContactInput {
     pub w_i: DVec3,
     /// Angular velocity of j (zero for a wall), in rad/s.
     pub w_j: DVec3,
+    /// Whether j is a wall.
+    pub wall: bool,
 }
 
 /// Force and torques of one contact.
@@ -100,10 +139,60 @@ pub struct ContactOutput {
     pub torque_j: DVec3,
 }
 
-/// Stiffness and damping of a force law at a given overlap.
+/// The normal force of a contact before its dashpot, and the dampings and tangential stiffness.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Normal {
+    /// Repulsive elastic force (k_n δ for Hertz and Hooke), N.
+    pub repulsive: f64,
+    /// Attractive (cohesive) force, N, subtracted after the dashpot and its limit.
+    pub adhesive: f64,
+    /// Normal damping γ_n, kg/s (the dashpot force is −γ_n v_n).
+    pub gn: f64,
+    /// Tangential stiffness k_t, N/m.
+    pub kt: f64,
+    /// Tangential damping γ_t, kg/s.
+    pub gt: f64,
+}
+
+/// Stiffness and damping of a force law at a given overlap, and what a cohesive law adds: an attractive
+/// force, the normal load that bounds friction, and a contact that outlives δ = 0.
 pub trait ForceLaw: Copy + Send + Sync {
+    /// Whether the law has an attractive part ([`Normal::adhesive`] may be non-zero).
+    const ADHESIVE: bool = false;
+    /// Whether a contact, once formed (at δ > 0), lasts until δ ≤ −[`ForceLaw::reach`] (JKR's hysteresis).
+    const HYSTERESIS: bool = false;
+
     /// `(k_n, γ_n, k_t, γ_t)`: normal force `k_n δ − γ_n v_n`, tangential spring `k_t`, damping `γ_t`.
     fn coefficients(&self, pair: &PairParams, r_eff: f64, m_eff: f64, delta: f64) -> (f64, f64, f64, f64);
+
+    /// The normal force parts and dampings of contact `c` (by default from [`ForceLaw::coefficients`]:
+    /// repulsive `k_n δ`, nothing attractive).
+    #[inline(always)]
+    fn normal(&self, pair: &PairParams, c: &ContactInput) -> Normal {
+        let (kn, gn, kt, gt) = self.coefficients(pair, c.r_eff, c.m_eff, c.delta);
+        Normal { repulsive: kn * c.delta, adhesive: 0.0, gn, kt, gt }
+    }
+
+    /// The load whose μ-multiple bounds the tangential force, N, for the normal force `f_n` (|f_n| unless
+    /// the law says otherwise; read only when [`ForceLaw::ADHESIVE`]).
+    #[inline(always)]
+    fn friction_load(&self, _pair: &PairParams, _c: &ContactInput, f_n: f64) -> f64 {
+        f_n.abs()
+    }
+
+    /// How far apart (m, ≥ 0) the surfaces of a contact with effective radius `r_eff` may go before it
+    /// breaks (read only when [`ForceLaw::HYSTERESIS`]).
+    #[inline(always)]
+    fn reach(&self, _pair: &PairParams, _r_eff: f64) -> f64 {
+        0.0
+    }
+
+    /// Whether a contact exists at overlap `delta` (m), given that it existed at the previous evaluation
+    /// (`was`): δ > 0, or with hysteresis δ > −reach for a contact that was.
+    #[inline(always)]
+    fn touches(&self, pair: &PairParams, r_eff: f64, delta: f64, was: bool) -> bool {
+        if Self::HYSTERESIS && was { delta > -self.reach(pair, r_eff) } else { !(delta <= 0.0) }
+    }
 
     /// Whether the normal force is kept ≥ 0 ([`ContactModel::limit_force`]).
     #[inline(always)]
@@ -120,10 +209,29 @@ pub struct WithOptions<L, const LIMIT_FORCE: bool, const TANGENTIAL_DAMPING: boo
 impl<L: ForceLaw, const LIMIT_FORCE: bool, const TANGENTIAL_DAMPING: bool> ForceLaw
     for WithOptions<L, LIMIT_FORCE, TANGENTIAL_DAMPING>
 {
+    const ADHESIVE: bool = L::ADHESIVE;
+    const HYSTERESIS: bool = L::HYSTERESIS;
+
     #[inline(always)]
     fn coefficients(&self, pair: &PairParams, r_eff: f64, m_eff: f64, delta: f64) -> (f64, f64, f64, f64) {
         let (kn, gn, kt, gt) = self.0.coefficients(pair, r_eff, m_eff, delta);
         (kn, gn, kt, if TANGENTIAL_DAMPING { gt } else { 0.0 })
+    }
+
+    #[inline(always)]
+    fn normal(&self, pair: &PairParams, c: &ContactInput) -> Normal {
+        let n = self.0.normal(pair, c);
+        Normal { gt: if TANGENTIAL_DAMPING { n.gt } else { 0.0 }, ..n }
+    }
+
+    #[inline(always)]
+    fn friction_load(&self, pair: &PairParams, c: &ContactInput, f_n: f64) -> f64 {
+        self.0.friction_load(pair, c, f_n)
+    }
+
+    #[inline(always)]
+    fn reach(&self, pair: &PairParams, r_eff: f64) -> f64 {
+        self.0.reach(pair, r_eff)
     }
 
     #[inline(always)]
@@ -137,7 +245,7 @@ impl<L: ForceLaw, const LIMIT_FORCE: bool, const TANGENTIAL_DAMPING: bool> Force
 pub struct Hertz;
 
 /// √(5/6) · 2, the factor of LIGGGHTS' Hertz damping.
-const HERTZ_DAMPING: f64 = 1.825_741_858_350_553_8;
+pub(crate) const HERTZ_DAMPING: f64 = 1.825_741_858_350_553_8;
 
 impl ForceLaw for Hertz {
     #[inline(always)]
@@ -203,16 +311,20 @@ pub fn resolve_core<L: ForceLaw, const SELECT: bool>(
     hist: DVec3,
     dt: f64,
 ) -> Resolved {
-    let (kn, gn, kt, gt) = law.coefficients(pair, c.r_eff, c.m_eff, c.delta);
+    let Normal { repulsive, adhesive, gn, kt, gt } = law.normal(pair, c);
     let n = c.n;
     let vn = c.v_rel.dot(n);
     let vc = c.v_rel - (c.ri * c.w_i + c.rj * c.w_j).cross(n);
     let vt = vc - vc.dot(n) * n;
-    let f_n = kn * c.delta - gn * vn;
+    let f_n = repulsive - gn * vn;
     let f_n = if law.limit_force() { f_n.max(0.0) } else { f_n };
+    // Cohesion acts after the dashpot's limit: `limit_force` keeps the dashpot from pulling, not the
+    // surfaces' adhesion.
+    let f_n = if L::ADHESIVE { f_n - adhesive } else { f_n };
+    let load = if L::ADHESIVE { law.friction_load(pair, c, f_n) } else { f_n.abs() };
     let xi = hist - hist.dot(n) * n + vt * dt;
     let ft = -kt * xi;
-    let limit = pair.friction * f_n.abs();
+    let limit = pair.friction * load;
     let spring2 = ft.length_squared();
     // Sliding: the spring and the history scaled back to the Coulomb limit; sticking: the spring and the
     // damper. The batched kernel computes both and selects one (`SELECT`), so that its lanes vectorise;
@@ -233,15 +345,6 @@ pub fn resolve_core<L: ForceLaw, const SELECT: bool>(
     Resolved { force: f_n * n + ft, torque_i: -c.ri * arm, torque_j: -c.rj * arm, hist: xi, f_n }
 }
 
-/// The rolling resistance torque on i (the opposite acts on j), N·m: a constant torque μ_r R* |f_n|
-/// opposing the relative spin `w_i − w_j` (zero without relative spin or rolling friction).
-#[inline(always)]
-pub fn rolling_torque(mu_r: f64, r_eff: f64, f_n: f64, w_i: DVec3, w_j: DVec3) -> DVec3 {
-    let wr = w_i - w_j;
-    let len = wr.length();
-    if mu_r > 0.0 && len > 0.0 { (mu_r * r_eff * f_n.abs() / len) * wr } else { DVec3::ZERO }
-}
-
 /// Resolves one contact: [`resolve_core`], and the rolling resistance torque when `rolling`. `hist` is
 /// the tangential history ξ (m), updated in place.
 #[inline(always)]
@@ -257,11 +360,38 @@ pub fn resolve<L: ForceLaw>(
     *hist = r.hist;
     let mut out = ContactOutput { force: r.force, torque_i: r.torque_i, torque_j: r.torque_j };
     if rolling {
-        let m = rolling_torque(pair.rolling_friction, c.r_eff, r.f_n, c.w_i, c.w_j);
+        let m = crate::rolling::constant_torque(pair.rolling_friction, c.r_eff, r.f_n, c.w_i, c.w_j);
         out.torque_i -= m;
         out.torque_j += m;
     }
     out
+}
+
+/// The EPSD2 rolling torque on i (N·m) of contact `c` for `law`, with normal force `f_n` (N) and previous
+/// rolling torque `m_prev` (N·m) over `dt` (s): [`crate::rolling::epsd2_torque`] with the law's normal
+/// stiffness at the contact's overlap.
+#[inline(always)]
+pub fn epsd2<L: ForceLaw>(law: L, pair: &PairParams, c: &ContactInput, f_n: f64, m_prev: DVec3, dt: f64) -> DVec3 {
+    let kn = law.coefficients(pair, c.r_eff, c.m_eff, c.delta).0;
+    crate::rolling::epsd2_torque(pair.rolling_friction, c.r_eff, kn, f_n, c.n, c.w_i, c.w_j, m_prev, dt)
+}
+
+/// [`resolve`] with EPSD2 rolling resistance: `hist` is the tangential history ξ (m) and `rolling` the
+/// rolling torque (N·m), both updated in place.
+#[inline(always)]
+pub fn resolve_epsd2<L: ForceLaw>(
+    law: L,
+    pair: &PairParams,
+    c: &ContactInput,
+    hist: &mut DVec3,
+    rolling: &mut DVec3,
+    dt: f64,
+) -> ContactOutput {
+    let r = resolve_core::<L, false>(law, pair, c, *hist, dt);
+    *hist = r.hist;
+    let m = epsd2(law, pair, c, r.f_n, *rolling, dt);
+    *rolling = m;
+    ContactOutput { force: r.force, torque_i: r.torque_i + m, torque_j: r.torque_j - m }
 }
 
 /// An infinite plane wall. Particles are on the side its normal points to.

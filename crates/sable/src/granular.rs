@@ -25,7 +25,11 @@
 use glam::DVec3;
 use rayon::prelude::*;
 
-use crate::contact::{ContactInput, ContactLaw, ContactModel, ForceLaw, Hertz, Hooke, Wall, WithOptions, resolve};
+use crate::cohesion::{Jkr, Sjkr};
+use crate::contact::{
+    Cohesion, ContactInput, ContactLaw, ContactModel, ForceLaw, Hertz, Hooke, RollingModel, Wall, WithOptions, resolve,
+    resolve_epsd2,
+};
 use crate::domain::{Image, NoImage, Periodic};
 use crate::error::ParamError;
 use crate::kernel::{LANES, Lanes, Sources, lane};
@@ -38,6 +42,35 @@ use crate::state::Particles;
 /// (their second particle's share is then added directly), short enough to share the work.
 pub(crate) fn chunk_len(n: usize) -> usize {
     (n / 16).next_power_of_two().clamp(256, 4096)
+}
+
+/// Runs `$body` with `$law` bound to the force law of `$model` (its law and cohesion), so that what
+/// `$body` calls is compiled once per law. `Contacts::new` refuses JKR with the Hooke law.
+macro_rules! with_law {
+    ($model:expr, $law:ident => $body:expr) => {
+        match ($model.law, $model.cohesion) {
+            (ContactLaw::HertzMindlin, Cohesion::None) => {
+                let $law = Hertz;
+                $body
+            }
+            (ContactLaw::HertzMindlin, Cohesion::Jkr) => {
+                let $law = Jkr;
+                $body
+            }
+            (ContactLaw::HertzMindlin, Cohesion::Sjkr) => {
+                let $law = Sjkr(Hertz);
+                $body
+            }
+            (ContactLaw::Hooke { kn, kt, characteristic_velocity }, Cohesion::None | Cohesion::Jkr) => {
+                let $law = Hooke { kn, kt, characteristic_velocity };
+                $body
+            }
+            (ContactLaw::Hooke { kn, kt, characteristic_velocity }, Cohesion::Sjkr) => {
+                let $law = Sjkr(Hooke { kn, kt, characteristic_velocity });
+                $body
+            }
+        }
+    };
 }
 
 /// Marks a listed pair without contact.
@@ -99,6 +132,11 @@ pub struct Contacts {
     history: Vec<[f64; 3]>,
     /// The histories of the previous evaluation, read by the current one.
     history_prev: Vec<[f64; 3]>,
+    /// Per contact, with EPSD2 rolling resistance: the rolling torque M_r on the first particle, N·m
+    /// (indexed as `history`; empty without EPSD2).
+    rolling: Vec<[f64; 3]>,
+    /// The rolling torques of the previous evaluation.
+    rolling_prev: Vec<[f64; 3]>,
     /// Per contact whose particles lie in different chunks (see [`chunk_len`]): force (N) and torque
     /// (N·m) on the pair's second particle, which the kick adds (a pair within one chunk adds them
     /// directly).
@@ -117,6 +155,8 @@ pub struct Contacts {
     /// Per wall slot, as for pairs.
     wall_touching: Vec<bool>,
     wall_history: Vec<DVec3>,
+    /// Per wall slot, with EPSD2: the rolling torque on the particle, N·m (empty without EPSD2).
+    wall_rolling: Vec<DVec3>,
     /// Overlap limit (fraction of the smaller radius) beyond which the state is flagged.
     max_overlap: f64,
     /// Smallest slot whose overlap exceeded the limit at the last evaluation (`usize::MAX`: none).
@@ -141,6 +181,13 @@ impl Contacts {
                 ParamError::check_non_negative("contact.kt", k)?;
             }
             ParamError::check_positive("contact.characteristic_velocity", characteristic_velocity)?;
+            if model.cohesion == Cohesion::Jkr {
+                return Err(ParamError::new(
+                    "contact.cohesion",
+                    "\"jkr\"",
+                    "JKR replaces the Hertz normal force: it needs law = \"hertz-mindlin\" (SJKR works with hooke)",
+                ));
+            }
         }
         for (k, w) in walls.iter().enumerate() {
             if !(w.point.is_finite() && w.velocity.is_finite() && (w.normal.length() - 1.0).abs() < 1e-9) {
@@ -162,6 +209,8 @@ impl Contacts {
             contact_of: Vec::new(),
             history: Vec::new(),
             history_prev: Vec::new(),
+            rolling: Vec::new(),
+            rolling_prev: Vec::new(),
             other: Vec::new(),
             cross_start: Vec::new(),
             cross_slots: Vec::new(),
@@ -170,6 +219,7 @@ impl Contacts {
             wall_particle: Vec::new(),
             wall_touching: Vec::new(),
             wall_history: Vec::new(),
+            wall_rolling: Vec::new(),
             max_overlap: DEFAULT_MAX_OVERLAP,
             bad_slot: usize::MAX,
             bad_wall: usize::MAX,
@@ -202,12 +252,7 @@ impl Contacts {
     /// `t`), in J: Σ k_n δ² over touching pairs and particle–wall contacts, which bounds ∫ F_n dδ for any
     /// normal force that grows with the overlap (Hertz: 2/5 k_n δ², Hooke: 1/2 k_n δ²).
     pub fn elastic_energy_bound(&self, p: &Particles, t: f64) -> f64 {
-        match self.model.law {
-            ContactLaw::HertzMindlin => self.energy_bound_with(Hertz, p, t),
-            ContactLaw::Hooke { kn, kt, characteristic_velocity } => {
-                self.energy_bound_with(Hooke { kn, kt, characteristic_velocity }, p, t)
-            }
-        }
+        with_law!(self.model, law => self.energy_bound_with(law, p, t))
     }
 
     fn energy_bound_with<L: ForceLaw>(&self, law: L, p: &Particles, t: f64) -> f64 {
@@ -329,6 +374,26 @@ impl Contacts {
                 }
             }
         }
+        if self.model.cohesion == Cohesion::Jkr {
+            // A contact lives until its surfaces are `reach` apart; the list and the wall candidates keep
+            // every pair and wall within the skin, so the skin must exceed the largest reach (R* ≤ R_max).
+            let r_max = p.radius.iter().copied().fold(0.0, f64::max);
+            let n_mat = self.materials.materials().len() as u32;
+            let reach = (0..n_mat)
+                .flat_map(|a| (0..n_mat).map(move |b| (a, b)))
+                .map(|(a, b)| Jkr.reach(self.materials.pair(a, b), r_max))
+                .fold(0.0, f64::max);
+            let skin = self.list.skin();
+            if !(skin > reach) {
+                return Err(ParamError::new(
+                    "skin",
+                    format!("{skin:e} m"),
+                    format!(
+                        "more than the largest JKR pull-off distance, {reach:e} m (contacts would break unseen between neighbour-list builds)"
+                    ),
+                ));
+            }
+        }
         let n_mat = self.materials.materials().len();
         for i in 0..p.len() {
             ParamError::check_positive(&format!("particle {i} radius"), p.radius[i])?;
@@ -377,6 +442,24 @@ impl Contacts {
             .iter()
             .map(|&c| if c == NO_CONTACT { DVec3::ZERO } else { DVec3::from_array(self.history[c as usize]) })
             .collect()
+    }
+
+    /// EPSD2's rolling torque of each pair slot of the neighbour list at the last evaluation, N·m (zero
+    /// where [`Contacts::pair_touching`] is false; empty without EPSD2).
+    pub fn pair_rolling(&self) -> Vec<DVec3> {
+        if self.rolling.is_empty() {
+            return Vec::new();
+        }
+        self.contact_of
+            .iter()
+            .map(|&c| if c == NO_CONTACT { DVec3::ZERO } else { DVec3::from_array(self.rolling[c as usize]) })
+            .collect()
+    }
+
+    /// EPSD2's rolling torque of each (particle, candidate wall) slot, N·m, in the order of
+    /// [`Contacts::wall_slots`] (empty without EPSD2).
+    pub fn wall_rolling(&self) -> &[DVec3] {
+        &self.wall_rolling
     }
 
     /// Whether the pair of each slot of the neighbour list touched at the last evaluation.
@@ -438,13 +521,23 @@ impl Contacts {
         w.u32s(&self.wall_ids);
         w.bools(&self.wall_touching);
         w.vec3s(&self.wall_history);
+        // Format 4: the rolling torques (EPSD2), per slot and per wall slot, or a 0.
+        if self.rolling.is_empty() && self.wall_rolling.is_empty() {
+            w.u8(0);
+        } else {
+            w.u8(1);
+            w.vec3s(&self.pair_rolling());
+            w.vec3s(&self.wall_rolling);
+        }
     }
 
     /// A copy of these contacts with the state written by `save`, for `n` particles.
+    /// `rolling_section`: the bytes have the rolling torques' section (checkpoint format 4 and later).
     pub(crate) fn load(
         &self,
         r: &mut crate::codec::Reader<'_>,
         n: usize,
+        rolling_section: bool,
     ) -> Result<Self, crate::codec::CheckpointError> {
         let bad = |m: &str| crate::codec::CheckpointError(format!("contacts: {m}"));
         let list = NeighborList::load(r, n)?;
@@ -472,42 +565,59 @@ impl Contacts {
         if !history.iter().chain(&wall_history).all(|h| h.is_finite()) {
             return Err(bad("a non-finite tangential history"));
         }
-        Ok(self.with_state(list, &touching, &history, wall_start, wall_ids, wall_touching, wall_history))
+        let (mut rolling, mut wall_rolling) = (Vec::new(), Vec::new());
+        if rolling_section && r.u8()? == 1 {
+            (rolling, wall_rolling) = (r.vec3s()?, r.vec3s()?);
+            if rolling.len() != touching.len() || wall_rolling.len() != wall_touching.len() {
+                return Err(bad("rolling history length differs"));
+            }
+            if !rolling.iter().chain(&wall_rolling).all(|h| h.is_finite()) {
+                return Err(bad("a non-finite rolling history"));
+            }
+        }
+        let pairs = PairState { touching: &touching, history: &history, rolling: &rolling };
+        let walls = WallState {
+            start: wall_start,
+            ids: wall_ids,
+            touching: wall_touching,
+            history: wall_history,
+            rolling: wall_rolling,
+        };
+        Ok(self.with_state(list, pairs, walls))
     }
 
-    /// These contacts with another contact state: the list, the contact flag and history of each of its
+    /// These contacts with another contact state: the list, the contact flag and histories of each of its
     /// slots, and the wall slots with theirs (as [`Contacts::save`] writes them).
-    #[allow(clippy::too_many_arguments)]
-    fn with_state(
-        &self,
-        list: NeighborList,
-        touching: &[bool],
-        history: &[DVec3],
-        wall_start: Vec<u32>,
-        wall_ids: Vec<u32>,
-        wall_touching: Vec<bool>,
-        wall_history: Vec<DVec3>,
-    ) -> Self {
-        let mut contact_of = vec![NO_CONTACT; touching.len()];
-        let mut compact = Vec::new();
-        for (s, (&t, h)) in touching.iter().zip(history).enumerate() {
+    fn with_state(&self, list: NeighborList, pairs: PairState<'_>, walls: WallState) -> Self {
+        let mut contact_of = vec![NO_CONTACT; pairs.touching.len()];
+        let (mut compact, mut rolling) = (Vec::new(), Vec::new());
+        for (s, (&t, h)) in pairs.touching.iter().zip(pairs.history).enumerate() {
             if t {
                 contact_of[s] = compact.len() as u32;
                 compact.push(h.to_array());
+                if !pairs.rolling.is_empty() {
+                    rolling.push(pairs.rolling[s].to_array());
+                }
             }
         }
         // The zero history new contacts read (see `run`).
         compact.push([0.0; 3]);
+        if !pairs.rolling.is_empty() {
+            rolling.push([0.0; 3]);
+        }
         let mut contacts = Contacts {
             list,
             contact_of,
             history: compact,
             history_prev: Vec::new(),
+            rolling,
+            rolling_prev: Vec::new(),
             other: Vec::new(),
-            wall_start,
-            wall_ids,
-            wall_touching,
-            wall_history,
+            wall_start: walls.start,
+            wall_ids: walls.ids,
+            wall_touching: walls.touching,
+            wall_history: walls.history,
+            wall_rolling: walls.rolling,
             ..self.clone()
         };
         contacts.index_crossing();
@@ -517,17 +627,21 @@ impl Contacts {
 
     /// The contacts of the particles renumbered by `new_index` (`new_index[i]`: the new index of
     /// particle `i`, `None` when it is removed; the new indices are 0..m, each once): every contact between
-    /// kept particles, and between a kept particle and a wall, keeps its flag and tangential history,
-    /// whatever the new indices (a pair whose particles swap roles gets its history negated, as ξ is
-    /// measured from the first particle's side).
+    /// kept particles, and between a kept particle and a wall, keeps its flag and its histories
+    /// (tangential, and rolling with EPSD2), whatever the new indices (a pair whose particles swap roles
+    /// gets its histories negated, as both are measured from the first particle's side).
     pub(crate) fn renumber(&self, new_index: &[Option<u32>]) -> Self {
         let (list, old_slot) = self.list.renumber(new_index);
-        let (touching_all, history_all) = (self.pair_touching(), self.pair_history());
+        let (touching_all, history_all, rolling_all) = (self.pair_touching(), self.pair_history(), self.pair_rolling());
+        let signed = |all: &[DVec3]| -> Vec<DVec3> {
+            if all.is_empty() {
+                return Vec::new();
+            }
+            old_slot.iter().map(|&(s, flip)| if flip { -all[s] } else { all[s] }).collect()
+        };
         let touching: Vec<bool> = old_slot.iter().map(|&(s, _)| touching_all[s]).collect();
-        let history: Vec<DVec3> =
-            old_slot.iter().map(|&(s, flip)| if flip { -history_all[s] } else { history_all[s] }).collect();
-        let (mut wall_start, mut wall_ids, mut wall_touching, mut wall_history) =
-            (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let (history, rolling) = (signed(&history_all), signed(&rolling_all));
+        let mut walls = WallState::default();
         if self.wall_start.len() == new_index.len() + 1 {
             // The old index of each new particle.
             let m = new_index.iter().flatten().count();
@@ -537,17 +651,21 @@ impl Contacts {
                     old_of[*k as usize] = i;
                 }
             }
-            wall_start.push(0);
+            walls.start.push(0);
             for &i in &old_of {
                 for ws in self.wall_start[i] as usize..self.wall_start[i + 1] as usize {
-                    wall_ids.push(self.wall_ids[ws]);
-                    wall_touching.push(self.wall_touching[ws]);
-                    wall_history.push(self.wall_history[ws]);
+                    walls.ids.push(self.wall_ids[ws]);
+                    walls.touching.push(self.wall_touching[ws]);
+                    walls.history.push(self.wall_history[ws]);
+                    if !self.wall_rolling.is_empty() {
+                        walls.rolling.push(self.wall_rolling[ws]);
+                    }
                 }
-                wall_start.push(wall_ids.len() as u32);
+                walls.start.push(walls.ids.len() as u32);
             }
         }
-        let mut c = self.with_state(list, &touching, &history, wall_start, wall_ids, wall_touching, wall_history);
+        let pairs = PairState { touching: &touching, history: &history, rolling: &rolling };
+        let mut c = self.with_state(list, pairs, walls);
         (c.bad_slot, c.bad_wall) = (usize::MAX, usize::MAX);
         c.rebuild_due = None;
         c
@@ -617,13 +735,20 @@ impl Contacts {
             self.build_wall_slots(p, t);
         }
         self.contact_of.resize(self.list.len(), NO_CONTACT);
-        let rolling = self.model.rolling;
+        let rolling = self.model.rolling.then_some(self.model.rolling_model);
+        self.prepare_rolling(rolling);
         // The law and its options are chosen once here; the loops below are monomorphised for them.
-        match self.model.law {
-            ContactLaw::HertzMindlin => self.run_with(Hertz, rolling, p, (t, dt), force, torque, has),
-            ContactLaw::Hooke { kn, kt, characteristic_velocity } => {
-                self.run_with(Hooke { kn, kt, characteristic_velocity }, rolling, p, (t, dt), force, torque, has)
-            }
+        with_law!(self.model, law => self.run_with(law, rolling, p, (t, dt), force, torque, has))
+    }
+
+    /// Sizes the rolling histories for `rolling`: with EPSD2 one per contact (as the tangential history)
+    /// and per wall slot, none otherwise.
+    fn prepare_rolling(&mut self, rolling: Option<RollingModel>) {
+        if rolling == Some(RollingModel::Epsd2) {
+            // The pairs' are sized by `run`, with the tangential histories.
+            self.wall_rolling.resize(self.wall_history.len(), DVec3::ZERO);
+        } else {
+            (self.rolling, self.rolling_prev, self.wall_rolling) = (Vec::new(), Vec::new(), Vec::new());
         }
     }
 
@@ -632,7 +757,7 @@ impl Contacts {
     fn run_with<L: ForceLaw>(
         &mut self,
         law: L,
-        rolling: bool,
+        rolling: Option<RollingModel>,
         p: &Particles,
         times: (f64, f64),
         force: &mut [DVec3],
@@ -652,7 +777,7 @@ impl Contacts {
     fn run_in<L: ForceLaw>(
         &mut self,
         law: L,
-        rolling: bool,
+        rolling: Option<RollingModel>,
         p: &Particles,
         times: (f64, f64),
         force: &mut [DVec3],
@@ -687,6 +812,11 @@ impl Contacts {
         remap_csr(start, ids, &old_start, &old_ids, &self.wall_history, DVec3::ZERO, &mut history);
         remap_csr(start, ids, &old_start, &old_ids, &self.wall_touching, false, &mut touching);
         (self.wall_history, self.wall_touching) = (history, touching);
+        if !self.wall_rolling.is_empty() {
+            let mut rolling = Vec::new();
+            remap_csr(start, ids, &old_start, &old_ids, &self.wall_rolling, DVec3::ZERO, &mut rolling);
+            self.wall_rolling = rolling;
+        }
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -694,7 +824,7 @@ impl Contacts {
         &mut self,
         law: L,
         image: I,
-        rolling: bool,
+        rolling: Option<RollingModel>,
         p: &Particles,
         (t, dt): (f64, f64),
         force: &mut [DVec3],
@@ -723,6 +853,18 @@ impl Contacts {
         if self.other.len() != list.len() {
             self.other = vec![[0.0; 6]; list.len()];
         }
+        // EPSD2's rolling torques are carried exactly as the tangential histories.
+        let epsd2 = rolling == Some(RollingModel::Epsd2);
+        if epsd2 {
+            std::mem::swap(&mut self.rolling, &mut self.rolling_prev);
+            if self.rolling_prev.len() != self.history_prev.len() {
+                self.rolling_prev.resize(self.history_prev.len(), [0.0; 3]);
+                *self.rolling_prev.last_mut().expect("one entry at least") = [0.0; 3];
+            }
+            if self.rolling.len() != self.history.len() {
+                self.rolling = vec![[0.0; 3]; self.history.len()];
+            }
+        }
         // Each particle resolves the pairs of its own row and its walls, adding what acts on itself, and
         // leaves in the contact what acts on the other particle. Rows are contiguous, so the per-slot arrays
         // split at chunk boundaries (a vector of one entry per chunk, allocated per evaluation, as is each
@@ -733,6 +875,7 @@ impl Contacts {
             let (mut h_rest, mut o_rest) = (&mut self.history[..], &mut self.other[..]);
             let (mut f_rest, mut q_rest, mut has_rest) = (&mut force[..], &mut torque[..], &mut has[..]);
             let (mut wh_rest, mut wt_rest) = (&mut self.wall_history[..], &mut self.wall_touching[..]);
+            let (mut r_rest, mut wr_rest) = (&mut self.rolling[..], &mut self.wall_rolling[..]);
             for c in 0..n_chunks {
                 let (i0, i1) = (c * chunk, ((c + 1) * chunk).min(n));
                 let slots = (list.row_start[i1] - list.row_start[i0]) as usize;
@@ -746,16 +889,22 @@ impl Contacts {
                 has_rest = hasr;
                 let (whc, whr) = std::mem::take(&mut wh_rest).split_at_mut(wall_slots);
                 let (wtc, wtr) = std::mem::take(&mut wt_rest).split_at_mut(wall_slots);
+                // The rolling torques exist only with EPSD2 (their slices are empty otherwise).
+                let (rc, rr) = std::mem::take(&mut r_rest).split_at_mut(if epsd2 { slots } else { 0 });
+                let (wrc, wrr) = std::mem::take(&mut wr_rest).split_at_mut(if epsd2 { wall_slots } else { 0 });
                 (c_rest, h_rest, o_rest, f_rest, q_rest, wh_rest, wt_rest) = (cr, hr, or, fr, qr, whr, wtr);
-                parts.push((i0, Chunk { contact_of: cc, history: hc, other: oc, f: fc, q: qc, has: hasc }, whc, wtc));
+                (r_rest, wr_rest) = (rr, wrr);
+                let out = Chunk { contact_of: cc, history: hc, rolling: rc, other: oc, f: fc, q: qc, has: hasc };
+                parts.push((i0, out, (whc, wtc, wrc)));
             }
         }
         let slot_row = list.rows();
         let no_history = (self.history_prev.len() - 1) as u32;
         let src = Sources::new(p, &self.history_prev);
+        let rolling_prev = &self.rolling_prev[..];
         let (bad_slot, bad_wall) = parts
             .into_par_iter()
-            .map(|(i0, mut out, whist, wtouch)| {
+            .map(|(i0, mut out, (whist, wtouch, wroll))| {
                 let s0 = list.row_start[i0] as usize;
                 let (mut bad_slot, mut bad_wall) = (usize::MAX, usize::MAX);
                 // Force and torque are written (from zero) only for particles with a contact.
@@ -780,7 +929,7 @@ impl Contacts {
                     }
                 }
                 let several = (!one_material).then_some((materials, &p.material[..]));
-                let ctx = FlushContext { law, image, rolling, dt, limit, src, materials: several };
+                let ctx = FlushContext { law, image, rolling, rolling_prev, dt, limit, src, materials: several };
                 let mut m = 0;
                 // Each group of rows is scanned without a branch on the distance test: every pair is
                 // written to the staging area and only the touching ones are kept (the index moves on by
@@ -813,7 +962,15 @@ impl Contacts {
                         let dist2 = d.length_squared();
                         let prev = std::mem::replace(c, NO_CONTACT);
                         stage[touching] = Staged { s: s as u32, prev };
-                        touching += usize::from(dist2 < touch * touch);
+                        let hit = if L::HYSTERESIS {
+                            // A cohesive contact outlives δ = 0 (each pair's reach depends on its parameters).
+                            let (ri, rj) = (p.radius[i], p.radius[j]);
+                            let pair = materials.pair(p.material[i], p.material[j]);
+                            law.touches(pair, ri * rj / touch, touch - dist2.sqrt(), prev != NO_CONTACT)
+                        } else {
+                            dist2 < touch * touch
+                        };
+                        touching += usize::from(hit);
                     }
                     // The touching pairs go to the batch as indices; the batch gathers their data.
                     for st in &stage[..touching] {
@@ -842,14 +999,22 @@ impl Contacts {
                     let (k, xi, ri) = (i - i0, p.pos[i], p.radius[i]);
                     let (lw, wall) = (ws - w0, &walls[wall_ids[ws] as usize]);
                     let dist = wall.distance(xi, t);
-                    if dist >= ri {
+                    let delta = ri - dist;
+                    let on = if L::HYSTERESIS {
+                        law.touches(materials.pair(p.material[i], wall.material), ri, delta, wtouch[lw])
+                    } else {
+                        !(dist >= ri)
+                    };
+                    if !on {
                         wtouch[lw] = false;
                         continue;
                     }
                     if !wtouch[lw] {
                         whist[lw] = DVec3::ZERO;
+                        if epsd2 {
+                            wroll[lw] = DVec3::ZERO;
+                        }
                     }
-                    let delta = ri - dist;
                     let c = ContactInput {
                         n: wall.normal,
                         delta,
@@ -860,9 +1025,14 @@ impl Contacts {
                         v_rel: p.vel[i] - wall.velocity,
                         w_i: p.omega[i],
                         w_j: DVec3::ZERO,
+                        wall: true,
                     };
                     let pair = materials.pair(p.material[i], wall.material);
-                    let res = resolve(law, pair, &c, rolling, &mut whist[lw], dt);
+                    let res = if epsd2 {
+                        resolve_epsd2(law, pair, &c, &mut whist[lw], &mut wroll[lw], dt)
+                    } else {
+                        resolve(law, pair, &c, rolling.is_some(), &mut whist[lw], dt)
+                    };
                     out.start(k);
                     out.f[k] += res.force;
                     out.q[k] += res.torque_i;
@@ -898,6 +1068,25 @@ impl Contacts {
             },
         );
     }
+}
+
+/// The per-slot contact state of the pairs, as [`Contacts::save`] writes it: flag, tangential history and
+/// (with EPSD2; empty otherwise) rolling torque.
+struct PairState<'a> {
+    touching: &'a [bool],
+    history: &'a [DVec3],
+    rolling: &'a [DVec3],
+}
+
+/// The wall slots in compressed rows, each with its flag, tangential history and (with EPSD2; empty
+/// otherwise) rolling torque.
+#[derive(Default)]
+struct WallState {
+    start: Vec<u32>,
+    ids: Vec<u32>,
+    touching: Vec<bool>,
+    history: Vec<DVec3>,
+    rolling: Vec<DVec3>,
 }
 
 /// The second-particle shares of the touching pairs of one evaluation (see [`Contacts::shares`]).
@@ -938,6 +1127,8 @@ impl Shares<'_> {
 struct Chunk<'a> {
     contact_of: &'a mut [u32],
     history: &'a mut [[f64; 3]],
+    /// EPSD2's rolling torques (empty without EPSD2).
+    rolling: &'a mut [[f64; 3]],
     other: &'a mut [[f64; 6]],
     f: &'a mut [DVec3],
     q: &'a mut [DVec3],
@@ -987,7 +1178,9 @@ struct Staged {
 struct FlushContext<'a, L, I> {
     law: L,
     image: I,
-    rolling: bool,
+    rolling: Option<RollingModel>,
+    /// EPSD2's rolling torques of the previous evaluation (indexed as the histories).
+    rolling_prev: &'a [[f64; 3]],
     dt: f64,
     limit: f64,
     src: Sources<'a>,
@@ -1056,10 +1249,20 @@ impl Batch {
             let (c, k) = (first + l, self.i[l] as usize - self.i0);
             let f = lane(&lanes.force, l);
             let (mut ti, mut tj) = (lane(&lanes.torque_i, l), lane(&lanes.torque_j, l));
-            if ctx.rolling {
-                let m = lanes.rolling_torque(l, lanes.rolling_friction[l]);
-                ti -= m;
-                tj += m;
+            match ctx.rolling {
+                None => {}
+                Some(RollingModel::Constant) => {
+                    let m = lanes.rolling_torque(l, lanes.rolling_friction[l]);
+                    ti -= m;
+                    tj += m;
+                }
+                Some(RollingModel::Epsd2) => {
+                    let prev = DVec3::from_array(ctx.rolling_prev[self.h[l] as usize]);
+                    let m = lanes.epsd2_torque(l, ctx.law, prev, ctx.dt);
+                    ti += m;
+                    tj -= m;
+                    out.rolling[c] = m.to_array();
+                }
             }
             // SAFETY: k < j - i0 < n_local whenever it is used below, since i0 <= i < j and (for the
             // second particle) j < i1, with the lengths checked above; c < first + len likewise.

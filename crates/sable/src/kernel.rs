@@ -49,6 +49,10 @@ pub struct Lanes {
     pub damping_ratio_tn: [f64; LANES],
     /// Rolling friction coefficient of the pair (not read by the kernel: see [`Lanes::rolling_torque`]).
     pub rolling_friction: [f64; LANES],
+    /// Work of adhesion of the pair, J/m² (JKR).
+    pub work_of_adhesion: [f64; LANES],
+    /// Cohesion energy density of the pair, J/m³ (SJKR).
+    pub cohesion_energy_density: [f64; LANES],
     /// Output: force on i, N.
     pub force: [[f64; LANES]; 3],
     /// Output: torque on i, N·m.
@@ -135,6 +139,8 @@ impl Lanes {
         self.friction[l] = pair.friction;
         self.damping_ratio_tn[l] = pair.damping_ratio_tn;
         self.rolling_friction[l] = pair.rolling_friction;
+        self.work_of_adhesion[l] = pair.work_of_adhesion;
+        self.cohesion_energy_density[l] = pair.cohesion_energy_density;
     }
 
     /// [`Lanes::load`] without the pair parameters, which stay as set by [`Lanes::set_pair`].
@@ -225,6 +231,7 @@ impl Lanes {
                 ($($f:ident),*) => { $( self.$f[l] = self.$f[0]; )* };
             }
             copy!(dist2, ri, rj, mi, mj, e_star, g_star, beta, friction, damping_ratio_tn, rolling_friction);
+            copy!(work_of_adhesion, cohesion_energy_density);
             for c in 0..3 {
                 self.d[c][l] = self.d[c][0];
                 self.v[c][l] = self.v[c][0];
@@ -236,6 +243,7 @@ impl Lanes {
     }
 
     /// The pair parameters of lane `l` that the kernel reads (rolling friction is not among them).
+    #[inline(always)]
     fn pair(&self, l: usize) -> PairParams {
         PairParams {
             e_star: self.e_star[l],
@@ -245,6 +253,8 @@ impl Lanes {
             friction: self.friction[l],
             rolling_friction: 0.0,
             damping_ratio_tn: self.damping_ratio_tn[l],
+            work_of_adhesion: self.work_of_adhesion[l],
+            cohesion_energy_density: self.cohesion_energy_density[l],
         }
     }
 
@@ -266,6 +276,7 @@ impl Lanes {
             v_rel: lane(&self.v, l),
             w_i: lane(&self.wi, l),
             w_j: lane(&self.wj, l),
+            wall: false,
         }
     }
 
@@ -289,7 +300,14 @@ impl Lanes {
     /// `mu_r`, as [`crate::contact::resolve`] adds it.
     pub fn rolling_torque(&self, l: usize, mu_r: f64) -> DVec3 {
         let c = self.input(l);
-        crate::contact::rolling_torque(mu_r, c.r_eff, self.f_n[l], c.w_i, c.w_j)
+        crate::rolling::constant_torque(mu_r, c.r_eff, self.f_n[l], c.w_i, c.w_j)
+    }
+
+    /// The EPSD2 rolling torque on i of lane `l` (N·m; the opposite acts on j), from its previous value
+    /// `m_prev` (N·m), for the force law `law` and `dt` the time since the previous evaluation (s), as
+    /// [`crate::contact::resolve_epsd2`] computes it. It is also the rolling history to keep.
+    pub fn epsd2_torque<L: ForceLaw>(&self, l: usize, law: L, m_prev: DVec3, dt: f64) -> DVec3 {
+        crate::contact::epsd2(law, &self.pair(l), &self.input(l), self.f_n[l], m_prev, dt)
     }
 }
 

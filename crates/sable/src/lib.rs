@@ -13,6 +13,7 @@
 
 pub mod checkpoint;
 pub mod codec;
+pub mod cohesion;
 pub mod constants;
 pub mod contact;
 pub mod convergence;
@@ -27,6 +28,7 @@ pub mod kernel;
 pub mod material;
 pub mod neighbor;
 pub mod par;
+pub mod rolling;
 pub mod run;
 pub mod state;
 pub mod system;

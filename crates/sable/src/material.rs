@@ -6,7 +6,10 @@
 //! - a rigid material contributes no compliance (its terms are zero);
 //! - restitution, friction and rolling friction: the mean of the two materials' values, unless the
 //!   scenario sets the pair explicitly;
-//! - damping factor `β = ln e / √(ln² e + π²)` (β = 0 for e = 1).
+//! - damping factor `β = ln e / √(ln² e + π²)` (β = 0 for e = 1);
+//! - work of adhesion (JKR cohesion) `w = 2 √(γ_i γ_j)` from the surface energies γ (Israelachvili,
+//!   *Intermolecular and Surface Forces*, 2011, the combining relation for dispersion forces), and
+//!   cohesion energy density (SJKR cohesion) `k = √(k_i k_j)`, unless the scenario sets the pair.
 //!
 //! The effective radius `R* = R_i R_j / (R_i + R_j)` and mass `m* = m_i m_j / (m_i + m_j)` belong to the
 //! particles and are formed per contact (a wall counts as infinite radius and mass: `R* = R`, `m* = m`).
@@ -32,6 +35,10 @@ pub struct Material {
     pub rolling_friction: f64,
     /// A rigid material (for walls): no elastic compliance, its E and ν are not used.
     pub rigid: bool,
+    /// Surface energy γ, in J/m² (JKR cohesion; 0: none).
+    pub surface_energy: f64,
+    /// Cohesion energy density k, in J/m³ (SJKR cohesion, LIGGGHTS' `cohesionEnergyDensity`; 0: none).
+    pub cohesion_energy_density: f64,
 }
 
 impl Material {
@@ -46,6 +53,8 @@ impl Material {
             friction,
             rolling_friction: 0.0,
             rigid: false,
+            surface_energy: 0.0,
+            cohesion_energy_density: 0.0,
         }
     }
 
@@ -70,6 +79,8 @@ impl Material {
         check_restitution(&format!("{key}.restitution"), self.restitution)?;
         ParamError::check_non_negative(&format!("{key}.friction"), self.friction)?;
         ParamError::check_non_negative(&format!("{key}.rolling_friction"), self.rolling_friction)?;
+        ParamError::check_non_negative(&format!("{key}.surface_energy"), self.surface_energy)?;
+        ParamError::check_non_negative(&format!("{key}.cohesion_energy_density"), self.cohesion_energy_density)?;
         Ok(())
     }
 
@@ -113,6 +124,10 @@ pub struct PairParams {
     pub rolling_friction: f64,
     /// √(S_t / S_n) = √(4 G* / E*): the ratio of the Hertz–Mindlin tangential to normal damping.
     pub damping_ratio_tn: f64,
+    /// Work of adhesion w of the pair, in J/m² (JKR cohesion).
+    pub work_of_adhesion: f64,
+    /// Cohesion energy density k of the pair, in J/m³ (SJKR cohesion).
+    pub cohesion_energy_density: f64,
 }
 
 /// Explicit values for one pair of materials, replacing the mixing rule.
@@ -124,6 +139,10 @@ pub struct PairOverride {
     pub friction: Option<f64>,
     /// Rolling friction coefficient of the pair.
     pub rolling_friction: Option<f64>,
+    /// Work of adhesion of the pair, J/m².
+    pub work_of_adhesion: Option<f64>,
+    /// Cohesion energy density of the pair, J/m³.
+    pub cohesion_energy_density: Option<f64>,
 }
 
 /// Every material and the parameters of every pair, in a dense symmetric table.
@@ -158,6 +177,8 @@ impl MaterialTable {
                     friction: 0.5 * (a.friction + b.friction),
                     rolling_friction: 0.5 * (a.rolling_friction + b.rolling_friction),
                     damping_ratio_tn: (4.0 * cn / cs).sqrt(),
+                    work_of_adhesion: 2.0 * (a.surface_energy * b.surface_energy).sqrt(),
+                    cohesion_energy_density: (a.cohesion_energy_density * b.cohesion_energy_density).sqrt(),
                 });
             }
         }
@@ -177,6 +198,12 @@ impl MaterialTable {
                 }
                 if let Some(f) = o.rolling_friction {
                     p.rolling_friction = ParamError::check_non_negative("pair.rolling_friction", f)?;
+                }
+                if let Some(w) = o.work_of_adhesion {
+                    p.work_of_adhesion = ParamError::check_non_negative("pair.work_of_adhesion", w)?;
+                }
+                if let Some(k) = o.cohesion_energy_density {
+                    p.cohesion_energy_density = ParamError::check_non_negative("pair.cohesion_energy_density", k)?;
                 }
             }
         }

@@ -652,6 +652,7 @@ fn without_tangential_damping_the_tangential_force_is_the_spring_alone() {
         v_rel: DVec3::new(-0.1, 0.02, 0.0),
         w_i: DVec3::ZERO,
         w_j: DVec3::ZERO,
+        wall: false,
     };
     let dt = 1e-7;
     let (mut h_on, mut h_off) = (DVec3::new(0.0, 1e-8, 0.0), DVec3::new(0.0, 1e-8, 0.0));
