@@ -190,6 +190,8 @@ pub trait ForceLaw: Copy + Send + Sync {
     /// Whether a contact exists at overlap `delta` (m), given that it existed at the previous evaluation
     /// (`was`): δ > 0, or with hysteresis δ > −reach for a contact that was.
     #[inline(always)]
+    // A NaN overlap counts as a contact, so that the blow-up it comes from is reported, not skipped.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
     fn touches(&self, pair: &PairParams, r_eff: f64, delta: f64, was: bool) -> bool {
         if Self::HYSTERESIS && was { delta > -self.reach(pair, r_eff) } else { !(delta <= 0.0) }
     }

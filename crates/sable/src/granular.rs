@@ -384,7 +384,7 @@ impl Contacts {
                 .map(|(a, b)| Jkr.reach(self.materials.pair(a, b), r_max))
                 .fold(0.0, f64::max);
             let skin = self.list.skin();
-            if !(skin > reach) {
+            if skin <= reach {
                 return Err(ParamError::new(
                     "skin",
                     format!("{skin:e} m"),
@@ -1000,6 +1000,8 @@ impl Contacts {
                     let (lw, wall) = (ws - w0, &walls[wall_ids[ws] as usize]);
                     let dist = wall.distance(xi, t);
                     let delta = ri - dist;
+                    // As before cohesion: a NaN distance counts as touching (the blow-up is then seen).
+                    #[allow(clippy::neg_cmp_op_on_partial_ord)]
                     let on = if L::HYSTERESIS {
                         law.touches(materials.pair(p.material[i], wall.material), ri, delta, wtouch[lw])
                     } else {

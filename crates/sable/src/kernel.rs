@@ -242,7 +242,7 @@ impl Lanes {
         }
     }
 
-    /// The pair parameters of lane `l` that the kernel reads (rolling friction is not among them).
+    /// The pair parameters of lane `l` (its restitution is not stored: β stands for it).
     #[inline(always)]
     fn pair(&self, l: usize) -> PairParams {
         PairParams {
@@ -251,7 +251,7 @@ impl Lanes {
             restitution: 0.0,
             beta: self.beta[l],
             friction: self.friction[l],
-            rolling_friction: 0.0,
+            rolling_friction: self.rolling_friction[l],
             damping_ratio_tn: self.damping_ratio_tn[l],
             work_of_adhesion: self.work_of_adhesion[l],
             cohesion_energy_density: self.cohesion_energy_density[l],
@@ -322,6 +322,7 @@ fn reference<L: ForceLaw>(lanes: &Lanes, l: usize, law: L, dt: f64) -> (crate::c
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::cohesion::{Jkr, Sjkr};
     use crate::contact::{Hertz, Hooke};
     use crate::material::{Material, MaterialTable};
     use proptest::prelude::*;
@@ -337,7 +338,13 @@ mod tests {
     }
 
     fn fill(lanes: &mut Lanes, l: usize, c: &(DVec3, f64, f64, f64, f64, DVec3, DVec3, DVec3, DVec3, f64)) {
-        let table = MaterialTable::new(vec![Material::new("m", 5e6, 0.45, 2500.0, 0.3, 0.5)], &[]).unwrap();
+        // Adhesive too, so that the cohesive laws have something to compute.
+        let m = Material {
+            surface_energy: 0.05,
+            cohesion_energy_density: 1e5,
+            ..Material::new("m", 5e6, 0.45, 2500.0, 0.3, 0.5)
+        };
+        let table = MaterialTable::new(vec![m], &[]).unwrap();
         let &(dir, ri, rj, overlap, mass_ratio, v, wi, wj, hist, _) = c;
         let dir = if dir.length() < 1e-3 { DVec3::X } else { dir.normalize() };
         let d = dir * (ri + rj - overlap * ri.min(rj));
@@ -368,18 +375,21 @@ mod tests {
             }
             lanes.pad(cs.len());
             let before = lanes;
-            for hooke in [false, true] {
+            let hooke = Hooke { kn: None, kt: None, characteristic_velocity: 1.0 };
+            for law in 0..4 {
                 let mut out = before;
-                if hooke {
-                    out.resolve(Hooke { kn: None, kt: None, characteristic_velocity: 1.0 }, dt);
-                } else {
-                    out.resolve(Hertz, dt);
+                match law {
+                    0 => out.resolve(Hertz, dt),
+                    1 => out.resolve(hooke, dt),
+                    2 => out.resolve(Jkr, dt),
+                    _ => out.resolve(Sjkr(Hertz), dt),
                 }
                 for l in 0..cs.len() {
-                    let (r, hist) = if hooke {
-                        reference(&before, l, Hooke { kn: None, kt: None, characteristic_velocity: 1.0 }, dt)
-                    } else {
-                        reference(&before, l, Hertz, dt)
+                    let (r, hist) = match law {
+                        0 => reference(&before, l, Hertz, dt),
+                        1 => reference(&before, l, hooke, dt),
+                        2 => reference(&before, l, Jkr, dt),
+                        _ => reference(&before, l, Sjkr(Hertz), dt),
                     };
                     let bits = |v: DVec3| v.to_array().map(f64::to_bits);
                     prop_assert_eq!(bits(lane(&out.force, l)), bits(r.force));

@@ -10,6 +10,14 @@ use sable::{ForceField, Integrator, ParticleInit, Particles, Scheme, System};
 
 /// A few hundred frictional spheres poured into a box: contacts with tangential history, walls, rebuilds.
 fn pile() -> System {
+    pile_with(
+        ContactModel { law: ContactLaw::HertzMindlin, ..Default::default() },
+        Material::new("m", 5e6, 0.45, 2500.0, 0.3, 0.5),
+    )
+}
+
+/// [`pile`] with another contact model and material.
+fn pile_with(model: ContactModel, material: Material) -> System {
     let mut p = Particles::new();
     let mut seed = 7u64;
     let mut rand = move || {
@@ -26,9 +34,8 @@ fn pile() -> System {
             }
         }
     }
-    let table = MaterialTable::new(vec![Material::new("m", 5e6, 0.45, 2500.0, 0.3, 0.5)], &[]).unwrap();
+    let table = MaterialTable::new(vec![material], &[]).unwrap();
     let walls = Wall::open_box(DVec3::ZERO, DVec3::new(7.2e-3, 7.2e-3, 0.02), false, 0);
-    let model = ContactModel { law: ContactLaw::HertzMindlin, ..Default::default() };
     let contacts = Contacts::new(model, table, walls, 0.3e-3).unwrap();
     System::with_contacts(p, ForceField { gravity: DVec3::new(0.0, 0.0, -9.81), ..Default::default() }, contacts)
         .unwrap()
@@ -57,6 +64,54 @@ fn assert_same(a: &System, b: &System) {
     };
     assert!(hist(ca) == hist(cb), "contact history differs");
     assert!(bits(ca.wall_history()) == bits(cb.wall_history()), "wall history differs");
+    assert!(bits(&ca.pair_rolling()) == bits(&cb.pair_rolling()), "rolling history differs");
+    assert!(bits(ca.wall_rolling()) == bits(cb.wall_rolling()), "wall rolling history differs");
+}
+
+/// Cohesion (JKR, whose contacts outlive δ = 0) and EPSD2 (a rolling torque per contact): the
+/// checkpoint carries both, and the resumed run is the uninterrupted one.
+#[test]
+fn a_cohesive_pile_with_rolling_springs_resumes_bit_for_bit() {
+    use sable::contact::{Cohesion, RollingModel};
+    let model = ContactModel {
+        cohesion: Cohesion::Jkr,
+        rolling: true,
+        rolling_model: RollingModel::Epsd2,
+        ..Default::default()
+    };
+    let material =
+        Material { surface_energy: 0.05, rolling_friction: 0.1, ..Material::new("m", 5e6, 0.45, 2500.0, 0.3, 0.5) };
+    let (dt, cut, end) = (5e-6, 1234, 3000);
+    let mut full = pile_with(model, material.clone());
+    let mut it = Integrator::new(Scheme::LeapfrogDkd, dt).unwrap();
+    for _ in 0..end {
+        it.step(&mut full);
+    }
+    let mut first = pile_with(model, material.clone());
+    let mut it1 = Integrator::new(Scheme::LeapfrogDkd, dt).unwrap();
+    for _ in 0..cut {
+        it1.step(&mut first);
+    }
+    let bytes = checkpoint::encode(&first, &it1);
+    let mut resumed = pile_with(model, material.clone());
+    let mut it2 = Integrator::new(Scheme::LeapfrogDkd, dt).unwrap();
+    checkpoint::decode_into(&bytes, &mut resumed, &mut it2).unwrap();
+    for _ in cut..end {
+        it2.step(&mut resumed);
+    }
+    assert_same(&full, &resumed);
+    let c = full.contacts().unwrap();
+    let rolling = c.pair_rolling().iter().filter(|m| m.length() > 0.0).count();
+    assert!(
+        rolling > 10,
+        "contacts with a rolling torque: {rolling} of {} ({} wall)",
+        c.pair_rolling().len(),
+        c.wall_rolling().len()
+    );
+    // Without cohesion the same pile is another run: the checkpoint is refused.
+    let mut other = pile();
+    let err = checkpoint::decode_into(&bytes, &mut other, &mut Integrator::new(Scheme::LeapfrogDkd, dt).unwrap());
+    assert!(err.unwrap_err().to_string().contains("contact"));
 }
 
 /// Also checks, for leapfrog-dkd, that the step whose first drift the previous kick did ahead (the

@@ -13,6 +13,12 @@ use sable::{ForceField, Integrator, ParticleInit, Particles, Scheme, Simulation,
 /// 144 frictional spheres settling in a box, with particle 50 (id 50) a sphere 10 m above them that
 /// never touches anything.
 fn pile_with_a_stranger() -> Simulation {
+    let model = ContactModel { law: ContactLaw::HertzMindlin, ..Default::default() };
+    pile_with_a_stranger_in(model, Material::new("m", 5e6, 0.45, 2500.0, 0.3, 0.5))
+}
+
+/// [`pile_with_a_stranger`] with another contact model and material.
+fn pile_with_a_stranger_in(model: ContactModel, material: Material) -> Simulation {
     let mut p = Particles::new();
     let mut seed = 11u64;
     let mut rand = move || {
@@ -35,10 +41,9 @@ fn pile_with_a_stranger() -> Simulation {
             }
         }
     }
-    let table = MaterialTable::new(vec![Material::new("m", 5e6, 0.45, 2500.0, 0.3, 0.5)], &[]).unwrap();
+    let table = MaterialTable::new(vec![material], &[]).unwrap();
     let walls = Wall::open_box(DVec3::ZERO, DVec3::new(7.2e-3, 7.2e-3, 0.02), false, 0);
-    let contacts =
-        Contacts::new(ContactModel { law: ContactLaw::HertzMindlin, ..Default::default() }, table, walls, 0.3e-3);
+    let contacts = Contacts::new(model, table, walls, 0.3e-3);
     let field = ForceField { gravity: DVec3::new(0.0, 0.0, -9.81), ..Default::default() };
     let sys = System::with_contacts(p, field, contacts.unwrap()).unwrap();
     Simulation::new(sys, Integrator::new(Scheme::LeapfrogDkd, 5e-6).unwrap())
@@ -57,6 +62,18 @@ fn histories(sys: &System) -> HashMap<(u64, u64), [u64; 3]> {
         .pairs()
         .filter(|&(s, _, _)| touching[s])
         .map(|(s, i, j)| ((id[i], id[j]), history[s].to_array().map(f64::to_bits)))
+        .collect()
+}
+
+/// EPSD2's rolling torques of the touching pairs, by ids (bits).
+fn rolling(sys: &System) -> HashMap<(u64, u64), [u64; 3]> {
+    let c = sys.contacts().unwrap();
+    let id = &sys.particles().id;
+    let (touching, rolling) = (c.pair_touching(), c.pair_rolling());
+    c.neighbor_list()
+        .pairs()
+        .filter(|&(s, _, _)| touching[s])
+        .map(|(s, i, j)| ((id[i], id[j]), rolling[s].to_array().map(f64::to_bits)))
         .collect()
 }
 
@@ -214,4 +231,34 @@ fn reordering_the_particles_mid_run_keeps_every_contact_and_the_trajectory() {
     for (k, h) in &ca {
         assert!((cb[k] - *h).length() <= 1e-6 * largest, "pair {k:?}: {} against {h}", cb[k]);
     }
+}
+
+/// The same with cohesion (JKR contacts that outlive δ = 0) and EPSD2 rolling springs: both histories
+/// follow the particles through the removal.
+#[test]
+fn a_deletion_keeps_cohesive_contacts_and_rolling_springs() {
+    use sable::contact::{Cohesion, RollingModel};
+    let model = ContactModel {
+        cohesion: Cohesion::Jkr,
+        rolling: true,
+        rolling_model: RollingModel::Epsd2,
+        ..Default::default()
+    };
+    let material =
+        Material { surface_energy: 0.05, rolling_friction: 0.1, ..Material::new("m", 5e6, 0.45, 2500.0, 0.3, 0.5) };
+    let mut kept = pile_with_a_stranger_in(model, material.clone());
+    let mut cut = pile_with_a_stranger_in(model, material);
+    run_to(&mut kept, 6000);
+    run_to(&mut cut, 6000);
+    let (before, springs) = (histories(&cut.system), rolling(&cut.system));
+    assert!(springs.values().filter(|m| m.iter().any(|&b| b != 0)).count() > 50, "rolling springs loaded");
+    cut.remove_particles(&[50]).unwrap();
+    assert_eq!(histories(&cut.system), before);
+    assert_eq!(rolling(&cut.system), springs);
+    run_to(&mut kept, 8000);
+    run_to(&mut cut, 8000);
+    let mut expected = state(&kept.system);
+    expected.remove(&50);
+    assert_eq!(state(&cut.system), expected);
+    assert_eq!(rolling(&cut.system), rolling(&kept.system));
 }
