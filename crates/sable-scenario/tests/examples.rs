@@ -66,7 +66,9 @@ fn thomson_file_equals_the_exercise_bit_for_bit() {
 
 #[test]
 fn granular_examples_are_valid_with_advice_below_the_rayleigh_limit() {
-    for name in ["settling-column.toml", "heap.toml", "oblique-impact.toml"] {
+    for name in
+        ["settling-column.toml", "heap.toml", "oblique-impact.toml", "periodic-bed.toml", "cohesive-powder.toml"]
+    {
         let s = example(name);
         let a = advise(&s).unwrap();
         assert!(s.dt <= 0.2 * a.rayleigh_time, "{name}: dt {} vs Rayleigh {}", s.dt, a.rayleigh_time);

@@ -319,3 +319,88 @@ fn a_periodic_domain_is_read_checked_and_wraps_the_particles() {
         assert!(err.contains(key) && err.lines().any(|l| l.contains(key) && l.contains("line ")), "{want}: {err}");
     }
 }
+
+/// Two glass beads touching, at rest, with `cohesion = COHESION` and the material's `EXTRA` lines.
+fn cohesive(cohesion: &str, extra: &str, law: &str) -> String {
+    format!(
+        r#"
+[simulation]
+dt = 2e-7
+t_end = 0.04
+
+[contact]
+law = "{law}"
+cohesion = "{cohesion}"
+
+[[material]]
+name = "glass"
+young = 1e7
+poisson = 0.3
+density = 2500.0
+restitution = 0.3
+friction = 0.3
+{extra}
+
+[[particles]]
+kind = "list"
+material = "glass"
+positions = [[0.0, 0.0, 0.0], [0.001999999, 0.0, 0.0]]
+radius = 0.001
+"#
+    )
+}
+
+#[test]
+fn cohesion_keys_build_the_model_and_bad_values_are_refused_with_their_line() {
+    use sable::contact::{Cohesion, RollingModel};
+    let s = parse(&cohesive("jkr", "surface_energy = 0.05", "hertz-mindlin")).unwrap();
+    let sys = s.build().unwrap();
+    let c = sys.contacts().unwrap();
+    assert_eq!(c.model().cohesion, Cohesion::Jkr);
+    assert_eq!(c.model().rolling_model, RollingModel::Constant);
+    assert_eq!(c.materials().pair(0, 0).work_of_adhesion, 0.1);
+    let s = parse(&cohesive("sjkr", "cohesion_energy_density = 1e5", "hooke")).unwrap();
+    assert_eq!(s.build().unwrap().contacts().unwrap().model().cohesion, Cohesion::Sjkr);
+
+    let err = |text: String| parse(&text).unwrap_err().to_string();
+    let e = err(cohesive("jk", "surface_energy = 0.05", "hertz-mindlin"));
+    assert!(e.contains("line 8: contact.cohesion: 'jk' is not a cohesion model (valid: none, jkr, sjkr)"), "{e}");
+    let e = err(cohesive("jkr", "surface_energy = 0.05", "hooke"));
+    assert!(e.contains("line 8: contact.cohesion") && e.contains("hertz-mindlin"), "{e}");
+    let e = err(cohesive("jkr", "", "hertz-mindlin"));
+    assert!(e.contains("contact.cohesion: 'jkr' needs a material surface_energy"), "{e}");
+    let e = err(cohesive("sjkr", "surface_energy = 0.05", "hertz-mindlin"));
+    assert!(e.contains("'sjkr' needs a material or [[pair]] cohesion_energy_density"), "{e}");
+    let e = err(cohesive("jkr", "surface_energy = -1.0", "hertz-mindlin"));
+    assert!(e.contains("line 17: material.0.surface_energy: -1 is not allowed"), "{e}");
+    let e = err(cohesive("none", "", "hertz-mindlin").replace("cohesion = \"none\"", "rolling_model = \"epsd\""));
+    assert!(e.contains("line 8: contact.rolling_model: 'epsd' is not a rolling model (valid: constant, epsd2)"), "{e}");
+    let with_pair = cohesive("jkr", "", "hertz-mindlin")
+        + "\n[[pair]]\nmaterials = [\"glass\", \"glass\"]\nwork_of_adhesion = -0.2\n";
+    let e = err(with_pair);
+    assert!(e.contains("pair.0.work_of_adhesion: -0.2 is not allowed"), "{e}");
+}
+
+/// The scenario path end to end: two JKR beads set touching settle at the JKR equilibrium overlap
+/// a0²/(3R*), a0 = (9π w R*² / (2E*))^(1/3); with `[[pair]] work_of_adhesion` replacing 2 √(γ γ).
+#[test]
+fn two_jkr_beads_from_a_scenario_settle_at_the_equilibrium_overlap() {
+    for (extra, w) in [
+        ("surface_energy = 0.05", 0.1),
+        ("surface_energy = 0.05\n[[pair]]\nmaterials = [\"glass\", \"glass\"]\nwork_of_adhesion = 0.3", 0.3),
+    ] {
+        let s = parse(&cohesive("jkr", extra, "hertz-mindlin")).unwrap();
+        let mut sys = s.build().unwrap();
+        let mut it = sable::Integrator::new(s.scheme, s.dt).unwrap();
+        for _ in 0..s.steps() {
+            it.step(&mut sys);
+        }
+        let e_star = sys.contacts().unwrap().materials().pair(0, 0).e_star;
+        let r_eff = 0.0005;
+        let a0 = (9.0 * std::f64::consts::PI * w * r_eff * r_eff / (2.0 * e_star)).cbrt();
+        let want = a0 * a0 / (3.0 * r_eff);
+        let x = &sys.particles().pos;
+        let got = 0.002 - (x[1] - x[0]).length();
+        assert!((got / want - 1.0).abs() < 1e-3, "w = {w}: overlap {got:e} vs {want:e}");
+    }
+}

@@ -193,7 +193,8 @@ pub trait ForceLaw: Copy + Send + Sync {
     // A NaN overlap counts as a contact, so that the blow-up it comes from is reported, not skipped.
     #[allow(clippy::neg_cmp_op_on_partial_ord)]
     fn touches(&self, pair: &PairParams, r_eff: f64, delta: f64, was: bool) -> bool {
-        if Self::HYSTERESIS && was { delta > -self.reach(pair, r_eff) } else { !(delta <= 0.0) }
+        // The reach (a cube root) only for the contacts in tension.
+        !(delta <= 0.0) || (Self::HYSTERESIS && was && delta > -self.reach(pair, r_eff))
     }
 
     /// Whether the normal force is kept ≥ 0 ([`ContactModel::limit_force`]).
