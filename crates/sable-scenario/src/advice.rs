@@ -49,7 +49,7 @@ pub fn advise(s: &Scenario) -> Option<TimeStepAdvice> {
     let own = g.materials.pair(p.material[i], p.material[i]);
     let mut hertz_time = hertz(0.5 * m, 0.5 * r, own.e_star);
     for w in &g.walls {
-        hertz_time = hertz_time.min(hertz(m, r, g.materials.pair(p.material[i], w.material).e_star));
+        hertz_time = hertz_time.min(hertz(m, r, g.materials.pair(p.material[i], w.material()).e_star));
     }
     if impact_speed == 0.0 {
         hertz_time = f64::INFINITY;

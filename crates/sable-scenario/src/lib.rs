@@ -422,12 +422,12 @@ impl Scenario {
         let granular = if granular_on {
             for (k, w) in f.walls.iter().enumerate() {
                 let normal = vec3(w.normal);
-                walls.push(Wall {
-                    point: vec3(w.point),
-                    normal: normal.normalize(),
-                    velocity: vec3(w.velocity),
-                    material: material_index(&w.material, &format!("wall[{k}]"))?,
-                });
+                walls.push(Wall::plane(
+                    vec3(w.point),
+                    normal.normalize(),
+                    vec3(w.velocity),
+                    material_index(&w.material, &format!("wall[{k}]"))?,
+                ));
             }
             if let Some(b) = &f.box_walls {
                 let (lo, hi) = (vec3(b.min), vec3(b.max));
@@ -540,7 +540,7 @@ impl Scenario {
         if let Some(g) = &granular {
             'walls: for i in 0..particles.len() {
                 for (w, wall) in g.walls.iter().enumerate() {
-                    let d = wall.distance(particles.pos[i], 0.0);
+                    let d = wall.contact(particles.pos[i], 0.0).distance;
                     if d < particles.radius[i] * (1.0 - 1e-9) {
                         placed.add(
                             &at(i),

@@ -146,7 +146,12 @@ fn fingerprints(sys: &System, it: &Integrator) -> [u64; 9] {
     if let Some(c) = c {
         walls.u(c.walls().len() as u64);
         for w in c.walls() {
-            walls.v(w.point).v(w.normal).v(w.velocity).u(u64::from(w.material));
+            // A plane hashes as it did before walls were an enum (point, normal, velocity, material).
+            let (numbers, material) = w.fingerprint();
+            for x in numbers {
+                walls.f(x);
+            }
+            walls.u(u64::from(material));
         }
         skin.f(c.neighbor_list().skin());
         let table = c.materials();

@@ -31,6 +31,7 @@
 use glam::DVec3;
 
 use crate::material::PairParams;
+pub use crate::wall::Wall;
 
 /// Which contact force law a scenario uses.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -395,36 +396,4 @@ pub fn resolve_epsd2<L: ForceLaw>(
     let m = epsd2(law, pair, c, r.f_n, *rolling, dt);
     *rolling = m;
     ContactOutput { force: r.force, torque_i: r.torque_i + m, torque_j: r.torque_j - m }
-}
-
-/// An infinite plane wall. Particles are on the side its normal points to.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Wall {
-    /// A point of the plane at t = 0, in m.
-    pub point: DVec3,
-    /// Unit normal, pointing into the domain.
-    pub normal: DVec3,
-    /// Constant velocity of the wall, in m/s.
-    pub velocity: DVec3,
-    /// Material index.
-    pub material: u32,
-}
-
-impl Wall {
-    /// Signed distance of `x` from the plane at time `t` (positive on the domain side), in m.
-    #[inline]
-    pub fn distance(&self, x: DVec3, t: f64) -> f64 {
-        (x - (self.point + self.velocity * t)).dot(self.normal)
-    }
-
-    /// The five walls of an open-topped box (or six when `closed_top`), normals pointing inwards.
-    pub fn open_box(min: DVec3, max: DVec3, closed_top: bool, material: u32) -> Vec<Wall> {
-        let w = |point, normal| Wall { point, normal, velocity: DVec3::ZERO, material };
-        let mut walls =
-            vec![w(min, DVec3::X), w(max, -DVec3::X), w(min, DVec3::Y), w(max, -DVec3::Y), w(min, DVec3::Z)];
-        if closed_top {
-            walls.push(w(max, -DVec3::Z));
-        }
-        walls
-    }
 }

@@ -190,15 +190,13 @@ impl Contacts {
             }
         }
         for (k, w) in walls.iter().enumerate() {
-            if !(w.point.is_finite() && w.velocity.is_finite() && (w.normal.length() - 1.0).abs() < 1e-9) {
+            w.validate(&format!("wall[{k}]"))?;
+            if w.material() as usize >= materials.materials().len() {
                 return Err(ParamError::new(
-                    format!("wall[{k}]"),
-                    format!("{w:?}"),
-                    "finite point and velocity, unit normal",
+                    format!("wall[{k}].material"),
+                    w.material().to_string(),
+                    "a known material",
                 ));
-            }
-            if w.material as usize >= materials.materials().len() {
-                return Err(ParamError::new(format!("wall[{k}].material"), w.material.to_string(), "a known material"));
             }
         }
         Ok(Contacts {
@@ -270,9 +268,9 @@ impl Contacts {
         }
         for i in 0..p.len() {
             for w in &self.walls {
-                let delta = p.radius[i] - w.distance(p.pos[i], t);
+                let delta = p.radius[i] - w.contact(p.pos[i], t).distance;
                 if delta > 0.0 {
-                    let pair = self.materials.pair(p.material[i], w.material);
+                    let pair = self.materials.pair(p.material[i], w.material());
                     e += law.coefficients(pair, p.radius[i], p.mass[i], delta).0 * delta * delta;
                 }
             }
@@ -286,11 +284,11 @@ impl Contacts {
         if let Some(box_) = &periodic {
             let axes = box_.axes();
             for (k, w) in self.walls.iter().enumerate() {
-                if (0..3).any(|a| axes[a] && w.normal[a] != 0.0) {
+                if w.crosses(axes) {
                     return Err(ParamError::new(
                         format!("wall[{k}]"),
-                        format!("normal {}", w.normal),
-                        "a wall across a periodic axis is not allowed (its normal must be 0 along every periodic axis)",
+                        format!("{w:?}"),
+                        "a wall across a periodic axis is not allowed (a plane's normal must be 0 along every periodic axis)",
                     ));
                 }
             }
@@ -352,7 +350,7 @@ impl Contacts {
         if self.bad_wall != usize::MAX && self.bad_wall < self.wall_particle.len() {
             let i = self.wall_particle[self.bad_wall] as usize;
             let wall = self.wall_ids[self.bad_wall] as usize;
-            let ratio = (p.radius[i] - self.walls[wall].distance(p.pos[i], t)) / p.radius[i];
+            let ratio = (p.radius[i] - self.walls[wall].contact(p.pos[i], t).distance) / p.radius[i];
             return Some(Violation::WallOverlap { i, wall, ratio });
         }
         None
@@ -502,7 +500,7 @@ impl Contacts {
         }
         for i in 0..p.len() {
             for w in &self.walls {
-                let delta = p.radius[i] - w.distance(p.pos[i], t);
+                let delta = p.radius[i] - w.contact(p.pos[i], t).distance;
                 if delta > 0.0 {
                     st.wall_contacts += 1;
                     st.max_overlap_ratio = st.max_overlap_ratio.max(delta / p.radius[i]);
@@ -800,7 +798,7 @@ impl Contacts {
         self.wall_start.push(0);
         for i in 0..p.len() {
             for (w, wall) in self.walls.iter().enumerate() {
-                if wall.velocity != DVec3::ZERO || wall.distance(p.pos[i], t) < p.radius[i] + skin {
+                if wall.moves() || wall.contact(p.pos[i], t).distance < p.radius[i] + skin {
                     self.wall_ids.push(w as u32);
                 }
             }
@@ -998,12 +996,14 @@ impl Contacts {
                     let i = wall_particle[ws] as usize;
                     let (k, xi, ri) = (i - i0, p.pos[i], p.radius[i]);
                     let (lw, wall) = (ws - w0, &walls[wall_ids[ws] as usize]);
-                    let dist = wall.distance(xi, t);
+                    // The one query a wall answers: normal, distance, velocity at the contact point.
+                    let wc = wall.contact(xi, t);
+                    let dist = wc.distance;
                     let delta = ri - dist;
                     // As before cohesion: a NaN distance counts as touching (the blow-up is then seen).
                     #[allow(clippy::neg_cmp_op_on_partial_ord)]
                     let on = if L::HYSTERESIS {
-                        law.touches(materials.pair(p.material[i], wall.material), ri, delta, wtouch[lw])
+                        law.touches(materials.pair(p.material[i], wall.material()), ri, delta, wtouch[lw])
                     } else {
                         !(dist >= ri)
                     };
@@ -1018,18 +1018,18 @@ impl Contacts {
                         }
                     }
                     let c = ContactInput {
-                        n: wall.normal,
+                        n: wc.normal,
                         delta,
                         ri: ri - 0.5 * delta,
                         rj: 0.0,
                         r_eff: ri,
                         m_eff: p.mass[i],
-                        v_rel: p.vel[i] - wall.velocity,
+                        v_rel: p.vel[i] - wc.velocity,
                         w_i: p.omega[i],
                         w_j: DVec3::ZERO,
                         wall: true,
                     };
-                    let pair = materials.pair(p.material[i], wall.material);
+                    let pair = materials.pair(p.material[i], wall.material());
                     let res = if epsd2 {
                         resolve_epsd2(law, pair, &c, &mut whist[lw], &mut wroll[lw], dt)
                     } else {

@@ -32,6 +32,7 @@ pub mod rolling;
 pub mod run;
 pub mod state;
 pub mod system;
+pub mod wall;
 
 pub use error::ParamError;
 pub use field::{FixedCharge, Fluid, ForceField};

@@ -399,8 +399,7 @@ impl EnergyWatch {
     pub fn new(sys: &System) -> Self {
         let p = &sys.particles;
         let active = sys.contacts.as_ref().is_none_or(|c| {
-            c.walls().iter().all(|w| w.velocity == glam::DVec3::ZERO)
-                && c.model().cohesion == crate::contact::Cohesion::None
+            c.walls().iter().all(|w| !w.moves()) && c.model().cohesion == crate::contact::Cohesion::None
         });
         let k0 = p.kinetic_energy() + p.rotational_energy();
         let el0 = sys.contacts.as_ref().map_or(0.0, |c| c.elastic_energy_bound(p, sys.time));

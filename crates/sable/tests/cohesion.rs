@@ -171,7 +171,7 @@ fn a_sphere_below_the_sticking_velocity_stays_on_the_wall_and_above_it_rebounds(
     let scale = (pull_off_force(R, w).powi(5) / (p.e_star.powi(2) * R * m.powi(3))).powf(1.0 / 6.0);
     eprintln!("W = {work:e} J, v_stick = {v_stick:e} m/s = {:.4} (F_c⁵/(E*² R* m³))^(1/6)", v_stick / scale);
     assert!((v_stick / scale - 1.0348).abs() < 1e-3, "the documented prefactor");
-    let wall = Wall { point: DVec3::ZERO, normal: DVec3::Z, velocity: DVec3::ZERO, material: 1 };
+    let wall = Wall::plane(DVec3::ZERO, DVec3::Z, DVec3::ZERO, 1);
     for (factor, sticks) in [(0.9, true), (1.1, false)] {
         let v = factor * v_stick;
         let start = sphere(DVec3::Z * (R + 1e-7), DVec3::Z * -v);
@@ -261,7 +261,7 @@ fn rolling_resistance_stops_a_rolling_sphere_at_five_sevenths_mu_r_g() {
             Material { rolling_friction: mu_r, ..Material::rigid("wall", 0.5, 0.5) },
         ]
     };
-    let wall = Wall { point: DVec3::ZERO, normal: DVec3::Z, velocity: DVec3::ZERO, material: 1 };
+    let wall = Wall::plane(DVec3::ZERO, DVec3::Z, DVec3::ZERO, 1);
     let m = DENSITY * 4.0 / 3.0 * PI * R.powi(3);
     // Resting at its static overlap, rolling without slip along x (ω × (−R z) = v x).
     let kn_delta =

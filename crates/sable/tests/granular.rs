@@ -158,7 +158,7 @@ fn chung_ooi_test2_elastic_impact_on_a_rigid_plane() {
             assert_within("published overlap", d, pd, 0.01);
             assert_within("published duration", t, pt, 0.01);
         }
-        let floor = Wall { point: DVec3::ZERO, normal: DVec3::Z, velocity: DVec3::ZERO, material: 1 };
+        let floor = Wall::plane(DVec3::ZERO, DVec3::Z, DVec3::ZERO, 1);
         let sys = system(&[ball], vec![mat, plane], vec![floor], ContactLaw::HertzMindlin, DVec3::ZERO);
         let imp = run_impact(sys, t / 1000.0, |s| r - s.particles().pos[0].z, Scheme::LeapfrogDkd);
         assert_within(&format!("{name} peak force"), imp.peak_force, f, 0.01);
@@ -179,7 +179,7 @@ fn measured_restitution(e: f64, law: ContactLaw, on_wall: bool) -> f64 {
     let dt = tc / 2000.0;
     if on_wall {
         let ball = sphere(DVec3::new(0.0, 0.0, r + 1e-7), DVec3::new(0.0, 0.0, -v), r, 2500.0, 0);
-        let floor = Wall { point: DVec3::ZERO, normal: DVec3::Z, velocity: DVec3::ZERO, material: 0 };
+        let floor = Wall::plane(DVec3::ZERO, DVec3::Z, DVec3::ZERO, 0);
         let sys = system(&[ball], vec![mat], vec![floor], law, DVec3::ZERO);
         let imp = run_impact(sys, dt, |s| r - s.particles().pos[0].z, Scheme::LeapfrogDkd);
         imp.sys.particles().vel[0].z / v
@@ -213,7 +213,7 @@ fn sphere_resting_on_the_floor_settles_to_the_hertz_static_overlap() {
     let mat = Material::new("soft", young, nu, rho, 0.3, 0.5);
     let ball = sphere(DVec3::new(0.0, 0.0, r), DVec3::ZERO, r, rho, 0);
     let m = ball.mass;
-    let floor = Wall { point: DVec3::ZERO, normal: DVec3::Z, velocity: DVec3::ZERO, material: 0 };
+    let floor = Wall::plane(DVec3::ZERO, DVec3::Z, DVec3::ZERO, 0);
     let mut sys = system(&[ball], vec![mat], vec![floor], ContactLaw::HertzMindlin, DVec3::new(0.0, 0.0, -g));
     // m g = 4/3 E* √R δ^(3/2), E* = E / (2 (1 − ν²)) for a wall of the same material.
     let e_star = young / (2.0 * (1.0 - nu * nu));
@@ -235,7 +235,7 @@ fn oblique_impact(vn: f64, vt: f64, mu: f64) -> (f64, f64, f64, f64, f64) {
     let mat = Material::new("m", 1e10, 0.3, 2500.0, 1.0, mu);
     let ball = sphere(DVec3::new(0.0, 0.0, r), DVec3::new(vt, 0.0, -vn), r, 2500.0, 0);
     let (m, inertia) = (ball.mass, 0.4 * ball.mass * r * r);
-    let floor = Wall { point: DVec3::ZERO, normal: DVec3::Z, velocity: DVec3::ZERO, material: 0 };
+    let floor = Wall::plane(DVec3::ZERO, DVec3::Z, DVec3::ZERO, 0);
     let mut sys = system(&[ball], vec![mat], vec![floor], ContactLaw::HertzMindlin, DVec3::ZERO);
     let (_, _, tc) = hertz_theory(1e10 / (2.0 * 0.91), r, m, vn);
     let mut it = Integrator::new(Scheme::LeapfrogDkd, tc / 2000.0).unwrap();
@@ -297,7 +297,7 @@ fn hertz_energy(sys: &System, e_star: f64, walls: &[Wall]) -> f64 {
             }
         }
         for w in walls {
-            let delta = p.radius[i] - w.distance(p.pos[i], sys.time);
+            let delta = p.radius[i] - w.contact(p.pos[i], sys.time).distance;
             if delta > 0.0 {
                 e += elastic(p.radius[i], delta);
             }
@@ -431,7 +431,7 @@ fn moving_wall_bounces_a_resting_sphere_at_twice_its_speed() {
     let (r, u) = (0.01, 0.5);
     let mat = Material::new("m", 1e9, 0.3, 2500.0, 1.0, 0.3);
     let ball = sphere(DVec3::new(0.0, 0.0, r + 1e-4), DVec3::ZERO, r, 2500.0, 0);
-    let floor = Wall { point: DVec3::ZERO, normal: DVec3::Z, velocity: DVec3::new(0.0, 0.0, u), material: 0 };
+    let floor = Wall::plane(DVec3::ZERO, DVec3::Z, DVec3::new(0.0, 0.0, u), 0);
     let mut sys = system(&[ball], vec![mat], vec![floor], ContactLaw::HertzMindlin, DVec3::ZERO);
     let (_, _, tc) = hertz_theory(1e9 / (2.0 * 0.91), r, ball.mass, u);
     let mut it = Integrator::new(Scheme::LeapfrogDkd, tc / 1000.0).unwrap();
@@ -551,8 +551,7 @@ fn an_overlap_with_a_wall_beyond_the_limit_names_the_particle_and_the_wall() {
     let mat = Material::new("m", 1e7, 0.3, 2500.0, 0.3, 0.5);
     let high = |x: f64| sphere(DVec3::new(x, 0.0, 0.5), DVec3::ZERO, r, 2500.0, 0);
     let deep = sphere(DVec3::new(0.2, 0.0, 0.4 * r), DVec3::ZERO, r, 2500.0, 0);
-    let wall =
-        |z: f64, normal: DVec3| Wall { point: DVec3::new(0.0, 0.0, z), normal, velocity: DVec3::ZERO, material: 0 };
+    let wall = |z: f64, normal: DVec3| Wall::plane(DVec3::new(0.0, 0.0, z), normal, DVec3::ZERO, 0);
     let walls = vec![wall(1.0, -DVec3::Z), wall(0.0, DVec3::Z)];
     let mut sys = system(&[high(0.0), high(0.1), deep], vec![mat], walls, ContactLaw::HertzMindlin, DVec3::ZERO);
     let mut it = Integrator::new(Scheme::LeapfrogDkd, 1e-7).unwrap();

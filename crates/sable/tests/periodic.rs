@@ -226,7 +226,7 @@ fn a_pair_across_a_face_feels_the_same_force_as_inside() {
 #[test]
 fn walls_across_a_periodic_axis_and_boxes_too_small_are_refused() {
     let table = MaterialTable::new(vec![Material::new("m", 1e7, 0.3, 2500.0, 0.5, 0.5)], &[]).unwrap();
-    let floor = sable::contact::Wall { point: DVec3::ZERO, normal: DVec3::Z, velocity: DVec3::ZERO, material: 0 };
+    let floor = sable::wall::Wall::plane(DVec3::ZERO, DVec3::Z, DVec3::ZERO, 0);
     let c = Contacts::new(ContactModel::default(), table.clone(), vec![floor], 1e-4).unwrap();
     let xy = Periodic::new(DVec3::ZERO, DVec3::splat(0.01), [true, true, false]).unwrap();
     assert!(c.clone().with_periodic(xy).is_ok(), "a floor under a box periodic in x and y");
