@@ -415,6 +415,7 @@ impl Scenario {
             fixed_charges,
             fluid,
             trap_stiffness: 0.0,
+            body: Vec::new(),
         };
         field.validate()?;
 

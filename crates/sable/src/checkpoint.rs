@@ -202,6 +202,14 @@ fn fingerprints(sys: &System, it: &Integrator) -> [u64; 9] {
     for q in &f.fixed_charges {
         fields.v(q.pos).f(q.charge);
     }
+    // Body forces by name and parameters (none hashes nothing: older checkpoints still match).
+    for b in &f.body {
+        fields.u(b.name().len() as u64);
+        fields.0.update(b.name().as_bytes());
+        for x in b.parameters() {
+            fields.f(x);
+        }
+    }
     let mut fluid = Hash::default();
     if let Some(fl) = &f.fluid {
         fluid.u(1).f(fl.density).f(fl.viscosity).v(fl.velocity).u(u64::from(fl.added_mass));

@@ -155,6 +155,9 @@ struct Buffers {
     /// there moved more than half the skin since the neighbour list's build.
     ahead: Vec<DVec3>,
     ahead_far: bool,
+    /// Scratch for the body forces' force (N) and torque (N·m) at an evaluation.
+    body_force: Vec<DVec3>,
+    body_torque: Vec<DVec3>,
 }
 
 impl Buffers {
@@ -186,8 +189,45 @@ impl Buffers {
             self.has_force.resize(n, false);
             c.evaluate(p, t, self.since_eval, &mut self.force, &mut self.torque, &mut self.has_force);
             self.complete = false;
+        } else if !field.body.is_empty() {
+            // Without contacts the torque buffers carry the body torques alone.
+            self.force.resize(n, DVec3::ZERO);
+            self.torque.resize(n, DVec3::ZERO);
+            self.has_force.clear();
+            self.has_force.resize(n, false);
+        }
+        if !field.body.is_empty() {
+            self.add_body_forces(p, field, coef, t);
         }
         self.since_eval = 0.0;
+    }
+
+    /// Adds the body forces of `field` at time `t`: each force, over the mass, to the position part of
+    /// the acceleration, and each torque to the torque buffer (which the kicks apply to the spins).
+    fn add_body_forces(&mut self, p: &Particles, field: &ForceField, coef: &Coefficients, t: f64) {
+        let n = p.len();
+        self.body_force.clear();
+        self.body_force.resize(n, DVec3::ZERO);
+        self.body_torque.clear();
+        self.body_torque.resize(n, DVec3::ZERO);
+        for b in &field.body {
+            b.add(p, t, &mut self.body_force, &mut self.body_torque);
+        }
+        // `acc` holds the position part: `position_dependent` is true with body forces.
+        for ((a, f), im) in self.acc.iter_mut().zip(&self.body_force).zip(&coef.inv_mass) {
+            *a += *f * *im;
+        }
+        for i in 0..n {
+            let q = self.body_torque[i];
+            if q == DVec3::ZERO {
+                continue;
+            }
+            if self.has_force[i] {
+                self.torque[i] += q;
+            } else {
+                (self.force[i], self.torque[i], self.has_force[i]) = (DVec3::ZERO, q, true);
+            }
+        }
     }
 
     /// `values` (forces or torques) with zero where the particle has no contact force.
@@ -256,8 +296,9 @@ impl Buffers {
         if drift_h != 0.0 {
             self.since_eval += drift_h;
         }
-        // The choices are made once, here: each combination is its own loop.
-        if contacts.is_some() {
+        // The choices are made once, here: each combination is its own loop. The granular pass kicks the
+        // spins too: with contacts, or with body forces (whose torques are in the buffers).
+        if contacts.is_some() || !self.torque.is_empty() {
             if look_ahead {
                 self.ahead.resize(p.len(), DVec3::ZERO);
             }
@@ -561,7 +602,7 @@ impl Integrator {
         let h = self.dt;
         let (step_index, t) = (sys.steps, sys.time);
         let (p, field, coef, mut contacts) = sys.parts_mut();
-        let rotation = contacts.is_some();
+        let rotation = contacts.is_some() || !field.body.is_empty();
         let b = &mut self.buf;
         let domain = self.domain;
         // Whether the state after the step is finite and inside the domain, when the last pass found out.

@@ -332,9 +332,10 @@ impl System {
             .then(|| self.particles.kinetic_energy() + self.particles.rotational_energy() + self.potential_energy())
     }
 
-    /// Potential energy of the conservative fields (gravity, E, Coulomb, trap), in J.
+    /// Potential energy of the conservative fields (gravity, E, Coulomb, trap, conservative body forces), in J.
     pub fn potential_energy(&self) -> f64 {
         potential_energy(&self.particles, &self.field)
+            + crate::field::body_potential_energy(&self.particles, &self.field, self.time)
     }
 
     /// Largest particle Reynolds number in the fluid, or `None` without a fluid.

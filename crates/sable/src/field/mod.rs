@@ -10,9 +10,16 @@
 //!   magnetic Lorentz force (`Ω = q B / m_eff`, the signed cyclotron vector).
 //!
 //! The total acceleration of particle `i` is `a_i(x) + L_i(v_i)`; `m_eff = m + ½ ρ_f V` with added mass,
-//! `m` otherwise.
+//! `m` otherwise. Forces of other kinds, with torques, are [`BodyForce`]s ([`body`]), one type each, in
+//! [`ForceField::body`]: their force joins the position part, their torque kicks the spins.
+
+pub mod body;
+
+use std::sync::Arc;
 
 use glam::DVec3;
+
+pub use body::BodyForce;
 
 use crate::constants::COULOMB_K;
 use crate::error::ParamError;
@@ -48,7 +55,7 @@ impl Fluid {
 }
 
 /// The external and interaction fields acting on every particle. All zero/absent by default.
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default)]
 pub struct ForceField {
     /// Gravitational acceleration, in m/s².
     pub gravity: DVec3,
@@ -65,18 +72,40 @@ pub struct ForceField {
     /// Stiffness of a harmonic trap pulling every particle towards the origin (force −k x), in N/m; 0 for
     /// none. Used by the oscillator problems of the convergence study.
     pub trap_stiffness: f64,
+    /// Body forces (forces and torques of the whole state, see [`body`]), in order.
+    pub body: Vec<Arc<dyn BodyForce>>,
+}
+
+impl PartialEq for ForceField {
+    fn eq(&self, o: &Self) -> bool {
+        let body = |f: &ForceField| -> Vec<(String, Vec<u64>)> {
+            f.body
+                .iter()
+                .map(|b| (b.name().to_string(), b.parameters().iter().map(|x| x.to_bits()).collect()))
+                .collect()
+        };
+        self.gravity == o.gravity
+            && self.electric == o.electric
+            && self.magnetic == o.magnetic
+            && self.coulomb_pairs == o.coulomb_pairs
+            && self.fixed_charges == o.fixed_charges
+            && self.fluid == o.fluid
+            && self.trap_stiffness == o.trap_stiffness
+            && body(self) == body(o)
+    }
 }
 
 impl ForceField {
-    /// True when the field conserves mechanical energy (no fluid: drag is the only dissipative force).
+    /// True when the field conserves mechanical energy: no fluid (drag is dissipative), and every body
+    /// force has a potential energy.
     pub fn is_conservative(&self) -> bool {
-        self.fluid.is_none()
+        self.fluid.is_none() && self.body.iter().all(|b| b.is_conservative())
     }
 
-    /// True when the field's acceleration depends on positions (trap, fixed charges, Coulomb pairs);
-    /// otherwise it is the constant part alone ([`Coefficients::const_acc`]).
+    /// True when the field's acceleration depends on positions (trap, fixed charges, Coulomb pairs, body
+    /// forces); otherwise it is the constant part alone ([`Coefficients::const_acc`]).
     pub fn position_dependent(&self) -> bool {
-        self.trap_stiffness != 0.0 || !self.fixed_charges.is_empty() || self.coulomb_pairs
+        self.trap_stiffness != 0.0 || !self.fixed_charges.is_empty() || self.coulomb_pairs || !self.body.is_empty()
     }
 
     /// Checks that every value is finite and in its physical range.
@@ -231,4 +260,9 @@ pub fn potential_energy(particles: &Particles, field: &ForceField) -> f64 {
         }
     }
     e
+}
+
+/// Potential energy of the conservative body forces at time `t` (s), J.
+pub fn body_potential_energy(particles: &Particles, field: &ForceField, t: f64) -> f64 {
+    field.body.iter().filter(|b| b.is_conservative()).map(|b| b.potential_energy(particles, t)).sum()
 }
