@@ -10,6 +10,20 @@
 //! ([`run`]); [`exercise`] and [`convergence`] drive it and compare with [`exact`] solutions. SI units
 //! throughout. `docs/ARCHITECTURE.md` is the map: the modules, one step in the order the code does it, and
 //! where to change what.
+//!
+//! One step of the default scheme (`leapfrog-dkd`), in the order the code does it:
+//! 1. drift half a step, `x += v Δt/2` ([`integrate`]; with contacts the previous step already did it and
+//!    tested the neighbour list's rebuild criterion there);
+//! 2. evaluate the forces at `x_{n+½}`: the fields' position part ([`field`]); the contacts
+//!    ([`granular::Contacts::evaluate`]): the neighbour list rebuilt if needed ([`neighbor`], periodic
+//!    images from [`domain`]), the pairs the force law says touch ([`contact::ForceLaw::touches`]) resolved
+//!    in batches by the kernel ([`kernel`], the one formula [`contact::resolve_core`], cohesion from
+//!    [`cohesion`], rolling torques from [`rolling`]), each wall through its one query
+//!    ([`wall::Wall::contact`]); then the body forces and torques ([`field::BodyForce`]);
+//! 3. kick `v` (implicit midpoint for drag and the magnetic force) and `ω`, drift half a step, check
+//!    finiteness and the domain, and drift on to the next evaluation point, in one pass;
+//! 4. in [`run`]: the health check ([`System::health`], [`EnergyWatch`]), the outputs, checkpoints
+//!    ([`checkpoint`], bytes by [`codec`]).
 
 pub mod checkpoint;
 pub mod codec;
