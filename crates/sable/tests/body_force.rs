@@ -160,3 +160,43 @@ fn a_run_with_body_torques_resumes_from_a_checkpoint_bit_for_bit() {
         assert!(err.unwrap_err().to_string().contains("fields"));
     }
 }
+
+/// With contacts: a torque τ on a sphere resting on a rough floor makes it roll without slipping, at the
+/// angular acceleration τ / (I + m R²) = 5 τ / (7 m R²) of a solid sphere (the floor's friction, m a, stays
+/// far below μ m g), so the body torque and the contact torque add up in the same kick.
+#[test]
+fn a_torque_rolls_a_sphere_on_a_rough_floor_at_five_sevenths() {
+    use sable::contact::ContactModel;
+    use sable::granular::Contacts;
+    use sable::material::{Material, MaterialTable};
+    use sable::wall::Wall;
+    let (r, density, g): (f64, f64, f64) = (1e-3, 2500.0, 9.81);
+    let m = density * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+    let tau = 1e-2 * m * g * r;
+    let table = MaterialTable::new(vec![Material::new("m", 1e7, 0.3, density, 0.3, 0.8)], &[]).unwrap();
+    let floor = Wall::plane(DVec3::ZERO, DVec3::Z, DVec3::ZERO, 0);
+    let contacts = Contacts::new(ContactModel::default(), table, vec![floor], 2e-4).unwrap();
+    // At its static overlap, so that it does not bounce: δ = (3 m g / (4 E* √R))^(2/3).
+    let e_star = 1e7 / (1.0 - 0.09);
+    let delta = (3.0 * m * g / (4.0 * e_star * r.sqrt())).powf(2.0 / 3.0);
+    let mut p = Particles::new();
+    p.push(ParticleInit { pos: DVec3::Z * (r - delta), mass: m, radius: r, ..Default::default() });
+    let field = ForceField {
+        gravity: DVec3::Z * -g,
+        body: vec![Arc::new(Push { force: DVec3::ZERO, torque: DVec3::Y * tau })],
+        ..Default::default()
+    };
+    let mut sys = System::with_contacts(p, field, contacts).unwrap();
+    let (dt, steps) = (1e-6, 50_000);
+    let mut it = Integrator::new(Scheme::LeapfrogDkd, dt).unwrap();
+    for _ in 0..steps {
+        it.step(&mut sys);
+    }
+    let t = dt * steps as f64;
+    let want = 5.0 * tau / (7.0 * m * r * r) * t;
+    let (w, v) = (sys.particles().omega[0].y, sys.particles().vel[0].x);
+    eprintln!("ω = {w:e} rad/s vs 5τ t/(7 m R²) = {want:e}; v = {v:e} m/s vs ω R = {:e}", w * r);
+    assert!((w / want - 1.0).abs() < 2e-3, "{w} vs {want}");
+    // Rolling without slipping: v = ω (R − δ/2), the lever of the contact point.
+    assert!((v / (w * (r - delta / 2.0)) - 1.0).abs() < 2e-3, "v {v} vs ω R {}", w * r);
+}
