@@ -385,6 +385,7 @@ impl Scenario {
                     radius: s.radius,
                     charge: extra.charges.as_ref().map_or(0.0, |c| c[i]),
                     material: m,
+                    ..Default::default()
                 });
             }
         }

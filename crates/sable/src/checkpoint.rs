@@ -137,6 +137,13 @@ fn fingerprints(sys: &System, it: &Integrator) -> [u64; 9] {
     for i in 0..p.len() {
         particles.f(p.mass[i]).f(p.radius[i]).f(p.charge[i]).f(p.inertia[i]).u(u64::from(p.material[i]));
     }
+    // Magnetic particles came with format 4: hashed only when present, so older checkpoints still match.
+    if p.is_magnetic() {
+        particles.u(4);
+        for i in 0..p.len() {
+            particles.v(p.moment[i]).f(p.susceptibility[i]);
+        }
+    }
     let c = sys.contacts();
     let mut walls = Hash::default();
     let mut skin = Hash::default();
@@ -251,6 +258,8 @@ pub fn encode(sys: &System, it: &Integrator) -> Vec<u8> {
     w.vec3s(&p.omega);
     w.u64s(&p.id);
     w.u64(p.next_id);
+    // Format 4: the orientations (empty unless the particles are magnetic).
+    w.quats(&p.orient);
     match sys.contacts() {
         Some(c) => {
             w.u8(1);
@@ -371,6 +380,13 @@ pub fn decode_allowing(
         return Err(err(format!("particle {i} at {} is outside the domain [{lo}, {hi}]", pos[i])));
     }
     let (ids, next_id) = (r.u64s()?, r.u64()?);
+    let orient = if version >= 4 { r.quats()? } else { Vec::new() };
+    if orient.len() != sys.particles().orient.len() {
+        return Err(err("orientations: tracked in one and not in the other"));
+    }
+    if let Some(i) = orient.iter().position(|q| !(q.is_finite() && (q.length() - 1.0).abs() < 1e-9)) {
+        return Err(err(format!("particle {i}: orientation {} is not a unit quaternion", orient[i])));
+    }
     let mut sorted = ids.clone();
     sorted.sort_unstable();
     if ids.len() != n || sorted.windows(2).any(|w| w[0] == w[1]) || sorted.last().is_some_and(|&m| m >= next_id) {
@@ -391,6 +407,7 @@ pub fn decode_allowing(
         return Err(err("trailing bytes"));
     }
     sys.restore((pos, vel, omega), (ids, next_id), steps, time, contacts);
+    sys.restore_orientations(orient);
     *it = it_new;
     Ok(accepted)
 }

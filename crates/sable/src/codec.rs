@@ -54,6 +54,14 @@ impl Writer {
         self.u64(v.len() as u64);
         self.buf.extend(v.iter().map(|&b| b as u8));
     }
+    pub(crate) fn quats(&mut self, v: &[glam::DQuat]) {
+        self.u64(v.len() as u64);
+        for q in v {
+            for c in q.to_array() {
+                self.f64(c);
+            }
+        }
+    }
 }
 
 /// Reads what [`Writer`] wrote, refusing anything short or inconsistent.
@@ -98,6 +106,10 @@ impl<'a> Reader<'a> {
     pub(crate) fn u64s(&mut self) -> Result<Vec<u64>, CheckpointError> {
         let n = self.len(8)?;
         (0..n).map(|_| self.u64()).collect()
+    }
+    pub(crate) fn quats(&mut self) -> Result<Vec<glam::DQuat>, CheckpointError> {
+        let n = self.len(32)?;
+        (0..n).map(|_| Ok(glam::DQuat::from_xyzw(self.f64()?, self.f64()?, self.f64()?, self.f64()?))).collect()
     }
     pub(crate) fn bools(&mut self) -> Result<Vec<bool>, CheckpointError> {
         let n = self.len(1)?;

@@ -14,3 +14,6 @@ pub const ELECTRON_MASS: f64 = 9.109_383_701_5e-31;
 
 /// Standard acceleration of gravity used by default, in m/s².
 pub const STANDARD_GRAVITY: f64 = 9.81;
+
+/// Vacuum permeability μ0, in N/A² (CODATA 2018: 1.25663706212e-6, within 1e-10 of 4π·1e-7).
+pub const MU0: f64 = 1.256_637_062_12e-6;

@@ -29,17 +29,21 @@ pub enum Problem {
     Charges,
     /// The sinking exercise (defaults) up to T = 0.01 s; error |v − v_exact|.
     Sinking,
+    /// A magnetic dipole in a uniform field swinging as a pendulum (ω0 = √(mB/I) = 1 rad/s, released at
+    /// rest 0.5 rad from the field), T = 10; error |m̂ − m̂_exact| of the moment's direction.
+    Dipole,
 }
 
 impl Problem {
     /// Every problem, in the order `all` reports them.
-    pub const ALL: [Problem; 6] = [
+    pub const ALL: [Problem; 7] = [
         Problem::Oscillator,
         Problem::Damped,
         Problem::Gyration,
         Problem::FreeFall,
         Problem::Charges,
         Problem::Sinking,
+        Problem::Dipole,
     ];
 
     /// The problem's id, as accepted by `--problem`.
@@ -51,13 +55,14 @@ impl Problem {
             Problem::FreeFall => "free-fall",
             Problem::Charges => "charges",
             Problem::Sinking => "sinking",
+            Problem::Dipole => "dipole",
         }
     }
 
     /// The coarsest time step of the study by default, in s.
     pub fn default_dt(self) -> f64 {
         match self {
-            Problem::Oscillator | Problem::Damped | Problem::Gyration => 0.1,
+            Problem::Oscillator | Problem::Damped | Problem::Gyration | Problem::Dipole => 0.1,
             Problem::FreeFall => 0.01,
             Problem::Charges => 1e-3,
             Problem::Sinking => 5e-4,
@@ -67,7 +72,7 @@ impl Problem {
     /// The final time T, in s.
     pub fn t_end(self) -> f64 {
         match self {
-            Problem::Oscillator | Problem::Damped | Problem::Gyration => 10.0,
+            Problem::Oscillator | Problem::Damped | Problem::Gyration | Problem::Dipole => 10.0,
             Problem::FreeFall => 1.0,
             Problem::Charges => 0.2,
             Problem::Sinking => 0.01,
@@ -80,6 +85,7 @@ impl Problem {
             Problem::Oscillator | Problem::Damped | Problem::Gyration | Problem::Charges => "|x - x_exact| at T (m)",
             Problem::FreeFall => "|z - z_exact| at T (m)",
             Problem::Sinking => "|v - v_exact| at T (m/s)",
+            Problem::Dipole => "|m/|m| - exact| at T (direction of the moment)",
         }
     }
 
@@ -158,6 +164,33 @@ impl Problem {
                     system: sys,
                     exact: Box::new(move |t| DVec3::new(0.0, 0.0, -exact.velocity(t))),
                     measure: |s| s.particles().vel[0],
+                }
+            }
+            Problem::Dipole => {
+                // m = 1 kg, R = 1 m: I = 0.4 kg·m²; |m| = 0.4 A·m² in B = 1 T: ω0 = √(mB/I) = 1 rad/s.
+                let theta0: f64 = 0.5;
+                let mut p = Particles::new();
+                p.push(ParticleInit {
+                    mass: 1.0,
+                    radius: 1.0,
+                    moment: 0.4 * DVec3::new(theta0.sin(), 0.0, theta0.cos()),
+                    ..Default::default()
+                });
+                let dipoles = crate::field::dipole::MagneticDipoles {
+                    static_field: DVec3::Z,
+                    waves: Vec::new(),
+                    interactions: false,
+                    cutoff: 0.0,
+                };
+                let field = ForceField { body: vec![std::sync::Arc::new(dipoles)], ..Default::default() };
+                let exact = crate::exact::Pendulum { omega0: 1.0, theta0 };
+                Setup {
+                    system: build(p, field),
+                    exact: Box::new(move |t| {
+                        let th = exact.angle(t);
+                        DVec3::new(th.sin(), 0.0, th.cos())
+                    }),
+                    measure: |s| s.particles().world_moment(0).normalize(),
                 }
             }
         }

@@ -319,3 +319,91 @@ mod tests {
         assert!(((s.depth(t + h) - s.depth(t - h)) / (2.0 * h) - s.velocity(t)).abs() < 1e-9);
     }
 }
+
+/// The arithmetic–geometric mean of `a` and `b` (> 0).
+fn agm(mut a: f64, mut b: f64) -> f64 {
+    for _ in 0..64 {
+        let (a1, b1) = (0.5 * (a + b), (a * b).sqrt());
+        if (a1 - b1).abs() <= 1e-16 * a1 {
+            return a1;
+        }
+        (a, b) = (a1, b1);
+    }
+    a
+}
+
+/// The complete elliptic integral of the first kind K(k) = π / (2 AGM(1, √(1 − k²))), for 0 ≤ k < 1.
+pub fn elliptic_k(k: f64) -> f64 {
+    std::f64::consts::PI / (2.0 * agm(1.0, (1.0 - k * k).sqrt()))
+}
+
+/// The Jacobi elliptic function sn(u, k) for 0 ≤ k < 1, by the arithmetic–geometric mean and descending
+/// Landen transformation (Abramowitz & Stegun 16.4).
+pub fn jacobi_sn(u: f64, k: f64) -> f64 {
+    if k == 0.0 {
+        return u.sin();
+    }
+    let (mut a, mut b) = (vec![1.0], (1.0 - k * k).sqrt());
+    let mut c = vec![k];
+    while c.last().is_some_and(|&cn| cn.abs() > 1e-16) && a.len() < 64 {
+        let an = *a.last().expect("non-empty");
+        a.push(0.5 * (an + b));
+        c.push(0.5 * (an - b));
+        b = (an * b).sqrt();
+    }
+    let n = a.len() - 1;
+    let mut phi = 2f64.powi(n as i32) * a[n] * u;
+    for m in (1..=n).rev() {
+        phi = 0.5 * (phi + (c[m] / a[m] * phi.sin()).asin());
+    }
+    phi.sin()
+}
+
+/// A rigid pendulum θ'' = −ω0² sin θ released at rest from θ0 (|θ0| < π): the magnetic dipole of moment m
+/// in a uniform field B swings so, with ω0 = √(m B / I), θ the angle between moment and field.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pendulum {
+    /// Small-amplitude angular frequency ω0, in rad/s.
+    pub omega0: f64,
+    /// Initial angle θ0, in rad.
+    pub theta0: f64,
+}
+
+impl Pendulum {
+    /// θ(t), rad: sin(θ/2) = k sn(K(k) − ω0 t, k) with k = sin(θ0/2).
+    pub fn angle(&self, t: f64) -> f64 {
+        let k = (0.5 * self.theta0).sin();
+        if k == 0.0 {
+            return 0.0;
+        }
+        let kk = elliptic_k(k.abs());
+        2.0 * (k * jacobi_sn(kk - self.omega0 * t, k.abs())).asin()
+    }
+
+    /// The period 4 K(k) / ω0, s.
+    pub fn period(&self) -> f64 {
+        4.0 * elliptic_k((0.5 * self.theta0).sin().abs()) / self.omega0
+    }
+}
+
+#[cfg(test)]
+mod pendulum_tests {
+    use super::*;
+
+    #[test]
+    fn the_pendulum_solution_solves_its_equation_and_has_the_known_period() {
+        let p = Pendulum { omega0: 2.0, theta0: 1.2 };
+        assert!((p.angle(0.0) - 1.2).abs() < 1e-14);
+        // θ'' = −ω0² sin θ, by central differences.
+        for t in [0.1, 0.7, 1.9, 3.3] {
+            let h = 1e-4;
+            let dd = (p.angle(t + h) - 2.0 * p.angle(t) + p.angle(t - h)) / (h * h);
+            assert!((dd + 4.0 * p.angle(t).sin()).abs() < 1e-6, "t {t}: {dd} vs {}", -4.0 * p.angle(t).sin());
+        }
+        // Periodic with 4K/ω0, and symmetric: θ(T/2) = −θ0.
+        let t = p.period();
+        assert!((p.angle(t) - 1.2).abs() < 1e-12 && (p.angle(0.5 * t) + 1.2).abs() < 1e-12);
+        // K(sin 45°) = 1.854074677301372 (A&S table 17.1).
+        assert!((elliptic_k(std::f64::consts::FRAC_1_SQRT_2) - 1.854_074_677_301_372).abs() < 1e-14);
+    }
+}

@@ -621,10 +621,14 @@ impl Integrator {
                 add_velocity_part(&mut total, &p.vel, coef);
                 if self.scheme == Scheme::Euler {
                     b.drift(p, None, h);
+                    rotate(p, h);
                     for (v, a) in p.vel.iter_mut().zip(&total) {
                         *v += *a * h;
                     }
                 } else {
+                    // The orientation turns by the mean spin, as the position moves by the mean velocity
+                    // (half a step with each, the same to second order).
+                    rotate(p, 0.5 * h);
                     for ((x, v), a) in p.pos.iter_mut().zip(p.vel.iter_mut()).zip(&total) {
                         let v_new = *v + *a * h;
                         *x += 0.5 * (*v + v_new) * h;
@@ -637,6 +641,9 @@ impl Integrator {
                         *w += *q * *ii * h;
                     }
                 }
+                if self.scheme == Scheme::Trapezoid {
+                    rotate(p, 0.5 * h);
+                }
                 // Keep the allocation for the next step.
                 b.total = total;
             }
@@ -645,6 +652,7 @@ impl Integrator {
                     b.evaluate(p, field, coef, contacts.as_deref_mut(), t);
                 }
                 b.kick_drift(p, coef, contacts.as_deref(), (0.5 * h, h), None, false);
+                rotate(p, h);
                 b.evaluate(p, field, coef, contacts.as_deref_mut(), t + h);
                 healthy = b.kick_drift(p, coef, contacts.as_deref(), (0.5 * h, 0.0), domain, false);
             }
@@ -659,17 +667,21 @@ impl Integrator {
                     }
                     c => b.drift(p, c, 0.5 * h),
                 }
+                rotate(p, 0.5 * h);
                 b.evaluate(p, field, coef, contacts.as_deref_mut(), t + 0.5 * h);
                 healthy = b.kick_drift(p, coef, contacts.as_deref(), (h, 0.5 * h), domain, true);
+                rotate(p, 0.5 * h);
                 ahead = !b.ahead.is_empty();
             }
             Scheme::Yoshida4 => {
                 let (w1, w0) = (YOSHIDA_W1 * h, YOSHIDA_W0 * h);
                 b.drift(p, contacts.as_deref_mut(), 0.5 * w1);
+                rotate(p, 0.5 * w1);
                 let mut t_pos = t + 0.5 * w1;
                 for (kick_h, drift_h) in [(w1, 0.5 * (w1 + w0)), (w0, 0.5 * (w0 + w1)), (w1, 0.5 * w1)] {
                     b.evaluate(p, field, coef, contacts.as_deref_mut(), t_pos);
                     healthy = b.kick_drift(p, coef, contacts.as_deref(), (kick_h, drift_h), domain, false);
+                    rotate(p, drift_h);
                     t_pos += drift_h;
                 }
             }
@@ -707,6 +719,18 @@ where
             .for_each(|(i, ((x, v), w))| f(i, x, v, w));
     } else {
         x.iter_mut().zip(v.iter_mut()).zip(w.iter_mut()).enumerate().for_each(|(i, ((x, v), w))| f(i, x, v, w));
+    }
+}
+
+/// Turns every tracked orientation by its particle's angular velocity over `h` (s): q ← R(ω h) q, the
+/// exact rotation for a constant ω, as `x += v h` is the exact motion for a constant v (nothing without
+/// tracked orientations).
+fn rotate(p: &mut Particles, h: f64) {
+    if p.orient.is_empty() {
+        return;
+    }
+    for (q, w) in p.orient.iter_mut().zip(&p.omega) {
+        *q = (glam::DQuat::from_scaled_axis(*w * h) * *q).normalize();
     }
 }
 

@@ -4,7 +4,7 @@
 //! walks plain slices and later issues can add millions of particles (and new per-particle fields) without
 //! a redesign.
 
-use glam::DVec3;
+use glam::{DQuat, DVec3};
 
 /// Mass of a solid sphere of density `density` (kg/m³) and radius `radius` (m), in kg: ρ · (4/3 π R³).
 pub fn sphere_mass(density: f64, radius: f64) -> f64 {
@@ -36,6 +36,16 @@ pub struct Particles {
     pub id: Vec<u64>,
     /// The id the next pushed particle gets.
     pub next_id: u64,
+    /// Orientation of each particle, a unit quaternion taking body-frame vectors to the world frame,
+    /// turned by the angular velocity with the same staggering as the positions are moved by the
+    /// velocity. Tracked only for magnetic particles: empty unless [`Particles::is_magnetic`].
+    pub orient: Vec<DQuat>,
+    /// Permanent magnetic moment of each particle in its body frame, in A·m² (the world-frame moment is
+    /// `orient[i] * moment[i]`). Empty unless [`Particles::is_magnetic`].
+    pub moment: Vec<DVec3>,
+    /// Effective magnetic susceptibility χ_eff of each particle: its induced moment is χ_eff V B / μ0,
+    /// along the applied field (dimensionless). Empty unless [`Particles::is_magnetic`].
+    pub susceptibility: Vec<f64>,
 }
 
 /// Everything needed to add one particle to [`Particles`]. `Default` is a resting point particle of zero
@@ -56,6 +66,11 @@ pub struct ParticleInit {
     pub omega: DVec3,
     /// Material index.
     pub material: u32,
+    /// Permanent magnetic moment at t = 0 (world frame, which is the body frame: orientations start at
+    /// the identity), in A·m².
+    pub moment: DVec3,
+    /// Effective magnetic susceptibility χ_eff (induced moment χ_eff V B / μ0).
+    pub susceptibility: f64,
 }
 
 impl Particles {
@@ -76,7 +91,27 @@ impl Particles {
         self.material.push(p.material);
         self.id.push(self.next_id);
         self.next_id += 1;
+        if p.moment != DVec3::ZERO || p.susceptibility != 0.0 || self.is_magnetic() {
+            // The magnetic arrays start with the first magnetic particle (the others get none).
+            let n = self.pos.len() - 1;
+            self.orient.resize(n, DQuat::IDENTITY);
+            self.moment.resize(n, DVec3::ZERO);
+            self.susceptibility.resize(n, 0.0);
+            self.orient.push(DQuat::IDENTITY);
+            self.moment.push(p.moment);
+            self.susceptibility.push(p.susceptibility);
+        }
         self.pos.len() - 1
+    }
+
+    /// Whether the particles carry the magnetic arrays (orientation, moment, susceptibility).
+    pub fn is_magnetic(&self) -> bool {
+        !self.moment.is_empty()
+    }
+
+    /// The world-frame permanent magnetic moment of particle `i`, A·m² (zero without the magnetic arrays).
+    pub fn world_moment(&self, i: usize) -> DVec3 {
+        if self.is_magnetic() { self.orient[i] * self.moment[i] } else { DVec3::ZERO }
     }
 
     /// Keeps the particles `order` lists, in that order (`order[k]`: the index of the particle that goes
@@ -95,6 +130,11 @@ impl Particles {
         take(&mut self.inertia, order);
         take(&mut self.material, order);
         take(&mut self.id, order);
+        if self.is_magnetic() {
+            take(&mut self.orient, order);
+            take(&mut self.moment, order);
+            take(&mut self.susceptibility, order);
+        }
     }
 
     /// The index of the particle with id `id`, if any.

@@ -145,6 +145,26 @@ impl System {
             }
             ParamError::check_non_negative("moment of inertia", particles.inertia[i])?;
         }
+        if particles.is_magnetic() {
+            let ok = particles.orient.len() == n && particles.susceptibility.len() == n && particles.moment.len() == n;
+            if !ok {
+                return Err(ParamError::new("magnetic arrays", "lengths differ", "one entry per particle"));
+            }
+            for i in 0..n {
+                if !particles.moment[i].is_finite() {
+                    return Err(ParamError::new(
+                        "magnetic moment",
+                        format!("{}", particles.moment[i]),
+                        "finite components",
+                    ));
+                }
+                ParamError::check_finite("susceptibility", particles.susceptibility[i])?;
+                let q = particles.orient[i];
+                if !(q.is_finite() && (q.length() - 1.0).abs() < 1e-9) {
+                    return Err(ParamError::new("orientation", format!("{q}"), "a unit quaternion"));
+                }
+            }
+        }
         let coef = Coefficients::new(&particles, &field);
         Ok(System { particles, field, coef, contacts: None, time: 0.0, steps: 0, checked: None })
     }
@@ -296,6 +316,11 @@ impl System {
         if contacts.is_some() {
             self.contacts = contacts;
         }
+    }
+
+    /// Replaces the orientations (a checkpoint's; the same length as before, checked by the caller).
+    pub(crate) fn restore_orientations(&mut self, orient: Vec<glam::DQuat>) {
+        self.particles.orient = orient;
     }
 
     /// The contact state, for a granular system.
