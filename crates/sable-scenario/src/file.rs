@@ -193,6 +193,26 @@ pub struct FieldsSection {
     /// Fixed point charges.
     #[serde(default)]
     pub fixed_charge: Vec<FixedChargeSection>,
+    /// Oscillating components of the magnetic field (act on magnetic dipoles only).
+    #[serde(default)]
+    pub magnetic_wave: Vec<MagneticWaveSection>,
+    /// Dipole–dipole forces and torques between magnetic particles (default true).
+    pub dipole_interactions: Option<bool>,
+    /// Distance beyond which dipoles do not interact, m (default 0: all pairs).
+    #[serde(default)]
+    pub dipole_cutoff: f64,
+}
+
+/// `[[fields.magnetic_wave]]`: `amplitude · sin(2π frequency t + phase)`.
+#[derive(Debug, Clone, Deserialize)]
+pub struct MagneticWaveSection {
+    /// Amplitude and direction, T.
+    pub amplitude: Vec3,
+    /// Frequency, Hz.
+    pub frequency: f64,
+    /// Phase, rad (default 0).
+    #[serde(default)]
+    pub phase: f64,
 }
 
 /// `[[fields.fixed_charge]]`.
@@ -279,6 +299,12 @@ pub enum ParticleSection {
         /// Initial velocity, m/s.
         #[serde(default)]
         velocity: Vec3,
+        /// Permanent magnetic moment of every particle of the source at t = 0, A·m² (default none).
+        #[serde(default)]
+        moment: Vec3,
+        /// Effective magnetic susceptibility of every particle of the source (default 0).
+        #[serde(default)]
+        susceptibility: f64,
     },
     /// Random non-overlapping insertion in a box region.
     Random {
@@ -300,6 +326,12 @@ pub enum ParticleSection {
         /// Initial velocity, m/s.
         #[serde(default)]
         velocity: Vec3,
+        /// Permanent magnetic moment of every particle of the source at t = 0, A·m² (default none).
+        #[serde(default)]
+        moment: Vec3,
+        /// Effective magnetic susceptibility of every particle of the source (default 0).
+        #[serde(default)]
+        susceptibility: f64,
     },
     /// A CSV file `x,y,z,r` (the shared benchmark format), path relative to the scenario file.
     Csv {
@@ -310,6 +342,12 @@ pub enum ParticleSection {
         /// Add the open-topped box of the file's `# box` line as walls.
         #[serde(default)]
         walls_from_box: bool,
+        /// Permanent magnetic moment of every particle of the source at t = 0, A·m² (default none).
+        #[serde(default)]
+        moment: Vec3,
+        /// Effective magnetic susceptibility of every particle of the source (default 0).
+        #[serde(default)]
+        susceptibility: f64,
     },
     /// An explicit list.
     List {
@@ -331,7 +369,30 @@ pub enum ParticleSection {
         density: Option<f64>,
         /// Charges, C (default 0).
         charges: Option<Vec<f64>>,
+        /// Permanent magnetic moments at t = 0, A·m² (one per particle; default none).
+        moments: Option<Vec<Vec3>>,
+        /// Permanent magnetic moment of every particle of the source at t = 0, A·m² (default none).
+        #[serde(default)]
+        moment: Vec3,
+        /// Effective magnetic susceptibility of every particle of the source (default 0).
+        #[serde(default)]
+        susceptibility: f64,
     },
+}
+
+impl ParticleSection {
+    /// The source's magnetic keys: the uniform moment (A·m²), the susceptibility, and the list of moments
+    /// (`list` sources only).
+    pub fn magnetic(&self) -> (Vec3, f64, Option<&Vec<Vec3>>) {
+        match self {
+            ParticleSection::Lattice { moment, susceptibility, .. }
+            | ParticleSection::Random { moment, susceptibility, .. }
+            | ParticleSection::Csv { moment, susceptibility, .. } => (*moment, *susceptibility, None),
+            ParticleSection::List { moment, susceptibility, moments, .. } => {
+                (*moment, *susceptibility, moments.as_ref())
+            }
+        }
+    }
 }
 
 /// `[output]`.

@@ -278,7 +278,7 @@ impl Scenario {
             let what = format!("particles[{k}]");
             let key = |name: &str| format!("particles.{k}.{name}");
             let (mat_name, spheres, extra) = match src {
-                ParticleSection::Lattice { material, origin, spacing, count, radius, velocity } => {
+                ParticleSection::Lattice { material, origin, spacing, count, radius, velocity, .. } => {
                     let o = vec3(*origin);
                     let v = vec3(*velocity);
                     (material, particles::lattice(o, *spacing, *count, *radius), Extra::uniform(v))
@@ -292,6 +292,7 @@ impl Scenario {
                     radius_max,
                     seed,
                     velocity,
+                    ..
                 } => {
                     let lo = vec3(*region_min);
                     let hi = vec3(*region_max);
@@ -300,7 +301,7 @@ impl Scenario {
                         .map_err(|e| at_line(&key("count"), e))?;
                     (material, s, Extra::uniform(v))
                 }
-                ParticleSection::Csv { material, file, walls_from_box } => {
+                ParticleSection::Csv { material, file, walls_from_box, .. } => {
                     let path: PathBuf = base_dir.join(file);
                     let text = std::fs::read_to_string(&path)
                         .map_err(|e| at_line(&key("file"), format!("cannot read {}: {e}", path.display())))?;
@@ -324,6 +325,7 @@ impl Scenario {
                     masses,
                     density,
                     charges,
+                    ..
                 } => {
                     let n = positions.len();
                     let mut spheres = Vec::with_capacity(n);
@@ -376,6 +378,8 @@ impl Scenario {
                     ));
                 }
                 let pick = |v: &Option<Vec<[f64; 3]>>, default: DVec3| v.as_ref().map_or(default, |v| vec3(v[i]));
+                let (moment, susceptibility, moments) = src.magnetic();
+                let moment = moments.map_or(vec3(moment), |l| vec3(l[i]));
                 source_of.push(k);
                 particles.push(ParticleInit {
                     pos: s.pos,
@@ -385,7 +389,8 @@ impl Scenario {
                     radius: s.radius,
                     charge: extra.charges.as_ref().map_or(0.0, |c| c[i]),
                     material: m,
-                    ..Default::default()
+                    moment,
+                    susceptibility,
                 });
             }
         }
@@ -418,6 +423,26 @@ impl Scenario {
             trap_stiffness: 0.0,
             body: Vec::new(),
         };
+        // Magnetic particles feel the magnetic field (its static part and its waves) as dipoles.
+        let mut field = field;
+        if particles.is_magnetic() {
+            let dipoles = sable::field::dipole::MagneticDipoles {
+                static_field: field.magnetic,
+                waves: f
+                    .fields
+                    .magnetic_wave
+                    .iter()
+                    .map(|w| sable::field::dipole::FieldWave {
+                        amplitude: vec3(w.amplitude),
+                        frequency: w.frequency,
+                        phase: w.phase,
+                    })
+                    .collect(),
+                interactions: f.fields.dipole_interactions.unwrap_or(true),
+                cutoff: f.fields.dipole_cutoff,
+            };
+            field.body.push(std::sync::Arc::new(dipoles));
+        }
         field.validate()?;
 
         // Contacts.

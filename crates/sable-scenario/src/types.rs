@@ -91,8 +91,19 @@ pub(crate) const SECTIONS: &[(&str, &[(&str, Ty)])] = &[
             ("cohesion_energy_density", Num),
         ],
     ),
-    ("fields", &[("gravity", Vec3), ("electric", Vec3), ("magnetic", Vec3), ("coulomb", Bool)]),
+    (
+        "fields",
+        &[
+            ("gravity", Vec3),
+            ("electric", Vec3),
+            ("magnetic", Vec3),
+            ("coulomb", Bool),
+            ("dipole_interactions", Bool),
+            ("dipole_cutoff", Num),
+        ],
+    ),
     ("fields.fixed_charge.*", &[("position", Vec3), ("charge", Num)]),
+    ("fields.magnetic_wave.*", &[("amplitude", Vec3), ("frequency", Num), ("phase", Num)]),
     ("fluid", &[("density", Num), ("viscosity", Num), ("velocity", Vec3), ("added_mass", Bool)]),
     ("wall.*", &[("point", Vec3), ("normal", Vec3), ("velocity", Vec3), ("material", Str)]),
     ("box", &[("min", Vec3), ("max", Vec3), ("closed_top", Bool), ("material", Str)]),
@@ -112,7 +123,18 @@ pub(crate) const SECTIONS: &[(&str, &[(&str, Ty)])] = &[
 
 /// Keys of each kind of `[[particles]]` source, besides `kind` and `material`.
 pub(crate) const PARTICLE_KINDS: &[(&str, &[(&str, Ty)])] = &[
-    ("lattice", &[("origin", Vec3), ("spacing", Num), ("count", Count3), ("radius", Num), ("velocity", Vec3)]),
+    (
+        "lattice",
+        &[
+            ("origin", Vec3),
+            ("spacing", Num),
+            ("count", Count3),
+            ("radius", Num),
+            ("velocity", Vec3),
+            ("moment", Vec3),
+            ("susceptibility", Num),
+        ],
+    ),
     (
         "random",
         &[
@@ -123,9 +145,11 @@ pub(crate) const PARTICLE_KINDS: &[(&str, &[(&str, Ty)])] = &[
             ("radius_max", Num),
             ("seed", Count),
             ("velocity", Vec3),
+            ("moment", Vec3),
+            ("susceptibility", Num),
         ],
     ),
-    ("csv", &[("file", Str), ("walls_from_box", Bool)]),
+    ("csv", &[("file", Str), ("walls_from_box", Bool), ("moment", Vec3), ("susceptibility", Num)]),
     (
         "list",
         &[
@@ -137,6 +161,9 @@ pub(crate) const PARTICLE_KINDS: &[(&str, &[(&str, Ty)])] = &[
             ("masses", Nums),
             ("density", Num),
             ("charges", Nums),
+            ("moments", Vec3s),
+            ("moment", Vec3),
+            ("susceptibility", Num),
         ],
     ),
 ];

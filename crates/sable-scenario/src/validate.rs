@@ -373,7 +373,7 @@ pub fn check_file(f: &ScenarioFile, errors: &mut Errors<'_>) {
     for (k, src) in f.particles.iter().enumerate() {
         let at = |key: &str| format!("particles.{k}.{key}");
         match src {
-            ParticleSection::Lattice { material, origin, spacing, count, radius, velocity } => {
+            ParticleSection::Lattice { material, origin, spacing, count, radius, velocity, .. } => {
                 known(errors, &at("material"), material);
                 errors.vec(&at("origin"), *origin);
                 errors.positive(&at("spacing"), *spacing);
@@ -431,6 +431,7 @@ pub fn check_file(f: &ScenarioFile, errors: &mut Errors<'_>) {
                 masses,
                 density,
                 charges,
+                ..
             } => {
                 known(errors, &at("material"), material);
                 let n = positions.len();
@@ -469,6 +470,41 @@ pub fn check_file(f: &ScenarioFile, errors: &mut Errors<'_>) {
                 }
             }
         }
+    }
+    for (k, src) in f.particles.iter().enumerate() {
+        let at = |key: &str| format!("particles.{k}.{key}");
+        let (moment, chi, moments) = src.magnetic();
+        errors.vec(&at("moment"), moment);
+        errors.finite(&at("susceptibility"), chi);
+        if let Some(list) = moments {
+            if moment != [0.0; 3] {
+                errors.add(&at("moments"), "give `moment` (the same for all) or `moments` (one each), not both");
+            }
+            if let ParticleSection::List { positions, .. } = src
+                && list.len() != positions.len()
+            {
+                errors.add(&at("moments"), format!("{} entries for {} positions", list.len(), positions.len()));
+            }
+            for (i, m) in list.iter().enumerate() {
+                errors.vec(&at(&format!("moments.{i}")), *m);
+            }
+        }
+    }
+    let magnetic = f.particles.iter().any(|s| {
+        let (m, chi, list) = s.magnetic();
+        m != [0.0; 3] || chi != 0.0 || list.is_some_and(|l| l.iter().any(|m| *m != [0.0; 3]))
+    });
+    for (k, w) in f.fields.magnetic_wave.iter().enumerate() {
+        errors.vec(&format!("fields.magnetic_wave.{k}.amplitude"), w.amplitude);
+        errors.non_negative(&format!("fields.magnetic_wave.{k}.frequency"), w.frequency);
+        errors.finite(&format!("fields.magnetic_wave.{k}.phase"), w.phase);
+    }
+    errors.non_negative("fields.dipole_cutoff", f.fields.dipole_cutoff);
+    if !magnetic && !f.fields.magnetic_wave.is_empty() {
+        errors.add(
+            "fields.magnetic_wave",
+            "acts on magnetic dipoles only, and no particle has a moment or a susceptibility",
+        );
     }
     if total > MAX_PARTICLES {
         errors.add("particles", format!("{total} particles requested: at most {MAX_PARTICLES} are allowed"));

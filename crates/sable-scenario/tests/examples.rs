@@ -76,3 +76,27 @@ fn granular_examples_are_valid_with_advice_below_the_rayleigh_limit() {
         assert!(s.granular.is_some());
     }
 }
+
+/// The magnetic-chain example: paramagnetic beads in a horizontal field line up into
+/// chains along it. Measured on the touching pairs: their count, and the mean |cos| of their line of
+/// centres with the field (2/π ≈ 0.64 for random directions in the plane; 1 for perfect chains).
+#[test]
+fn paramagnetic_beads_in_a_field_form_chains_along_it() {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples/magnetic-chain.toml");
+    let s = Scenario::from_file(&path).unwrap();
+    let sys = run(&s);
+    let p = sys.particles();
+    let mut cos = vec![];
+    for i in 0..p.len() {
+        for j in i + 1..p.len() {
+            let d = p.pos[i] - p.pos[j];
+            if d.length() < 1.02 * (p.radius[i] + p.radius[j]) {
+                cos.push(d.x.abs() / d.length());
+            }
+        }
+    }
+    let mean = cos.iter().sum::<f64>() / cos.len() as f64;
+    eprintln!("{} touching pairs of {} beads, mean |cos| to the field {mean:.3}", cos.len(), p.len());
+    assert!(cos.len() >= 30, "chains: {} touching pairs", cos.len());
+    assert!(mean > 0.95, "aligned with the field: {mean}");
+}

@@ -105,8 +105,8 @@ impl BodyForce for MagneticDipoles {
         let b = self.field(t);
         let n = p.len();
         let moments: Vec<DVec3> = (0..n).map(|i| Self::moment(p, i, b)).collect();
-        for i in 0..n {
-            torque[i] += p.world_moment(i).cross(b);
+        for (i, q) in torque.iter_mut().enumerate().take(n) {
+            *q += p.world_moment(i).cross(b);
         }
         if !self.interactions {
             return;
