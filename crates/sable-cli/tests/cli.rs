@@ -94,7 +94,7 @@ fn convergence_json_is_one_object_per_problem_and_a_list_for_all() {
     }
     let all = json(&["convergence", "--problem", "all", "--json", "--scheme", "leapfrog-dkd"]);
     let problems: Vec<&str> = all.as_array().unwrap().iter().map(|s| s["problem"].as_str().unwrap()).collect();
-    assert_eq!(problems, ["oscillator", "damped", "gyration", "free-fall", "charges", "sinking"]);
+    assert_eq!(problems, ["oscillator", "damped", "gyration", "free-fall", "charges", "sinking", "dipole"]);
 }
 
 fn assert_bad_input(args: &[&str], must_contain: &[&str]) {
