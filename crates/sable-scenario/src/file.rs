@@ -29,6 +29,9 @@ pub struct ScenarioFile {
     /// Plane walls.
     #[serde(default, rename = "wall")]
     pub walls: Vec<WallSection>,
+    /// Springs between particle pairs.
+    #[serde(default, rename = "spring")]
+    pub springs: Vec<SpringSection>,
     /// A box of walls (shorthand).
     #[serde(rename = "box")]
     pub box_walls: Option<BoxSection>,
@@ -237,6 +240,32 @@ pub struct FluidSection {
     /// Added mass on.
     #[serde(default)]
     pub added_mass: bool,
+    /// Hydrodynamic interactions between the particles (Rotne–Prager–Yamakawa; default off).
+    #[serde(default)]
+    pub hydrodynamic_interactions: bool,
+}
+
+/// `[[spring]]`: a spring between two particles, rest length L0 + amplitude sin(2π frequency t + phase).
+#[derive(Debug, Clone, Deserialize)]
+pub struct SpringSection {
+    /// The two particles, by index in the order the sources create them (their ids).
+    pub particles: [u64; 2],
+    /// Stiffness, N/m.
+    pub stiffness: f64,
+    /// Damping, kg/s (default 0).
+    #[serde(default)]
+    pub damping: f64,
+    /// Mean rest length, m (default: the particles' initial distance).
+    pub rest_length: Option<f64>,
+    /// Amplitude of the rest length's oscillation, m (default 0).
+    #[serde(default)]
+    pub amplitude: f64,
+    /// Frequency of the oscillation, Hz (default 0).
+    #[serde(default)]
+    pub frequency: f64,
+    /// Phase of the oscillation, rad (default 0).
+    #[serde(default)]
+    pub phase: f64,
 }
 
 /// `[[wall]]`.

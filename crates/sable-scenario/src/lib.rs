@@ -422,9 +422,40 @@ impl Scenario {
             fluid,
             trap_stiffness: 0.0,
             body: Vec::new(),
+            hydrodynamic_interactions: f.fluid.as_ref().is_some_and(|fl| fl.hydrodynamic_interactions),
         };
         // Magnetic particles feel the magnetic field (its static part and its waves) as dipoles.
         let mut field = field;
+        for (k, s) in f.springs.iter().enumerate() {
+            for (m, &id) in s.particles.iter().enumerate() {
+                if id as usize >= particles.len() {
+                    return Err(at_line(
+                        &format!("spring.{k}.particles.{m}"),
+                        format!("particle {id} does not exist (the sources create {} particles)", particles.len()),
+                    ));
+                }
+            }
+        }
+        if !f.springs.is_empty() {
+            let bonds = f
+                .springs
+                .iter()
+                .map(|s| {
+                    let (i, j) = (s.particles[0] as usize, s.particles[1] as usize);
+                    sable::field::spring::Bond {
+                        i: s.particles[0],
+                        j: s.particles[1],
+                        stiffness: s.stiffness,
+                        damping: s.damping,
+                        rest_length: s.rest_length.unwrap_or_else(|| (particles.pos[i] - particles.pos[j]).length()),
+                        amplitude: s.amplitude,
+                        frequency: s.frequency,
+                        phase: s.phase,
+                    }
+                })
+                .collect();
+            field.body.push(std::sync::Arc::new(sable::field::spring::Springs { bonds }));
+        }
         if particles.is_magnetic() {
             let dipoles = sable::field::dipole::MagneticDipoles {
                 static_field: field.magnetic,

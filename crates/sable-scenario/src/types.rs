@@ -30,6 +30,8 @@ pub(crate) enum Ty {
     Str2,
     /// Three booleans.
     Bool3,
+    /// Two whole numbers ≥ 0.
+    Count2,
 }
 
 use Ty::*;
@@ -104,7 +106,28 @@ pub(crate) const SECTIONS: &[(&str, &[(&str, Ty)])] = &[
     ),
     ("fields.fixed_charge.*", &[("position", Vec3), ("charge", Num)]),
     ("fields.magnetic_wave.*", &[("amplitude", Vec3), ("frequency", Num), ("phase", Num)]),
-    ("fluid", &[("density", Num), ("viscosity", Num), ("velocity", Vec3), ("added_mass", Bool)]),
+    (
+        "fluid",
+        &[
+            ("density", Num),
+            ("viscosity", Num),
+            ("velocity", Vec3),
+            ("added_mass", Bool),
+            ("hydrodynamic_interactions", Bool),
+        ],
+    ),
+    (
+        "spring.*",
+        &[
+            ("particles", Count2),
+            ("stiffness", Num),
+            ("damping", Num),
+            ("rest_length", Num),
+            ("amplitude", Num),
+            ("frequency", Num),
+            ("phase", Num),
+        ],
+    ),
     ("wall.*", &[("point", Vec3), ("normal", Vec3), ("velocity", Vec3), ("material", Str)]),
     ("box", &[("min", Vec3), ("max", Vec3), ("closed_top", Bool), ("material", Str)]),
     ("domain", &[("min", Vec3), ("max", Vec3), ("periodic", Bool3)]),
@@ -204,6 +227,7 @@ fn fits(v: &DeValue<'_>, ty: Ty) -> bool {
         Count3 => all_of(v, Some(3), is_count),
         Str2 => all_of(v, Some(2), |x| x.is_str()),
         Bool3 => all_of(v, Some(3), |x| x.is_bool()),
+        Count2 => all_of(v, Some(2), is_count),
     }
 }
 
@@ -219,6 +243,7 @@ fn expected(ty: Ty) -> &'static str {
         Count3 => "[nx, ny, nz] (three whole numbers >= 0)",
         Str2 => "two strings",
         Bool3 => "[x, y, z] (three booleans)",
+        Count2 => "[i, j] (two whole numbers >= 0)",
     }
 }
 

@@ -506,6 +506,27 @@ pub fn check_file(f: &ScenarioFile, errors: &mut Errors<'_>) {
             "acts on magnetic dipoles only, and no particle has a moment or a susceptibility",
         );
     }
+    for (k, s) in f.springs.iter().enumerate() {
+        let at = |key: &str| format!("spring.{k}.{key}");
+        if s.particles[0] == s.particles[1] {
+            errors.add(&at("particles"), format!("{:?} joins a particle to itself", s.particles));
+        }
+        errors.non_negative(&at("stiffness"), s.stiffness);
+        errors.non_negative(&at("damping"), s.damping);
+        errors.optional(&at("rest_length"), s.rest_length, Errors::non_negative);
+        errors.finite(&at("amplitude"), s.amplitude);
+        errors.non_negative(&at("frequency"), s.frequency);
+        errors.finite(&at("phase"), s.phase);
+    }
+    if f.fluid.as_ref().is_some_and(|fl| fl.hydrodynamic_interactions) {
+        for (k, src) in f.particles.iter().enumerate() {
+            if let ParticleSection::List { radius, radii, .. } = src
+                && (radius.is_some_and(|r| r <= 0.0) || radii.iter().flatten().any(|&r| r <= 0.0))
+            {
+                errors.add(&format!("particles.{k}"), "hydrodynamic interactions need particles of radius > 0");
+            }
+        }
+    }
     if total > MAX_PARTICLES {
         errors.add("particles", format!("{total} particles requested: at most {MAX_PARTICLES} are allowed"));
     } else if let Some(free) = available_memory() {

@@ -209,6 +209,9 @@ fn fingerprints(sys: &System, it: &Integrator) -> [u64; 9] {
     for q in &f.fixed_charges {
         fields.v(q.pos).f(q.charge);
     }
+    if f.hydrodynamic_interactions {
+        fields.u(5);
+    }
     // Body forces by name and parameters (none hashes nothing: older checkpoints still match).
     for b in &f.body {
         fields.u(b.name().len() as u64);

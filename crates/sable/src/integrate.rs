@@ -199,7 +199,26 @@ impl Buffers {
         if !field.body.is_empty() {
             self.add_body_forces(p, field, coef, t);
         }
+        if field.hydrodynamic_interactions {
+            self.add_hydrodynamic_interactions(p, field, coef);
+        }
         self.since_eval = 0.0;
+    }
+
+    /// Adds to the position part of the acceleration the drag towards the flow the other particles'
+    /// forces induce (see [`crate::field::hydro`]): γ_i Σ_j Ω_ij F_j, F_j each particle's non-hydrodynamic
+    /// force at this evaluation, recovered from the position part as m_eff (a − γ u) (the constant part holds
+    /// γ u for the fluid's own velocity u).
+    fn add_hydrodynamic_interactions(&mut self, p: &Particles, field: &ForceField, coef: &Coefficients) {
+        let Some(fluid) = &field.fluid else { return };
+        let n = p.len();
+        let force: Vec<DVec3> =
+            (0..n).map(|j| (self.acc[j] - coef.drag_rate[j] * fluid.velocity) / coef.inv_mass[j]).collect();
+        let mut induced = vec![DVec3::ZERO; n];
+        crate::field::hydro::induced_velocities(&p.pos, &p.radius, &force, fluid.viscosity, &mut induced);
+        for ((a, u), g) in self.acc.iter_mut().zip(&induced).zip(&coef.drag_rate) {
+            *a += *g * *u;
+        }
     }
 
     /// Adds the body forces of `field` at time `t`: each force, over the mass, to the position part of

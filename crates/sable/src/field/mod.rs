@@ -15,6 +15,8 @@
 
 pub mod body;
 pub mod dipole;
+pub mod hydro;
+pub mod spring;
 
 use std::sync::Arc;
 
@@ -75,6 +77,8 @@ pub struct ForceField {
     pub trap_stiffness: f64,
     /// Body forces (forces and torques of the whole state, see [`body`]), in order.
     pub body: Vec<Arc<dyn BodyForce>>,
+    /// Hydrodynamic interactions between the particles in the fluid (see [`hydro`]); needs a fluid.
+    pub hydrodynamic_interactions: bool,
 }
 
 impl PartialEq for ForceField {
@@ -92,6 +96,7 @@ impl PartialEq for ForceField {
             && self.fixed_charges == o.fixed_charges
             && self.fluid == o.fluid
             && self.trap_stiffness == o.trap_stiffness
+            && self.hydrodynamic_interactions == o.hydrodynamic_interactions
             && body(self) == body(o)
     }
 }
@@ -106,7 +111,11 @@ impl ForceField {
     /// True when the field's acceleration depends on positions (trap, fixed charges, Coulomb pairs, body
     /// forces); otherwise it is the constant part alone ([`Coefficients::const_acc`]).
     pub fn position_dependent(&self) -> bool {
-        self.trap_stiffness != 0.0 || !self.fixed_charges.is_empty() || self.coulomb_pairs || !self.body.is_empty()
+        self.trap_stiffness != 0.0
+            || !self.fixed_charges.is_empty()
+            || self.coulomb_pairs
+            || !self.body.is_empty()
+            || self.hydrodynamic_interactions
     }
 
     /// Checks that every value is finite and in its physical range.
@@ -121,6 +130,9 @@ impl ForceField {
         for c in &self.fixed_charges {
             vec_ok("fixed charge position", c.pos)?;
             ParamError::check_finite("fixed charge", c.charge)?;
+        }
+        if self.hydrodynamic_interactions && self.fluid.is_none() {
+            return Err(ParamError::new("hydrodynamic interactions", "on", "a fluid (they are the fluid's flow)"));
         }
         if let Some(f) = &self.fluid {
             ParamError::check_non_negative("fluid density", f.density)?;
