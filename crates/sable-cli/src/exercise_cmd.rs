@@ -26,6 +26,51 @@ pub enum Exercise {
     /// stops when the electron reaches x = L, or at t-end (1e-8 s).
     #[command(allow_negative_numbers = true)]
     Thomson(ThomsonArgs),
+    /// The elastic three-sphere swimmer (Najafi–Golestanian) in water with hydrodynamic interactions;
+    /// reference: the leading-order mean velocity (7/24) a u² ω sin Δφ / L² (Golestanian & Ajdari 2008).
+    /// Defaults: dt 2e-6 s, t-end 1 s.
+    #[command(allow_negative_numbers = true)]
+    Swimmer(SwimmerArgs),
+}
+
+/// On or off.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Switch {
+    /// On.
+    On,
+    /// Off.
+    Off,
+}
+
+/// Swimmer parameters.
+#[derive(Debug, Args)]
+pub struct SwimmerArgs {
+    #[command(flatten)]
+    common: Common,
+    /// Sphere radius a, in m.
+    #[arg(long, default_value_t = 1e-5, value_parser = positive, allow_hyphen_values = true)]
+    radius: f64,
+    /// Mean arm length L, in m.
+    #[arg(long, default_value_t = 5e-4, value_parser = positive, allow_hyphen_values = true)]
+    arm: f64,
+    /// Amplitude u of each arm's oscillation, in m.
+    #[arg(long, default_value_t = 2.5e-5, value_parser = non_negative, allow_hyphen_values = true)]
+    amplitude: f64,
+    /// Stroke frequency, in Hz.
+    #[arg(long, default_value_t = 10.0, value_parser = positive, allow_hyphen_values = true)]
+    frequency: f64,
+    /// Phase lead of the first arm over the second, in rad.
+    #[arg(long, default_value_t = std::f64::consts::FRAC_PI_2, value_parser = finite, allow_hyphen_values = true)]
+    phase: f64,
+    /// Fluid viscosity, in Pa·s.
+    #[arg(long, default_value_t = 1e-3, value_parser = positive, allow_hyphen_values = true)]
+    viscosity: f64,
+    /// Spring stiffness, in N/m.
+    #[arg(long, default_value_t = 1e-2, value_parser = positive, allow_hyphen_values = true)]
+    stiffness: f64,
+    /// Hydrodynamic interactions (off: the scallop theorem, no net motion).
+    #[arg(long, value_enum, default_value = "on")]
+    hydrodynamics: Switch,
 }
 
 /// Free-fall parameters.
@@ -174,6 +219,24 @@ pub fn run(ex: Exercise) -> Result<(), CliError> {
             };
             p.validate()?;
             report("thomson", &a.common, p.dt, p.t_end, Map::new(), |s| p.run(s))
+        }
+        Exercise::Swimmer(a) => {
+            let d = exercise::Swimmer::default();
+            let p = exercise::Swimmer {
+                radius: a.radius,
+                arm: a.arm,
+                amplitude: a.amplitude,
+                frequency: a.frequency,
+                phase: a.phase,
+                viscosity: a.viscosity,
+                stiffness: a.stiffness,
+                hydrodynamics: a.hydrodynamics == Switch::On,
+                dt: a.common.dt.unwrap_or(d.dt),
+                t_end: a.common.t_end.unwrap_or(d.t_end),
+                ..d
+            };
+            p.validate()?;
+            report("swimmer", &a.common, p.dt, p.t_end, Map::new(), |s| p.run(s))
         }
     }
 }

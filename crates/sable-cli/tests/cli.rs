@@ -171,3 +171,20 @@ fn table_output_lists_every_scheme() {
         assert!(text.contains(s), "{s} missing from:\n{text}");
     }
 }
+
+#[test]
+fn swimmer_json_has_the_fixed_shape_and_hydrodynamics_off_gives_no_motion() {
+    let on = json(&["exercise", "swimmer", "--json", "--scheme", "leapfrog-dkd"]);
+    assert_eq!(on["exercise"], "swimmer");
+    assert_eq!(on["dt"].as_f64(), Some(2e-6));
+    assert_eq!(on["t_end"].as_f64(), Some(1.0));
+    let r = &on["results"][0];
+    assert_eq!(r["scheme"], "leapfrog-dkd");
+    assert_eq!(r["stable"], true);
+    let (v, v_ref) = (r["velocity"].as_f64().unwrap(), r["velocity_reference"].as_f64().unwrap());
+    assert!((v / v_ref - 1.0).abs() < 0.1, "{r}");
+    let off = json(&["exercise", "swimmer", "--json", "--scheme", "leapfrog-dkd", "--hydrodynamics", "off"]);
+    let r = &off["results"][0];
+    assert_eq!(r["velocity_reference"].as_f64(), Some(0.0));
+    assert!(r["velocity"].as_f64().unwrap().abs() < 1e-15, "{r}");
+}

@@ -100,3 +100,16 @@ fn paramagnetic_beads_in_a_field_form_chains_along_it() {
     assert!(cos.len() >= 30, "chains: {} touching pairs", cos.len());
     assert!(mean > 0.95, "aligned with the field: {mean}");
 }
+
+/// `examples/swimmer.toml` is `sable exercise swimmer` (defaults, leapfrog-dkd): the same positions at the
+/// end, to round-off.
+#[test]
+fn swimmer_file_is_the_swimmer_exercise() {
+    let s = example("swimmer.toml");
+    let sys = run(&s);
+    let ex = sable::exercise::Swimmer::default().run(Scheme::LeapfrogDkd).unwrap();
+    let last = ex.trajectory.rows().last().unwrap();
+    let centroid = sys.particles().pos.iter().map(|x| x.x).sum::<f64>() / 3.0;
+    assert!((centroid - last[1]).abs() < 1e-15, "{centroid} vs {}", last[1]);
+    assert!((sys.time - last[0]).abs() < 1e-12);
+}

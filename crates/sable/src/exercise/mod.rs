@@ -7,11 +7,13 @@
 mod charges;
 mod free_fall;
 mod sinking;
+mod swimmer;
 mod thomson;
 
 pub use charges::{Charges, ChargesResult};
 pub use free_fall::{FreeFall, FreeFallResult};
 pub use sinking::{Sinking, SinkingResult};
+pub use swimmer::{Swimmer, SwimmerResult};
 pub use thomson::{Thomson, ThomsonResult};
 
 use crate::error::ParamError;
