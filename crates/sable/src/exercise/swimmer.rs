@@ -106,7 +106,7 @@ impl Swimmer {
         ParamError::check_positive("viscosity", self.viscosity)?;
         ParamError::check_positive("density", self.density)?;
         ParamError::check_positive("stiffness", self.stiffness)?;
-        if !(self.arm > 2.0 * self.radius + 2.0 * self.amplitude) {
+        if self.arm <= 2.0 * self.radius + 2.0 * self.amplitude {
             return Err(ParamError::new(
                 "arm",
                 format!("{:e} m", self.arm),
