@@ -31,6 +31,33 @@ pub enum Exercise {
     /// Defaults: dt 2e-6 s, t-end 1 s.
     #[command(allow_negative_numbers = true)]
     Swimmer(SwimmerArgs),
+    /// A sphere pushed towards a wall through a viscous liquid, slowed by the draining film (exact: h + R ln h
+    /// = h0 + R ln h0 − F t/(6πμR), the lubrication law h0 exp(−F t/(6πμR²)) for h ≪ R). Defaults: dt 1e-3 s,
+    /// t-end the time the law takes to close the gap by 1000.
+    #[command(allow_negative_numbers = true, name = "film-drainage")]
+    FilmDrainage(FilmDrainageArgs),
+}
+
+/// Film-drainage parameters.
+#[derive(Debug, Args)]
+pub struct FilmDrainageArgs {
+    #[command(flatten)]
+    common: Common,
+    /// Sphere radius R, in m.
+    #[arg(long, default_value_t = 1e-3, value_parser = positive, allow_hyphen_values = true)]
+    radius: f64,
+    /// Liquid viscosity, in Pa·s.
+    #[arg(long, default_value_t = 1.0, value_parser = positive, allow_hyphen_values = true)]
+    viscosity: f64,
+    /// Force pushing the sphere towards the wall, in N.
+    #[arg(long, default_value_t = 1e-4, value_parser = positive, allow_hyphen_values = true)]
+    force: f64,
+    /// Initial gap, in m.
+    #[arg(long, default_value_t = 1e-6, value_parser = positive, allow_hyphen_values = true)]
+    gap: f64,
+    /// Smallest gap of the film force (roughness), in m.
+    #[arg(long = "min-gap", default_value_t = 1e-11, value_parser = positive, allow_hyphen_values = true)]
+    min_gap: f64,
 }
 
 /// On or off.
@@ -237,6 +264,22 @@ pub fn run(ex: Exercise) -> Result<(), CliError> {
             };
             p.validate()?;
             report("swimmer", &a.common, p.dt, p.t_end, Map::new(), |s| p.run(s))
+        }
+        Exercise::FilmDrainage(a) => {
+            let d = exercise::FilmDrainage {
+                radius: a.radius,
+                viscosity: a.viscosity,
+                force: a.force,
+                gap: a.gap,
+                min_gap: a.min_gap,
+                ..exercise::FilmDrainage::default()
+            };
+            // The default end time follows the parameters: three decades of the lubrication law.
+            let t_law = (1000f64).ln() * 6.0 * std::f64::consts::PI * d.viscosity * d.radius * d.radius / d.force;
+            let p =
+                exercise::FilmDrainage { dt: a.common.dt.unwrap_or(d.dt), t_end: a.common.t_end.unwrap_or(t_law), ..d };
+            p.validate()?;
+            report("film-drainage", &a.common, p.dt, p.t_end, Map::new(), |s| p.run(s))
         }
     }
 }

@@ -188,3 +188,17 @@ fn swimmer_json_has_the_fixed_shape_and_hydrodynamics_off_gives_no_motion() {
     assert_eq!(r["velocity_reference"].as_f64(), Some(0.0));
     assert!(r["velocity"].as_f64().unwrap().abs() < 1e-15, "{r}");
 }
+
+#[test]
+fn film_drainage_json_has_the_fixed_shape() {
+    let doc = json(&["exercise", "film-drainage", "--json", "--scheme", "leapfrog-dkd"]);
+    assert_eq!(doc["exercise"], "film-drainage");
+    assert_eq!(doc["dt"].as_f64(), Some(1e-3));
+    assert!(doc["t_end"].as_f64().unwrap() > 1.0);
+    let r = &doc["results"][0];
+    for key in ["scheme", "h", "h_exact", "max_relative_error", "stable"] {
+        assert!(r.get(key).is_some(), "{key} missing: {r}");
+    }
+    assert_eq!(r["stable"], true);
+    assert!(r["max_relative_error"].as_f64().unwrap() < 0.01, "{r}");
+}

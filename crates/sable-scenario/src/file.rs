@@ -243,6 +243,10 @@ pub struct FluidSection {
     /// Hydrodynamic interactions between the particles (Rotne–Prager–Yamakawa; default off).
     #[serde(default)]
     pub hydrodynamic_interactions: bool,
+    /// Gap below which the lubrication film acts between particles and walls, m (default: no film).
+    pub lubrication_cutoff: Option<f64>,
+    /// Smallest gap of the film force (roughness), m (default: cutoff / 1000).
+    pub lubrication_min_gap: Option<f64>,
 }
 
 /// `[[spring]]`: a spring between two particles, rest length L0 + amplitude sin(2π frequency t + phase).

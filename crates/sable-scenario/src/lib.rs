@@ -423,6 +423,12 @@ impl Scenario {
             trap_stiffness: 0.0,
             body: Vec::new(),
             hydrodynamic_interactions: f.fluid.as_ref().is_some_and(|fl| fl.hydrodynamic_interactions),
+            lubrication: f.fluid.as_ref().and_then(|fl| {
+                fl.lubrication_cutoff.map(|cutoff| sable::field::lubrication::Lubrication {
+                    cutoff,
+                    min_gap: fl.lubrication_min_gap.unwrap_or(cutoff / 1000.0),
+                })
+            }),
         };
         // Magnetic particles feel the magnetic field (its static part and its waves) as dipoles.
         let mut field = field;

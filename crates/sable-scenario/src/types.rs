@@ -114,6 +114,8 @@ pub(crate) const SECTIONS: &[(&str, &[(&str, Ty)])] = &[
             ("velocity", Vec3),
             ("added_mass", Bool),
             ("hydrodynamic_interactions", Bool),
+            ("lubrication_cutoff", Num),
+            ("lubrication_min_gap", Num),
         ],
     ),
     (

@@ -518,6 +518,18 @@ pub fn check_file(f: &ScenarioFile, errors: &mut Errors<'_>) {
         errors.non_negative(&at("frequency"), s.frequency);
         errors.finite(&at("phase"), s.phase);
     }
+    if let Some(fl) = &f.fluid {
+        errors.optional("fluid.lubrication_cutoff", fl.lubrication_cutoff, Errors::positive);
+        errors.optional("fluid.lubrication_min_gap", fl.lubrication_min_gap, Errors::positive);
+        if fl.lubrication_min_gap.is_some() && fl.lubrication_cutoff.is_none() {
+            errors.add("fluid.lubrication_min_gap", "needs lubrication_cutoff (the film is off without it)");
+        }
+        if let (Some(c), Some(m)) = (fl.lubrication_cutoff, fl.lubrication_min_gap)
+            && m >= c
+        {
+            errors.add("fluid.lubrication_min_gap", format!("{m} is not below lubrication_cutoff {c}"));
+        }
+    }
     if f.fluid.as_ref().is_some_and(|fl| fl.hydrodynamic_interactions) {
         for (k, src) in f.particles.iter().enumerate() {
             if let ParticleSection::List { radius, radii, .. } = src

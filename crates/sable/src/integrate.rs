@@ -158,6 +158,10 @@ struct Buffers {
     /// Scratch for the body forces' force (N) and torque (N·m) at an evaluation.
     body_force: Vec<DVec3>,
     body_torque: Vec<DVec3>,
+    /// Per particle, the lubrication film's rate matrix Λ at the last evaluation (1/s; see
+    /// [`crate::field::lubrication`]), and whether any particle has one.
+    film: Vec<glam::DMat3>,
+    film_on: bool,
 }
 
 impl Buffers {
@@ -183,7 +187,7 @@ impl Buffers {
         } else {
             self.acc.clear();
         }
-        if let Some(c) = contacts {
+        if let Some(c) = contacts.as_deref_mut() {
             self.force.resize(n, DVec3::ZERO);
             self.torque.resize(n, DVec3::ZERO);
             self.has_force.resize(n, false);
@@ -201,6 +205,21 @@ impl Buffers {
         }
         if field.hydrodynamic_interactions {
             self.add_hydrodynamic_interactions(p, field, coef);
+        }
+        self.film_on = false;
+        if let (Some(lub), Some(fluid), Some(c)) = (&field.lubrication, &field.fluid, contacts.as_deref()) {
+            self.film.clear();
+            self.film.resize(n, glam::DMat3::ZERO);
+            self.film_on = crate::field::lubrication::wall_films(
+                p,
+                c.walls(),
+                t,
+                fluid.viscosity,
+                lub,
+                &coef.inv_mass,
+                &mut self.film,
+                &mut self.acc,
+            );
         }
         self.since_eval = 0.0;
     }
@@ -311,7 +330,8 @@ impl Buffers {
         let reference = contacts.filter(|_| look_ahead).and_then(|c| c.neighbor_list().rebuild_reference(p.len()));
         let look_ahead = reference.is_some();
         let (x0, limit) = reference.unwrap_or((&[], 0.0));
-        let k = Kick { base, coef, kick_h, drift_h, lo, hi, x0, limit };
+        let film = if self.film_on { &self.film[..] } else { &[][..] };
+        let k = Kick { base, coef, film, kick_h, drift_h, lo, hi, x0, limit };
         if drift_h != 0.0 {
             self.since_eval += drift_h;
         }
@@ -373,6 +393,8 @@ impl Base<'_> {
 struct Kick<'a> {
     base: Base<'a>,
     coef: &'a Coefficients,
+    /// The lubrication films' rate matrices (empty: none).
+    film: &'a [glam::DMat3],
     kick_h: f64,
     drift_h: f64,
     /// Domain corners for the health check, m.
@@ -391,7 +413,10 @@ impl Kick<'_> {
     /// `v + h a` or its implicit-midpoint form when the particle feels drag or a magnetic field.
     #[inline(always)]
     fn kick(&self, i: usize, v: DVec3, a: DVec3) -> DVec3 {
-        if self.coef.velocity_dependent {
+        if !self.film.is_empty() && self.film[i] != glam::DMat3::ZERO {
+            let (g, w) = (self.coef.drag_rate[i], self.coef.gyro[i]);
+            crate::field::lubrication::lubricated_kick(v, a, g, w, self.film[i], self.kick_h)
+        } else if self.coef.velocity_dependent {
             implicit_midpoint_kick(v, a, self.coef.drag_rate[i], self.coef.gyro[i], self.kick_h)
         } else {
             v + a * self.kick_h
@@ -638,6 +663,12 @@ impl Integrator {
                 let mut total = std::mem::take(&mut b.total);
                 b.total(coef, &mut total);
                 add_velocity_part(&mut total, &p.vel, coef);
+                if b.film_on {
+                    // Explicit, as the whole force of these schemes.
+                    for ((a, m), v) in total.iter_mut().zip(&b.film).zip(&p.vel) {
+                        *a -= *m * *v;
+                    }
+                }
                 if self.scheme == Scheme::Euler {
                     b.drift(p, None, h);
                     rotate(p, h);

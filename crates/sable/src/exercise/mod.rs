@@ -5,12 +5,14 @@
 //! (one row per step) and warnings for the user.
 
 mod charges;
+mod film_drainage;
 mod free_fall;
 mod sinking;
 mod swimmer;
 mod thomson;
 
 pub use charges::{Charges, ChargesResult};
+pub use film_drainage::{FilmDrainage, FilmDrainageResult};
 pub use free_fall::{FreeFall, FreeFallResult};
 pub use sinking::{Sinking, SinkingResult};
 pub use swimmer::{Swimmer, SwimmerResult};

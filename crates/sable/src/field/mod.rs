@@ -16,6 +16,7 @@
 pub mod body;
 pub mod dipole;
 pub mod hydro;
+pub mod lubrication;
 pub mod spring;
 
 use std::sync::Arc;
@@ -79,6 +80,8 @@ pub struct ForceField {
     pub body: Vec<Arc<dyn BodyForce>>,
     /// Hydrodynamic interactions between the particles in the fluid (see [`hydro`]); needs a fluid.
     pub hydrodynamic_interactions: bool,
+    /// The film force between particles and walls in the fluid (see [`lubrication`]); needs a fluid.
+    pub lubrication: Option<lubrication::Lubrication>,
 }
 
 impl PartialEq for ForceField {
@@ -97,6 +100,7 @@ impl PartialEq for ForceField {
             && self.fluid == o.fluid
             && self.trap_stiffness == o.trap_stiffness
             && self.hydrodynamic_interactions == o.hydrodynamic_interactions
+            && self.lubrication == o.lubrication
             && body(self) == body(o)
     }
 }
@@ -116,6 +120,7 @@ impl ForceField {
             || self.coulomb_pairs
             || !self.body.is_empty()
             || self.hydrodynamic_interactions
+            || self.lubrication.is_some()
     }
 
     /// Checks that every value is finite and in its physical range.
@@ -130,6 +135,20 @@ impl ForceField {
         for c in &self.fixed_charges {
             vec_ok("fixed charge position", c.pos)?;
             ParamError::check_finite("fixed charge", c.charge)?;
+        }
+        if let Some(l) = &self.lubrication {
+            if self.fluid.is_none() {
+                return Err(ParamError::new("lubrication", "on", "a fluid (the film is the fluid's)"));
+            }
+            ParamError::check_positive("lubrication cutoff", l.cutoff)?;
+            ParamError::check_positive("lubrication minimum gap", l.min_gap)?;
+            if l.min_gap >= l.cutoff {
+                return Err(ParamError::new(
+                    "lubrication minimum gap",
+                    format!("{:e} m", l.min_gap),
+                    "below the cutoff",
+                ));
+            }
         }
         if self.hydrodynamic_interactions && self.fluid.is_none() {
             return Err(ParamError::new("hydrodynamic interactions", "on", "a fluid (they are the fluid's flow)"));
