@@ -345,12 +345,12 @@ impl Buffers {
             let a = (&mut p.pos[..], &mut p.vel[..], &mut p.omega[..], &mut self.force[..], &mut self.torque[..]);
             let has = &mut self.has_force[..];
             let (ok, far) = match (shares, drift_h != 0.0, look_ahead) {
-                (Some(sh), _, true) => blocks(a, has, ahead, |i0, b| k.granular::<true, true>(i0, b, Some(sh))),
-                (None, _, true) => blocks(a, has, ahead, |i0, b| k.granular::<true, true>(i0, b, None)),
-                (Some(sh), true, _) => blocks(a, has, ahead, |i0, b| k.granular::<true, false>(i0, b, Some(sh))),
-                (Some(sh), false, _) => blocks(a, has, ahead, |i0, b| k.granular::<false, false>(i0, b, Some(sh))),
-                (None, true, _) => blocks(a, has, ahead, |i0, b| k.granular::<true, false>(i0, b, None)),
-                (None, false, _) => blocks(a, has, ahead, |i0, b| k.granular::<false, false>(i0, b, None)),
+                (Some(sh), _, true) => blocks(a, has, ahead, |i0, b| k.pass::<true, true>(i0, b, Some(sh))),
+                (None, _, true) => blocks(a, has, ahead, |i0, b| k.pass::<true, true>(i0, b, None)),
+                (Some(sh), true, _) => blocks(a, has, ahead, |i0, b| k.pass::<true, false>(i0, b, Some(sh))),
+                (Some(sh), false, _) => blocks(a, has, ahead, |i0, b| k.pass::<false, false>(i0, b, Some(sh))),
+                (None, true, _) => blocks(a, has, ahead, |i0, b| k.pass::<true, false>(i0, b, None)),
+                (None, false, _) => blocks(a, has, ahead, |i0, b| k.pass::<false, false>(i0, b, None)),
             };
             self.ahead_far = far;
             if look_ahead {
@@ -413,13 +413,37 @@ impl Kick<'_> {
     /// `v + h a` or its implicit-midpoint form when the particle feels drag or a magnetic field.
     #[inline(always)]
     fn kick(&self, i: usize, v: DVec3, a: DVec3) -> DVec3 {
-        if !self.film.is_empty() && self.film[i] != glam::DMat3::ZERO {
-            let (g, w) = (self.coef.drag_rate[i], self.coef.gyro[i]);
-            crate::field::lubrication::lubricated_kick(v, a, g, w, self.film[i], self.kick_h)
-        } else if self.coef.velocity_dependent {
+        if self.coef.velocity_dependent {
             implicit_midpoint_kick(v, a, self.coef.drag_rate[i], self.coef.gyro[i], self.kick_h)
         } else {
             v + a * self.kick_h
+        }
+    }
+
+    /// [`Kick::kick`], or its form with the lubrication film where particle `i` has one (`FILM`: some
+    /// particle may; the choice is made once per block, so that the pass without films is unchanged).
+    #[inline(always)]
+    fn kick_with<const FILM: bool>(&self, i: usize, v: DVec3, a: DVec3) -> DVec3 {
+        if FILM && self.film[i] != glam::DMat3::ZERO {
+            let (g, w) = (self.coef.drag_rate[i], self.coef.gyro[i]);
+            crate::field::lubrication::lubricated_kick(v, a, g, w, self.film[i], self.kick_h)
+        } else {
+            self.kick(i, v, a)
+        }
+    }
+
+    /// [`Kick::granular`] with the film kicks when there are films.
+    #[inline(always)]
+    fn pass<const DRIFT: bool, const AHEAD: bool>(
+        &self,
+        i0: usize,
+        b: (Block5<'_>, &mut [bool], &mut [DVec3]),
+        shares: Option<Shares<'_>>,
+    ) -> (bool, bool) {
+        if self.film.is_empty() {
+            self.granular::<DRIFT, AHEAD, false>(i0, b, shares)
+        } else {
+            self.granular::<DRIFT, AHEAD, true>(i0, b, shares)
         }
     }
 
@@ -428,7 +452,7 @@ impl Kick<'_> {
     /// inside the domain) and, with `AHEAD`, whether a look-ahead position is beyond the rebuild limit.
     /// With `AHEAD`, the drifted positions go to `ahead` and `x` receives them drifted once more.
     #[inline(always)]
-    fn granular<const DRIFT: bool, const AHEAD: bool>(
+    fn granular<const DRIFT: bool, const AHEAD: bool, const FILM: bool>(
         &self,
         i0: usize,
         ((x, v, w, f, q), has, ahead): (Block5<'_>, &mut [bool], &mut [DVec3]),
@@ -456,12 +480,12 @@ impl Kick<'_> {
             // A particle without contact force is kicked by the field alone (no force, mass or spin
             // update to read).
             let (vk, wk) = if touched {
-                let vk = self.kick(i0 + k, v[k], self.base.at(i0 + k) + fk * inv_mass[k]);
+                let vk = self.kick_with::<FILM>(i0 + k, v[k], self.base.at(i0 + k) + fk * inv_mass[k]);
                 let wk = w[k] + qk * inv_inertia[k] * self.kick_h;
                 w[k] = wk;
                 (vk, wk)
             } else {
-                (self.kick(i0 + k, v[k], self.base.at(i0 + k)), w[k])
+                (self.kick_with::<FILM>(i0 + k, v[k], self.base.at(i0 + k)), w[k])
             };
             let xk = if DRIFT { x[k] + vk * self.drift_h } else { x[k] };
             v[k] = vk;
