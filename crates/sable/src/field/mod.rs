@@ -14,6 +14,7 @@
 //! [`ForceField::body`]: their force joins the position part, their torque kicks the spins.
 
 pub mod body;
+pub mod capillary;
 pub mod dipole;
 pub mod hydro;
 pub mod lubrication;

@@ -1,0 +1,74 @@
+//! Floating beads: the capillary attraction (Vella & Mahadevan 2005) against an independent K1, and a
+//! magnetocapillary pair whose distance relaxes to where the dipolar repulsion balances it.
+
+use std::f64::consts::PI;
+use std::sync::Arc;
+
+use glam::DVec3;
+use sable::constants::MU0;
+use sable::field::capillary::{Capillary, bessel_k1};
+use sable::field::dipole::MagneticDipoles;
+use sable::{Fluid, ForceField, Integrator, ParticleInit, Particles, Scheme, System};
+
+/// K1(x) = ∫₀^∞ exp(−x cosh t) cosh t dt, by Simpson's rule: independent of the engine's approximation.
+fn k1_integral(x: f64) -> f64 {
+    let end = (60.0 / x).acosh().max(1.0);
+    let n = 20_000;
+    let h = end / n as f64;
+    let f = |t: f64| (-x * t.cosh()).exp() * t.cosh();
+    let inner: f64 = (1..n).map(|k| f(k as f64 * h) * if k % 2 == 1 { 4.0 } else { 2.0 }).sum();
+    (f(0.0) + inner + f(end)) * h / 3.0
+}
+
+#[test]
+fn the_bessel_k1_approximation_matches_its_integral() {
+    for x in [0.05, 0.3, 1.0, 1.999, 2.001, 3.0, 7.5, 20.0] {
+        let (a, b) = (bessel_k1(x), k1_integral(x));
+        assert!((a / b - 1.0).abs() < 5e-7, "K1({x}) = {a} vs {b}");
+    }
+}
+
+#[test]
+fn a_magnetocapillary_pair_settles_where_the_dipoles_repel_as_much_as_the_menisci_attract() {
+    // Two steel beads (a = 0.25 mm, χ_eff = 1) floating on water (γ = 0.072 N/m, ℓ_c = 2.7 mm, meniscus
+    // q = 10 µm) in a vertical field of 5 mT: the induced moments, side by side, repel as 3μ0m²/(4πr⁴).
+    let (a, chi, b, gamma, lc, q) = (2.5e-4, 1.0, 5e-3, 0.072, 2.7e-3, 1e-5);
+    let m = chi * 4.0 / 3.0 * PI * a * a * a * b / MU0;
+    let repulsion = |r: f64| 3.0 * MU0 * m * m / (4.0 * PI * r.powi(4));
+    let attraction = |r: f64| 2.0 * PI * gamma * q * q * k1_integral(r / lc) / lc;
+    // The root, by bisection on the independent forces.
+    let (mut lo, mut hi) = (2.0 * a, 20.0 * a);
+    assert!(repulsion(lo) > attraction(lo) && repulsion(hi) < attraction(hi));
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if repulsion(mid) > attraction(mid) { lo = mid } else { hi = mid }
+    }
+    let r_eq = 0.5 * (lo + hi);
+    let mass = 7800.0 * 4.0 / 3.0 * PI * a * a * a;
+    let mut p = Particles::new();
+    for x in [-1.0, 1.0] {
+        p.push(ParticleInit {
+            pos: DVec3::X * (0.75 * r_eq * x),
+            mass,
+            radius: a,
+            susceptibility: chi,
+            ..Default::default()
+        });
+    }
+    let dipoles = MagneticDipoles { static_field: DVec3::Z * b, waves: vec![], interactions: true, cutoff: 0.0 };
+    let capillary = Capillary { surface_tension: gamma, capillary_length: lc, meniscus: vec![q, q] };
+    let fluid = Fluid { density: 0.0, viscosity: 1e-3, velocity: DVec3::ZERO, added_mass: false };
+    let field =
+        ForceField { body: vec![Arc::new(dipoles), Arc::new(capillary)], fluid: Some(fluid), ..Default::default() };
+    let mut sys = System::new(p, field).unwrap();
+    let mut it = Integrator::new(Scheme::LeapfrogDkd, 1e-4).unwrap();
+    for _ in 0..100_000 {
+        it.step(&mut sys);
+    }
+    let x = &sys.particles().pos;
+    let r = (x[1] - x[0]).length();
+    eprintln!("distance {r:e} m, equilibrium {r_eq:e} m ({:+.2e}); z {:e}, {:e}", r / r_eq - 1.0, x[0].z, x[1].z);
+    assert!((r / r_eq - 1.0).abs() < 1e-3, "{r} vs {r_eq}");
+    // They float: every force is in the plane.
+    assert!(x[0].z == 0.0 && x[1].z == 0.0);
+}
