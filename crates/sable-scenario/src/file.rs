@@ -32,6 +32,8 @@ pub struct ScenarioFile {
     /// Springs between particle pairs.
     #[serde(default, rename = "spring")]
     pub springs: Vec<SpringSection>,
+    /// The liquid interface of floating beads.
+    pub capillary: Option<CapillarySection>,
     /// A box of walls (shorthand).
     #[serde(rename = "box")]
     pub box_walls: Option<BoxSection>,
@@ -249,6 +251,15 @@ pub struct FluidSection {
     pub lubrication_min_gap: Option<f64>,
 }
 
+/// `[capillary]`: the interface floating beads sit on.
+#[derive(Debug, Clone, Deserialize)]
+pub struct CapillarySection {
+    /// Surface tension γ, N/m.
+    pub surface_tension: f64,
+    /// Capillary length ℓ_c = √(γ/(Δρ g)), m.
+    pub capillary_length: f64,
+}
+
 /// `[[spring]]`: a spring between two particles, rest length L0 + amplitude sin(2π frequency t + phase).
 #[derive(Debug, Clone, Deserialize)]
 pub struct SpringSection {
@@ -338,6 +349,9 @@ pub enum ParticleSection {
         /// Effective magnetic susceptibility of every particle of the source (default 0).
         #[serde(default)]
         susceptibility: f64,
+        /// Meniscus parameter of every particle of the source, m (floating beads; default 0).
+        #[serde(default)]
+        meniscus: f64,
     },
     /// Random non-overlapping insertion in a box region.
     Random {
@@ -365,6 +379,9 @@ pub enum ParticleSection {
         /// Effective magnetic susceptibility of every particle of the source (default 0).
         #[serde(default)]
         susceptibility: f64,
+        /// Meniscus parameter of every particle of the source, m (floating beads; default 0).
+        #[serde(default)]
+        meniscus: f64,
     },
     /// A CSV file `x,y,z,r` (the shared benchmark format), path relative to the scenario file.
     Csv {
@@ -381,6 +398,9 @@ pub enum ParticleSection {
         /// Effective magnetic susceptibility of every particle of the source (default 0).
         #[serde(default)]
         susceptibility: f64,
+        /// Meniscus parameter of every particle of the source, m (floating beads; default 0).
+        #[serde(default)]
+        meniscus: f64,
     },
     /// An explicit list.
     List {
@@ -410,10 +430,23 @@ pub enum ParticleSection {
         /// Effective magnetic susceptibility of every particle of the source (default 0).
         #[serde(default)]
         susceptibility: f64,
+        /// Meniscus parameter of every particle of the source, m (floating beads; default 0).
+        #[serde(default)]
+        meniscus: f64,
     },
 }
 
 impl ParticleSection {
+    /// The source's meniscus parameter (floating beads), m.
+    pub fn meniscus(&self) -> f64 {
+        match self {
+            ParticleSection::Lattice { meniscus, .. }
+            | ParticleSection::Random { meniscus, .. }
+            | ParticleSection::Csv { meniscus, .. }
+            | ParticleSection::List { meniscus, .. } => *meniscus,
+        }
+    }
+
     /// The source's magnetic keys: the uniform moment (A·m²), the susceptibility, and the list of moments
     /// (`list` sources only).
     pub fn magnetic(&self) -> (Vec3, f64, Option<&Vec<Vec3>>) {

@@ -273,6 +273,8 @@ impl Scenario {
         let mut particles = Particles::new();
         // The [[particles]] entry each particle comes from, to give placement errors a line.
         let mut source_of: Vec<usize> = Vec::new();
+        // Each particle's meniscus parameter (floating beads), by index = id.
+        let mut meniscus: Vec<f64> = Vec::new();
         let mut walls = Vec::new();
         for (k, src) in f.particles.iter().enumerate() {
             let what = format!("particles[{k}]");
@@ -381,6 +383,7 @@ impl Scenario {
                 let (moment, susceptibility, moments) = src.magnetic();
                 let moment = moments.map_or(vec3(moment), |l| vec3(l[i]));
                 source_of.push(k);
+                meniscus.push(src.meniscus());
                 particles.push(ParticleInit {
                     pos: s.pos,
                     vel: pick(&extra.velocities, extra.velocity),
@@ -441,6 +444,13 @@ impl Scenario {
                     ));
                 }
             }
+        }
+        if let Some(c) = &f.capillary {
+            field.body.push(std::sync::Arc::new(sable::field::capillary::Capillary {
+                surface_tension: c.surface_tension,
+                capillary_length: c.capillary_length,
+                meniscus: meniscus.clone(),
+            }));
         }
         if !f.springs.is_empty() {
             let bonds = f

@@ -118,6 +118,7 @@ pub(crate) const SECTIONS: &[(&str, &[(&str, Ty)])] = &[
             ("lubrication_min_gap", Num),
         ],
     ),
+    ("capillary", &[("surface_tension", Num), ("capillary_length", Num)]),
     (
         "spring.*",
         &[
@@ -158,6 +159,7 @@ pub(crate) const PARTICLE_KINDS: &[(&str, &[(&str, Ty)])] = &[
             ("velocity", Vec3),
             ("moment", Vec3),
             ("susceptibility", Num),
+            ("meniscus", Num),
         ],
     ),
     (
@@ -172,9 +174,10 @@ pub(crate) const PARTICLE_KINDS: &[(&str, &[(&str, Ty)])] = &[
             ("velocity", Vec3),
             ("moment", Vec3),
             ("susceptibility", Num),
+            ("meniscus", Num),
         ],
     ),
-    ("csv", &[("file", Str), ("walls_from_box", Bool), ("moment", Vec3), ("susceptibility", Num)]),
+    ("csv", &[("file", Str), ("walls_from_box", Bool), ("moment", Vec3), ("susceptibility", Num), ("meniscus", Num)]),
     (
         "list",
         &[
@@ -189,6 +192,7 @@ pub(crate) const PARTICLE_KINDS: &[(&str, &[(&str, Ty)])] = &[
             ("moments", Vec3s),
             ("moment", Vec3),
             ("susceptibility", Num),
+            ("meniscus", Num),
         ],
     ),
 ];

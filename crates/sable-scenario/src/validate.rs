@@ -490,6 +490,21 @@ pub fn check_file(f: &ScenarioFile, errors: &mut Errors<'_>) {
             }
         }
     }
+    for (k, src) in f.particles.iter().enumerate() {
+        errors.finite(&format!("particles.{k}.meniscus"), src.meniscus());
+    }
+    if let Some(c) = &f.capillary {
+        errors.positive("capillary.surface_tension", c.surface_tension);
+        errors.positive("capillary.capillary_length", c.capillary_length);
+        if !f.particles.iter().any(|s| s.meniscus() != 0.0) {
+            errors.add("capillary", "no particle source has a meniscus: nothing floats");
+        }
+    } else if let Some(k) = f.particles.iter().position(|s| s.meniscus() != 0.0) {
+        errors.add(
+            &format!("particles.{k}.meniscus"),
+            "floating beads need a [capillary] section (surface_tension, capillary_length)",
+        );
+    }
     let magnetic = f.particles.iter().any(|s| {
         let (m, chi, list) = s.magnetic();
         m != [0.0; 3] || chi != 0.0 || list.is_some_and(|l| l.iter().any(|m| *m != [0.0; 3]))

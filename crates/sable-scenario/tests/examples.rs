@@ -113,3 +113,28 @@ fn swimmer_file_is_the_swimmer_exercise() {
     assert!((centroid - last[1]).abs() < 1e-15, "{centroid} vs {}", last[1]);
     assert!((sys.time - last[0]).abs() < 1e-12);
 }
+
+/// `examples/magnetocapillary-pair.toml`: the two floating beads settle where the dipolar repulsion equals
+/// the capillary attraction (the root found here by bisection on the two forces).
+#[test]
+fn the_magnetocapillary_pair_settles_at_the_force_balance() {
+    use std::f64::consts::PI;
+    let s = example("magnetocapillary-pair.toml");
+    let sys = run(&s);
+    let x = &sys.particles().pos;
+    let r = (x[1] - x[0]).length();
+    let (a, b, gamma, lc, q) = (2.5e-4f64, 5e-3, 0.072, 2.7e-3, 1e-5);
+    let m = 4.0 / 3.0 * PI * a.powi(3) * b / sable::constants::MU0;
+    let net = |r: f64| {
+        3.0 * sable::constants::MU0 * m * m / (4.0 * PI * r.powi(4))
+            - 2.0 * PI * gamma * q * q * sable::field::capillary::bessel_k1(r / lc) / lc
+    };
+    let (mut lo, mut hi) = (2.0 * a, 20.0 * a);
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if net(mid) > 0.0 { lo = mid } else { hi = mid }
+    }
+    let r_eq = 0.5 * (lo + hi);
+    assert!((r / r_eq - 1.0).abs() < 1e-3, "{r} vs {r_eq}");
+    assert!((r_eq - 7.877e-4).abs() < 1e-7, "the documented 0.788 mm: {r_eq}");
+}

@@ -404,3 +404,46 @@ fn two_jkr_beads_from_a_scenario_settle_at_the_equilibrium_overlap() {
         assert!((got / want - 1.0).abs() < 1e-3, "w = {w}: overlap {got:e} vs {want:e}");
     }
 }
+
+#[test]
+fn issue_14_keys_are_checked_with_their_lines() {
+    let base = r#"
+[simulation]
+dt = 1e-4
+t_end = 1e-3
+
+[fluid]
+density = 0.0
+viscosity = 1e-3
+
+[[particles]]
+kind = "list"
+positions = [[0.0, 0.0, 0.0], [1e-3, 0.0, 0.0]]
+radius = 1e-4
+density = 1000.0
+"#;
+    let err = |extra: &str| parse(&format!("{base}{extra}")).unwrap_err().to_string();
+    let e = err("meniscus = 1e-5\n");
+    assert!(e.contains("line 15: particles.0.meniscus: floating beads need a [capillary] section"), "{e}");
+    let e = err("\n[[fields.magnetic_wave]]\namplitude = [1e-3, 0.0, 0.0]\nfrequency = 5.0\n");
+    assert!(e.contains("fields.magnetic_wave: acts on magnetic dipoles only"), "{e}");
+    let e = err("\n[[spring]]\nparticles = [1, 1]\nstiffness = 1.0\n");
+    assert!(e.contains("line 17: spring.0.particles: [1, 1] joins a particle to itself"), "{e}");
+    let e = err("\n[[spring]]\nparticles = [0, 5]\nstiffness = 1.0\n");
+    assert!(e.contains("spring.0.particles.1: particle 5 does not exist (the sources create 2 particles)"), "{e}");
+    let e = err("moments = [[0.0, 0.0, 1e-6]]\n");
+    assert!(e.contains("line 15: particles.0.moments: 1 entries for 2 positions"), "{e}");
+    let e = err("susceptibility = 1.0\n\n[fields]\ndipole_cutoff = -1.0\n");
+    assert!(e.contains("fields.dipole_cutoff: -1 is not allowed"), "{e}");
+    // And a valid file with all of them builds the body forces, hydrodynamics and lubrication.
+    let ok = parse(&format!(
+        "{}{}",
+        base.replace("viscosity = 1e-3", "viscosity = 1e-3\nhydrodynamic_interactions = true\nlubrication_cutoff = 1e-4"),
+        "susceptibility = 1.0\nmeniscus = 1e-5\n\n[capillary]\nsurface_tension = 0.072\ncapillary_length = 2.7e-3\n\n[[spring]]\nparticles = [0, 1]\nstiffness = 1.0\n"
+    ))
+    .unwrap();
+    let field = &ok.build().unwrap().field().clone();
+    let names: Vec<&str> = field.body.iter().map(|b| b.name()).collect();
+    assert_eq!(names, ["capillary", "springs", "magnetic dipoles"]);
+    assert!(field.hydrodynamic_interactions && field.lubrication.is_some_and(|l| (l.min_gap - 1e-7).abs() < 1e-20));
+}
