@@ -208,3 +208,17 @@ fn check_shows_the_periodic_axes() {
     let out = String::from_utf8(o.stdout).unwrap();
     assert!(out.contains("periodic along x, y (box lengths [0.02, 0.02, 0] m)"), "{out}");
 }
+
+/// The issue-14 examples run through `sable run` to their end: driven springs, capillary attraction and
+/// hydrodynamic interactions do work the energy watch cannot count, so it must stay off for them.
+#[test]
+fn swimmer_and_magnetocapillary_examples_run_to_the_end() {
+    for name in ["swimmer.toml", "magnetocapillary-pair.toml"] {
+        let dir = tmp(&format!("example_{name}"));
+        let file = examples().join(name);
+        let o = sable(&["run", file.to_str().unwrap(), "--out", dir.to_str().unwrap(), "--quiet", "--json"]);
+        assert!(o.status.success(), "{name}: {}", String::from_utf8_lossy(&o.stderr));
+        let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert!(v["time"].as_f64().unwrap() > 0.99 * if name == "swimmer.toml" { 1.0 } else { 10.0 }, "{v}");
+    }
+}

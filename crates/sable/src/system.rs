@@ -411,8 +411,9 @@ fn all_healthy(p: &Particles, domain: Option<(glam::DVec3, glam::DVec3)>) -> boo
 /// ([`Contacts::elastic_energy_bound`]) and U the potential energy of the fields, buoyancy included.
 /// Contacts, drag and the magnetic force only take energy away or move it around, so K(t) ≤ A(t) up to the
 /// scheme's error; [`EnergyWatch::check`] reports K(t) > 2 A(t). A moving wall does work that is not
-/// measured, and cohesion releases surface energy that is not counted, so with moving walls or cohesion
-/// the watch is off.
+/// measured, cohesion releases surface energy that is not counted, a body force without a potential
+/// (a driven spring, the capillary attraction) and the flow of hydrodynamic interactions do work that is
+/// not counted either: with any of these the watch is off.
 #[derive(Debug, Clone, Copy)]
 pub struct EnergyWatch {
     budget: f64,
@@ -424,9 +425,13 @@ impl EnergyWatch {
     /// A watch from the current state of `sys`.
     pub fn new(sys: &System) -> Self {
         let p = &sys.particles;
+        // What does work the watch cannot count turns it off: moving walls, cohesion's surface energy, body
+        // forces without a potential (driven springs, capillary attraction), the flow of hydrodynamic
+        // interactions.
         let active = sys.contacts.as_ref().is_none_or(|c| {
             c.walls().iter().all(|w| !w.moves()) && c.model().cohesion == crate::contact::Cohesion::None
-        });
+        }) && sys.field.body.iter().all(|b| b.is_conservative())
+            && !sys.field.hydrodynamic_interactions;
         let k0 = p.kinetic_energy() + p.rotational_energy();
         let el0 = sys.contacts.as_ref().map_or(0.0, |c| c.elastic_energy_bound(p, sys.time));
         let u0 = field_energy(sys);
