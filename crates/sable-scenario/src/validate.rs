@@ -536,6 +536,15 @@ pub fn check_file(f: &ScenarioFile, errors: &mut Errors<'_>) {
     if let Some(fl) = &f.fluid {
         errors.optional("fluid.lubrication_cutoff", fl.lubrication_cutoff, Errors::positive);
         errors.optional("fluid.lubrication_min_gap", fl.lubrication_min_gap, Errors::positive);
+        let walls = !f.walls.is_empty()
+            || f.box_walls.is_some()
+            || f.particles.iter().any(|p| matches!(p, ParticleSection::Csv { walls_from_box: true, .. }));
+        if fl.lubrication_cutoff.is_some() && (!walls || f.materials.is_empty()) {
+            errors.add(
+                "fluid.lubrication_cutoff",
+                "the film acts between particles and walls: it needs walls ([[wall]] or [box]) and a [[material]]",
+            );
+        }
         if fl.lubrication_min_gap.is_some() && fl.lubrication_cutoff.is_none() {
             errors.add("fluid.lubrication_min_gap", "needs lubrication_cutoff (the film is off without it)");
         }

@@ -435,10 +435,17 @@ density = 1000.0
     assert!(e.contains("line 15: particles.0.moments: 1 entries for 2 positions"), "{e}");
     let e = err("susceptibility = 1.0\n\n[fields]\ndipole_cutoff = -1.0\n");
     assert!(e.contains("fields.dipole_cutoff: -1 is not allowed"), "{e}");
-    // And a valid file with all of them builds the body forces, hydrodynamics and lubrication.
+    let e = parse(&base.replace("viscosity = 1e-3", "viscosity = 1e-3\nlubrication_cutoff = 1e-4"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("fluid.lubrication_cutoff: the film acts between particles and walls"), "{e}");
+    // And a valid file with all of them builds the body forces, hydrodynamics and lubrication (walls and a
+    // material for the film).
     let ok = parse(&format!(
         "{}{}",
-        base.replace("viscosity = 1e-3", "viscosity = 1e-3\nhydrodynamic_interactions = true\nlubrication_cutoff = 1e-4"),
+        base.replace("viscosity = 1e-3", "viscosity = 1e-3\nhydrodynamic_interactions = true\nlubrication_cutoff = 1e-4")
+            .replace("density = 1000.0\n", "density = 1000.0\nmaterial = \"m\"\n")
+            + "\n[[material]]\nname = \"m\"\nyoung = 1e7\npoisson = 0.3\ndensity = 1000.0\nrestitution = 0.5\nfriction = 0.3\n\n[[wall]]\npoint = [0.0, 0.0, -1e-3]\nnormal = [0.0, 0.0, 1.0]\nmaterial = \"m\"\n\n[[particles]]\nkind = \"list\"\npositions = [[5e-3, 0.0, 0.0]]\nradius = 1e-4\nmaterial = \"m\"\n",
         "susceptibility = 1.0\nmeniscus = 1e-5\n\n[capillary]\nsurface_tension = 0.072\ncapillary_length = 2.7e-3\n\n[[spring]]\nparticles = [0, 1]\nstiffness = 1.0\n"
     ))
     .unwrap();
