@@ -258,6 +258,9 @@ pub struct CapillarySection {
     pub surface_tension: f64,
     /// Capillary length ℓ_c = √(γ/(Δρ g)), m.
     pub capillary_length: f64,
+    /// Height of the interface the floating particles are held in, m (default 0).
+    #[serde(default)]
+    pub height: f64,
 }
 
 /// `[[spring]]`: a spring between two particles, rest length L0 + amplitude sin(2π frequency t + phase).

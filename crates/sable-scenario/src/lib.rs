@@ -432,6 +432,7 @@ impl Scenario {
                     min_gap: fl.lubrication_min_gap.unwrap_or(cutoff / 1000.0),
                 })
             }),
+            interface: None,
         };
         // Magnetic particles feel the magnetic field (its static part and its waves) as dipoles.
         let mut field = field;
@@ -446,6 +447,22 @@ impl Scenario {
             }
         }
         if let Some(c) = &f.capillary {
+            // Floating particles start on the interface.
+            for (i, &q) in meniscus.iter().enumerate() {
+                if q != 0.0 && particles.pos[i].z != c.height {
+                    return Err(at_line(
+                        &format!("particles.{}.meniscus", source_of[i]),
+                        format!(
+                            "particle {i} floats but starts at z = {:e} m, off the interface at height {:e} m",
+                            particles.pos[i].z, c.height
+                        ),
+                    ));
+                }
+            }
+            field.interface = Some(sable::field::capillary::Interface {
+                height: c.height,
+                floating: meniscus.iter().map(|&q| q != 0.0).collect(),
+            });
             field.body.push(std::sync::Arc::new(sable::field::capillary::Capillary {
                 surface_tension: c.surface_tension,
                 capillary_length: c.capillary_length,

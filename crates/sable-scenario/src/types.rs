@@ -118,7 +118,7 @@ pub(crate) const SECTIONS: &[(&str, &[(&str, Ty)])] = &[
             ("lubrication_min_gap", Num),
         ],
     ),
-    ("capillary", &[("surface_tension", Num), ("capillary_length", Num)]),
+    ("capillary", &[("surface_tension", Num), ("capillary_length", Num), ("height", Num)]),
     (
         "spring.*",
         &[

@@ -496,6 +496,7 @@ pub fn check_file(f: &ScenarioFile, errors: &mut Errors<'_>) {
     if let Some(c) = &f.capillary {
         errors.positive("capillary.surface_tension", c.surface_tension);
         errors.positive("capillary.capillary_length", c.capillary_length);
+        errors.finite("capillary.height", c.height);
         if !f.particles.iter().any(|s| s.meniscus() != 0.0) {
             errors.add("capillary", "no particle source has a meniscus: nothing floats");
         }

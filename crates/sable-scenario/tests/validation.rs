@@ -435,6 +435,11 @@ density = 1000.0
     assert!(e.contains("line 15: particles.0.moments: 1 entries for 2 positions"), "{e}");
     let e = err("susceptibility = 1.0\n\n[fields]\ndipole_cutoff = -1.0\n");
     assert!(e.contains("fields.dipole_cutoff: -1 is not allowed"), "{e}");
+    let e = err("meniscus = 1e-5\n\n[capillary]\nsurface_tension = 0.07\ncapillary_length = 2.7e-3\nheight = 1.0\n");
+    assert!(
+        e.contains("line 15: particles.0.meniscus: particle 0 floats but starts at z = 0e0 m, off the interface"),
+        "{e}"
+    );
     let e = parse(&base.replace("viscosity = 1e-3", "viscosity = 1e-3\nlubrication_cutoff = 1e-4"))
         .unwrap_err()
         .to_string();

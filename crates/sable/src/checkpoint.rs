@@ -212,6 +212,15 @@ fn fingerprints(sys: &System, it: &Integrator) -> [u64; 9] {
     if f.hydrodynamic_interactions {
         fields.u(5);
     }
+    if let Some(l) = &f.lubrication {
+        fields.u(6).f(l.cutoff).f(l.min_gap);
+    }
+    if let Some(i) = &f.interface {
+        fields.u(7).f(i.height);
+        for &b in &i.floating {
+            fields.u(u64::from(b));
+        }
+    }
     // Body forces by name and parameters (none hashes nothing: older checkpoints still match).
     for b in &f.body {
         fields.u(b.name().len() as u64);

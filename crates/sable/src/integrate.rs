@@ -760,6 +760,20 @@ impl Integrator {
                 }
             }
         }
+        if let Some(iface) = &field.interface {
+            // Floating particles: back to the interface plane, without vertical velocity (and the
+            // look-ahead positions of leapfrog-dkd with them).
+            let ahead_ok = ahead && b.ahead.len() == p.len();
+            for i in 0..p.len() {
+                if iface.floats(p.id[i]) {
+                    p.pos[i].z = iface.height;
+                    p.vel[i].z = 0.0;
+                    if ahead_ok {
+                        b.ahead[i].z = iface.height;
+                    }
+                }
+            }
+        }
         sys.checked = healthy.map(|ok| (domain, ok));
         sys.steps += 1;
         sys.time += h;

@@ -72,3 +72,57 @@ fn a_magnetocapillary_pair_settles_where_the_dipoles_repel_as_much_as_the_menisc
     // They float: every force is in the plane.
     assert!(x[0].z == 0.0 && x[1].z == 0.0);
 }
+
+/// In a tilted field the dipolar forces between floating beads have a vertical part; the interface
+/// holds them in its plane (z stays the interface height exactly) while they settle in it.
+#[test]
+fn the_interface_holds_floating_beads_in_its_plane_in_a_tilted_field() {
+    use sable::field::capillary::Interface;
+    let (a, gamma, lc, q, height) = (2.5e-4, 0.072, 2.7e-3, 1e-5, 1e-3);
+    let mass = 7800.0 * 4.0 / 3.0 * PI * a * a * a;
+    let beads = || {
+        let mut p = Particles::new();
+        for x in [-6e-4, 6e-4] {
+            p.push(ParticleInit {
+                pos: DVec3::new(x, 0.0, height),
+                mass,
+                radius: a,
+                susceptibility: 1.0,
+                ..Default::default()
+            });
+        }
+        p
+    };
+    let field = |interface: bool| ForceField {
+        body: vec![
+            Arc::new(MagneticDipoles {
+                static_field: DVec3::new(2e-3, 0.0, 5e-3),
+                waves: vec![],
+                interactions: true,
+                cutoff: 0.0,
+            }),
+            Arc::new(Capillary { surface_tension: gamma, capillary_length: lc, meniscus: vec![q, q] }),
+        ],
+        fluid: Some(Fluid { density: 0.0, viscosity: 1e-3, velocity: DVec3::ZERO, added_mass: false }),
+        interface: interface.then(|| Interface { height, floating: vec![true, true] }),
+        ..Default::default()
+    };
+    let run = |interface| {
+        let mut sys = System::new(beads(), field(interface)).unwrap();
+        let mut it = Integrator::new(Scheme::LeapfrogDkd, 1e-4).unwrap();
+        for _ in 0..50_000 {
+            it.step(&mut sys);
+        }
+        sys
+    };
+    let free = run(false);
+    let held = run(true);
+    let (zf, zh) = (free.particles().pos[0].z, held.particles().pos[0].z);
+    eprintln!("without the interface z = {zf:e} m; with it z = {zh:e} m (height {height:e})");
+    assert!((zf - height).abs() > 1e-5, "the tilted field lifts free beads out of the plane: {zf}");
+    assert!(held.particles().pos.iter().all(|x| x.z == height) && held.particles().vel.iter().all(|v| v.z == 0.0));
+    // They still settle, in the plane: at rest, at a finite distance.
+    let v = held.particles().vel[0].length();
+    let r = (held.particles().pos[1] - held.particles().pos[0]).length();
+    assert!(v < 1e-9 && r > 2.0 * a && r < 3e-3, "v {v}, r {r}");
+}

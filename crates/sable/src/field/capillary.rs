@@ -8,9 +8,10 @@
 //! like signs attract) and K1 the modified Bessel function of the second kind. All pairs interact (O(N²)),
 //! for the small rafts of magnetocapillary swimmers.
 //!
-//! The beads float: they start on the interface plane and move in it. There is no constraint: they stay
-//! in the plane because every force on them is in it (this force, and the dipole force between moments
-//! normal to the plane); gravity, balanced by the interface, must be off for them.
+//! The beads float: an [`Interface`] (in [`crate::ForceField::interface`]) holds them in the plane
+//! z = height: after each step their height is set back to it and their vertical velocity to zero (the
+//! constraint's force removes exactly what pushes them out of the plane; their rotation stays free).
+//! Gravity is balanced by the interface and should be off for them.
 
 use std::f64::consts::PI;
 
@@ -43,6 +44,23 @@ pub fn bessel_k1(x: f64) -> f64 {
                 + y * (-0.036_556_20
                     + y * (0.015_042_68 + y * (-0.007_803_53 + y * (0.003_256_14 + y * -0.000_682_45)))));
         poly * (-x).exp() / x.sqrt()
+    }
+}
+
+/// The liquid interface floating particles are held in: the plane z = `height`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Interface {
+    /// Height of the interface, m.
+    pub height: f64,
+    /// Whether each particle floats, by particle id.
+    pub floating: Vec<bool>,
+}
+
+impl Interface {
+    /// Whether the particle with id `id` floats.
+    #[inline]
+    pub fn floats(&self, id: u64) -> bool {
+        self.floating.get(id as usize).copied().unwrap_or(false)
     }
 }
 

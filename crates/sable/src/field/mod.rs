@@ -83,6 +83,8 @@ pub struct ForceField {
     pub hydrodynamic_interactions: bool,
     /// The film force between particles and walls in the fluid (see [`lubrication`]); needs a fluid.
     pub lubrication: Option<lubrication::Lubrication>,
+    /// The liquid interface that holds floating particles in a plane (see [`capillary`]).
+    pub interface: Option<capillary::Interface>,
 }
 
 impl PartialEq for ForceField {
@@ -102,6 +104,7 @@ impl PartialEq for ForceField {
             && self.trap_stiffness == o.trap_stiffness
             && self.hydrodynamic_interactions == o.hydrodynamic_interactions
             && self.lubrication == o.lubrication
+            && self.interface == o.interface
             && body(self) == body(o)
     }
 }
