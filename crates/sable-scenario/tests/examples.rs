@@ -138,3 +138,15 @@ fn the_magnetocapillary_pair_settles_at_the_force_balance() {
     assert!((r / r_eq - 1.0).abs() < 1e-3, "{r} vs {r_eq}");
     assert!((r_eq - 7.877e-4).abs() < 1e-7, "the documented 0.788 mm: {r_eq}");
 }
+
+/// `examples/film-drainage.toml` is `sable exercise film-drainage` (defaults, leapfrog-dkd): the same final
+/// gap (the file's decimal gravity and start differ from the exercise's in the last bits).
+#[test]
+fn film_drainage_file_is_the_film_drainage_exercise() {
+    let s = example("film-drainage.toml");
+    let sys = run(&s);
+    let ex = sable::exercise::FilmDrainage::default().run(Scheme::LeapfrogDkd).unwrap();
+    let gap = sys.particles().pos[0].z - 1e-3;
+    assert!((gap / ex.result.h - 1.0).abs() < 1e-6, "{gap} vs {}", ex.result.h);
+    assert!((gap / ex.result.h_exact - 1.0).abs() < 1e-3, "{gap} vs exact {}", ex.result.h_exact);
+}
