@@ -162,6 +162,10 @@ struct Buffers {
     /// [`crate::field::lubrication`]), and whether any particle has one.
     film: Vec<glam::DMat3>,
     film_on: bool,
+    /// The films between particle pairs at the last evaluation, and scratch for their kicks.
+    pair_films: Vec<crate::field::lubrication::PairFilm>,
+    v_before: Vec<DVec3>,
+    dv: Vec<DVec3>,
 }
 
 impl Buffers {
@@ -220,6 +224,15 @@ impl Buffers {
                 &mut self.film,
                 &mut self.acc,
             );
+            crate::field::lubrication::pair_films(
+                p,
+                fluid.viscosity,
+                lub,
+                |a, b| c.separation(a, b),
+                &mut self.pair_films,
+            );
+        } else {
+            self.pair_films.clear();
         }
         self.since_eval = 0.0;
     }
@@ -298,6 +311,49 @@ impl Buffers {
             None => drift(&mut p.pos, &p.vel, h),
         }
         self.since_eval += h;
+    }
+
+    /// [`Buffers::kick_drift`], then the films between particle pairs applied to the kick as the implicit
+    /// midpoint rule has them ([`crate::field::lubrication::apply_pair_films`]), with the positions the pass
+    /// drifted corrected by the velocity change times `drift_h` (twice that for the look-ahead positions).
+    #[allow(clippy::too_many_arguments)]
+    fn kick_drift_films(
+        &mut self,
+        p: &mut Particles,
+        coef: &Coefficients,
+        contacts: Option<&Contacts>,
+        (kick_h, drift_h): (f64, f64),
+        domain: Option<(DVec3, DVec3)>,
+        look_ahead: bool,
+    ) -> Option<bool> {
+        if self.pair_films.is_empty() {
+            return self.kick_drift(p, coef, contacts, (kick_h, drift_h), domain, look_ahead);
+        }
+        self.v_before.clear();
+        self.v_before.extend_from_slice(&p.vel);
+        let healthy = self.kick_drift(p, coef, contacts, (kick_h, drift_h), domain, look_ahead);
+        self.dv.resize(p.len(), DVec3::ZERO);
+        crate::field::lubrication::apply_pair_films(
+            &self.pair_films,
+            &self.v_before,
+            &mut p.vel,
+            &coef.inv_mass,
+            &coef.drag_rate,
+            kick_h,
+            &mut self.dv,
+        );
+        let ahead = self.ahead.len() == p.len();
+        for i in 0..p.len() {
+            p.pos[i] += self.dv[i] * drift_h;
+            if ahead {
+                self.ahead[i] += self.dv[i] * (2.0 * drift_h);
+            }
+        }
+        // The look-ahead rebuild test predates the correction: redo it on the corrected positions.
+        if ahead && let Some(c) = contacts {
+            self.ahead_far = c.neighbor_list().needs_rebuild(&self.ahead);
+        }
+        healthy
     }
 
     /// Leapfrog kick of `v` (and `ω` when there are contacts) by `kick_h`, then `x += v drift_h` in the
@@ -693,6 +749,11 @@ impl Integrator {
                         *a -= *m * *v;
                     }
                 }
+                for f in &b.pair_films {
+                    let force = f.coef * (p.vel[f.i] - p.vel[f.j]).dot(f.n) * f.n;
+                    total[f.i] -= force * coef.inv_mass[f.i];
+                    total[f.j] += force * coef.inv_mass[f.j];
+                }
                 if self.scheme == Scheme::Euler {
                     b.drift(p, None, h);
                     rotate(p, h);
@@ -725,10 +786,10 @@ impl Integrator {
                 if self.acc_at_step != Some(step_index) {
                     b.evaluate(p, field, coef, contacts.as_deref_mut(), t);
                 }
-                b.kick_drift(p, coef, contacts.as_deref(), (0.5 * h, h), None, false);
+                b.kick_drift_films(p, coef, contacts.as_deref(), (0.5 * h, h), None, false);
                 rotate(p, h);
                 b.evaluate(p, field, coef, contacts.as_deref_mut(), t + h);
-                healthy = b.kick_drift(p, coef, contacts.as_deref(), (0.5 * h, 0.0), domain, false);
+                healthy = b.kick_drift_films(p, coef, contacts.as_deref(), (0.5 * h, 0.0), domain, false);
             }
             Scheme::LeapfrogDkd => {
                 // The last step's kick already drifted the particles to x_{n+½} (in `ahead`) and did the
@@ -743,7 +804,7 @@ impl Integrator {
                 }
                 rotate(p, 0.5 * h);
                 b.evaluate(p, field, coef, contacts.as_deref_mut(), t + 0.5 * h);
-                healthy = b.kick_drift(p, coef, contacts.as_deref(), (h, 0.5 * h), domain, true);
+                healthy = b.kick_drift_films(p, coef, contacts.as_deref(), (h, 0.5 * h), domain, true);
                 rotate(p, 0.5 * h);
                 ahead = !b.ahead.is_empty();
             }
@@ -754,7 +815,7 @@ impl Integrator {
                 let mut t_pos = t + 0.5 * w1;
                 for (kick_h, drift_h) in [(w1, 0.5 * (w1 + w0)), (w0, 0.5 * (w0 + w1)), (w1, 0.5 * w1)] {
                     b.evaluate(p, field, coef, contacts.as_deref_mut(), t_pos);
-                    healthy = b.kick_drift(p, coef, contacts.as_deref(), (kick_h, drift_h), domain, false);
+                    healthy = b.kick_drift_films(p, coef, contacts.as_deref(), (kick_h, drift_h), domain, false);
                     rotate(p, drift_h);
                     t_pos += drift_h;
                 }

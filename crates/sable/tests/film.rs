@@ -113,3 +113,97 @@ fn the_wet_restitution_rises_from_zero_above_a_critical_stokes_number() {
     eprintln!("St_c = {:.2}", 0.5 * (lo + hi));
     assert!((10.0..=20.0).contains(&hi), "critical St {hi}");
 }
+
+/// Two equal spheres squeezed together by opposite forces ±F through a viscous liquid: the film between
+/// them (R* = R/2) and each one's Stokes drag give, quasi-statically, F = 6πμR v (1 + R/(2h)) with
+/// ḣ = −2v, so h + (R/2) ln h = h0 + (R/2) ln h0 − 2F t/(6πμR) exactly. Followed over three decades at a
+/// step far beyond the film's time scale.
+#[test]
+fn two_spheres_squeezed_together_drain_their_film_as_the_exact_law() {
+    use glam::DVec3;
+    use sable::contact::ContactModel;
+    use sable::field::BodyForce;
+    use sable::field::lubrication::Lubrication;
+    use sable::granular::Contacts;
+    use sable::material::{Material, MaterialTable};
+    use sable::state::Particles;
+    use sable::{Fluid, ForceField, Integrator, ParticleInit, System};
+    use std::sync::Arc;
+
+    #[derive(Debug)]
+    struct Squeeze(f64);
+    impl BodyForce for Squeeze {
+        fn name(&self) -> &str {
+            "squeeze"
+        }
+        fn parameters(&self) -> Vec<f64> {
+            vec![self.0]
+        }
+        fn add(&self, _p: &Particles, _t: f64, force: &mut [DVec3], _torque: &mut [DVec3]) {
+            force[0].x += self.0;
+            force[1].x -= self.0;
+        }
+        fn is_conservative(&self) -> bool {
+            false
+        }
+        fn potential_energy(&self, _p: &Particles, _t: f64) -> f64 {
+            0.0
+        }
+    }
+
+    let (r, mu, f, h0): (f64, f64, f64, f64) = (1e-3, 1.0, 1e-4, 1e-6);
+    let mass = sable::state::sphere_mass(1000.0, r);
+    let exact = |t: f64| {
+        let c = h0 + 0.5 * r * h0.ln() - 2.0 * f * t / (6.0 * PI * mu * r);
+        let mut ln_h = (c - h0) / (0.5 * r);
+        for _ in 0..60 {
+            let h = ln_h.exp();
+            ln_h -= (h + 0.5 * r * ln_h - c) / (h + 0.5 * r);
+        }
+        ln_h.exp()
+    };
+    let t_end = 0.5 * r * 1000f64.ln() * 6.0 * PI * mu * r / (2.0 * f);
+    for (scheme, dt) in [(Scheme::LeapfrogDkd, 2.5e-4), (Scheme::LeapfrogDkd, 1e-4), (Scheme::Yoshida4, 2.5e-4)] {
+        let v0 = f / (6.0 * PI * mu * r * (1.0 + r / (2.0 * h0)));
+        let mut p = Particles::new();
+        p.push(ParticleInit {
+            pos: DVec3::X * -(r + 0.5 * h0),
+            vel: DVec3::X * v0,
+            mass,
+            radius: r,
+            ..Default::default()
+        });
+        p.push(ParticleInit {
+            pos: DVec3::X * (r + 0.5 * h0),
+            vel: DVec3::X * -v0,
+            mass,
+            radius: r,
+            ..Default::default()
+        });
+        let field = ForceField {
+            fluid: Some(Fluid { density: 0.0, viscosity: mu, velocity: DVec3::ZERO, added_mass: false }),
+            lubrication: Some(Lubrication { cutoff: 100.0 * h0, min_gap: 1e-11 }),
+            body: vec![Arc::new(Squeeze(f))],
+            ..Default::default()
+        };
+        let table = MaterialTable::new(vec![Material::new("m", 1e9, 0.3, 1000.0, 0.5, 0.3)], &[]).unwrap();
+        let contacts = Contacts::new(ContactModel::default(), table, vec![], 1e-4).unwrap();
+        let mut sys = System::with_contacts(p, field, contacts).unwrap();
+        let mut it = Integrator::new(scheme, dt).unwrap();
+        let mut worst = 0.0f64;
+        let steps = (t_end / dt).round() as usize;
+        for _ in 0..steps {
+            it.step(&mut sys);
+            let x = &sys.particles().pos;
+            let h = (x[1] - x[0]).length() - 2.0 * r;
+            worst = worst.max((h / exact(sys.time) - 1.0).abs());
+        }
+        let x = &sys.particles().pos;
+        let h = (x[1] - x[0]).length() - 2.0 * r;
+        eprintln!("{scheme} dt {dt:e}: h = {h:e} m (exact {:e}), worst relative error {worst:e}", exact(sys.time));
+        assert!(h < 1.1e-3 * h0, "three decades: {h}");
+        assert!(worst < 0.01, "{scheme} at dt {dt}: {worst}");
+        let momentum = sys.particles().vel[0] + sys.particles().vel[1];
+        assert!(momentum.length() < 1e-12 * v0, "momentum {momentum}");
+    }
+}
