@@ -6,7 +6,7 @@ use clap::Args;
 
 use sable::Scheme;
 use sable_scenario::Scenario;
-use sable_scenario::advice::{TimeStepAdvice, advise};
+use sable_scenario::advice::{TimeStepAdvice, advise, body_force_time_scale};
 
 use crate::simulate::{self, RunOptions, RunSummary};
 use crate::{CliError, positive};
@@ -115,6 +115,22 @@ fn print_advice(s: &Scenario, a: &TimeStepAdvice) {
     );
 }
 
+/// Prints the body forces' shortest time scale, and warns when dt does not resolve it (20 steps).
+fn body_force_advice(s: &Scenario, print: bool) {
+    if let Some((t, name)) = body_force_time_scale(s) {
+        if print {
+            println!("  {name}: shortest period {t:.4e} s (dt {:.1}% of it; recommended at most 5%)", 100.0 * s.dt / t);
+        }
+        if s.dt > t / 20.0 {
+            eprintln!(
+                "warning: dt = {:e} s is more than 1/20 of the {name}' shortest period {t:.3e} s: the run may be \
+                 inaccurate, and unstable beyond 1/π of it",
+                s.dt
+            );
+        }
+    }
+}
+
 /// Warns on stderr when dt exceeds 20% of the Rayleigh time.
 fn warn_dt(s: &Scenario, a: &TimeStepAdvice) {
     if s.dt > 0.2 * a.rayleigh_time {
@@ -149,6 +165,7 @@ pub fn run(a: RunArgs) -> Result<(), CliError> {
     if let Some(adv) = advise(&s) {
         warn_dt(&s, &adv);
     }
+    body_force_advice(&s, false);
     let o = &s.output;
     let any_output = o.vtk_every.unwrap_or(0) > 0 || o.series_every.unwrap_or(0) > 0 || o.snapshot;
     let any_output = any_output || o.checkpoint_every.unwrap_or(0) > 0;
@@ -248,6 +265,7 @@ pub fn check(a: CheckArgs) -> Result<(), CliError> {
         }
         None => println!("  no contacts (no [[material]])"),
     }
+    body_force_advice(&s, true);
     match s.initial_overlap {
         Some((ratio, i, j)) => {
             println!("  largest initial overlap: {:.3e} of the smaller radius (particles {i} and {j})", ratio)

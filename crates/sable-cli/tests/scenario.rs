@@ -222,3 +222,18 @@ fn swimmer_and_magnetocapillary_examples_run_to_the_end() {
         assert!(v["time"].as_f64().unwrap() > 0.99 * if name == "swimmer.toml" { 1.0 } else { 10.0 }, "{v}");
     }
 }
+
+/// `sable check` gives the springs' shortest period, and warns when dt does not resolve it.
+#[test]
+fn check_gives_the_spring_period_and_warns_about_a_coarse_step() {
+    let dir = tmp("stiff_springs");
+    let text = std::fs::read_to_string(examples().join("swimmer.toml")).unwrap();
+    let ok = sable(&["check", examples().join("swimmer.toml").to_str().unwrap()]);
+    let out = String::from_utf8(ok.stdout).unwrap();
+    assert!(out.contains("springs: shortest period 9.0930e-5 s (dt 2.2% of it"), "{out}");
+    assert!(!String::from_utf8_lossy(&ok.stderr).contains("warning"));
+    let stiff = write(&dir, "stiff.toml", &text.replace("stiffness = 0.01", "stiffness = 1000.0"));
+    let o = sable(&["check", stiff.to_str().unwrap()]);
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert!(err.contains("more than 1/20 of the springs' shortest period 2.875e-7 s"), "{err}");
+}

@@ -10,6 +10,17 @@
 
 use crate::Scenario;
 
+/// The shortest time scale the scenario's body forces set (s) and the force's name, e.g. the period of its
+/// stiffest spring; `None` when none sets one. Explicit force steps resolve it with about 20 steps per
+/// period (a spring's step is unstable beyond period/π with the leapfrogs).
+pub fn body_force_time_scale(s: &Scenario) -> Option<(f64, String)> {
+    s.field
+        .body
+        .iter()
+        .filter_map(|b| b.time_scale(&s.particles).map(|t| (t, b.name().to_string())))
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+}
+
 /// The advice for one scenario.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TimeStepAdvice {

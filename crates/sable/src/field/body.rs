@@ -35,4 +35,10 @@ pub trait BodyForce: Debug + Send + Sync {
 
     /// The potential energy of the particles in the field at time `t` (s), J (0 when not conservative).
     fn potential_energy(&self, p: &Particles, t: f64) -> f64;
+
+    /// The shortest time scale the force sets for particles `p`, s (a spring's period), for time-step
+    /// advice; `None` when it sets none worth a warning.
+    fn time_scale(&self, _p: &Particles) -> Option<f64> {
+        None
+    }
 }

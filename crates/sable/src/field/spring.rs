@@ -88,6 +88,19 @@ impl BodyForce for Springs {
         self.bonds.iter().all(|b| b.damping == 0.0 && (b.amplitude == 0.0 || b.frequency == 0.0))
     }
 
+    /// The shortest period 2π √(m_red / k) of a bond (m_red the reduced mass of its two particles).
+    fn time_scale(&self, p: &Particles) -> Option<f64> {
+        self.bonds
+            .iter()
+            .filter(|b| b.stiffness > 0.0)
+            .filter_map(|b| {
+                let (i, j) = Self::ends(p, b)?;
+                let m_red = p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j]);
+                Some(2.0 * PI * (m_red / b.stiffness).sqrt())
+            })
+            .min_by(f64::total_cmp)
+    }
+
     fn potential_energy(&self, p: &Particles, t: f64) -> f64 {
         self.bonds
             .iter()
