@@ -275,9 +275,11 @@ pub fn run(ex: Exercise) -> Result<(), CliError> {
                 ..exercise::FilmDrainage::default()
             };
             // The default end time follows the parameters: three decades of the lubrication law.
-            let t_law = (1000f64).ln() * 6.0 * std::f64::consts::PI * d.viscosity * d.radius * d.radius / d.force;
-            let p =
-                exercise::FilmDrainage { dt: a.common.dt.unwrap_or(d.dt), t_end: a.common.t_end.unwrap_or(t_law), ..d };
+            let p = exercise::FilmDrainage {
+                dt: a.common.dt.unwrap_or(d.dt),
+                t_end: a.common.t_end.unwrap_or_else(|| d.law_time()),
+                ..d
+            };
             p.validate()?;
             report("film-drainage", &a.common, p.dt, p.t_end, Map::new(), |s| p.run(s))
         }

@@ -416,7 +416,7 @@ impl Scenario {
             velocity: vec3(fl.velocity),
             added_mass: fl.added_mass,
         });
-        let field = ForceField {
+        let mut field = ForceField {
             gravity: vec3(f.fields.gravity),
             electric: vec3(f.fields.electric),
             magnetic: vec3(f.fields.magnetic),
@@ -434,8 +434,6 @@ impl Scenario {
             }),
             interface: None,
         };
-        // Magnetic particles feel the magnetic field (its static part and its waves) as dipoles.
-        let mut field = field;
         for (k, s) in f.springs.iter().enumerate() {
             for (m, &id) in s.particles.iter().enumerate() {
                 if id as usize >= particles.len() {
@@ -489,6 +487,7 @@ impl Scenario {
                 .collect();
             field.body.push(std::sync::Arc::new(sable::field::spring::Springs { bonds }));
         }
+        // Magnetic particles feel the magnetic field (its static part and its waves) as dipoles.
         if particles.is_magnetic() {
             let dipoles = sable::field::dipole::MagneticDipoles {
                 static_field: field.magnetic,

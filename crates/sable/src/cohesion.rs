@@ -82,6 +82,15 @@ pub fn pull_off_force(r_eff: f64, w: f64) -> f64 {
     1.5 * PI * w * r_eff
 }
 
+/// `(k_n, γ_n, k_t, γ_t)` of Hertz–Mindlin with the contact radius `a` (m) in place of √(R* δ): S_n = 2 E* a,
+/// k_n = 2/3 S_n, k_t = 8 G* a, for effective mass `m_eff` (kg).
+#[inline(always)]
+fn jkr_stiffnesses(pair: &PairParams, a: f64, m_eff: f64) -> (f64, f64, f64, f64) {
+    let sn = 2.0 * pair.e_star * a;
+    let gn = -HERTZ_DAMPING * pair.beta * (sn * m_eff).sqrt();
+    (2.0 / 3.0 * sn, gn, 8.0 * pair.g_star * a, gn * pair.damping_ratio_tn)
+}
+
 /// The JKR contact law (see the module documentation), for the Hertz–Mindlin materials.
 #[derive(Debug, Clone, Copy)]
 pub struct Jkr;
@@ -94,10 +103,7 @@ impl ForceLaw for Jkr {
     /// energy bound only; the contact formula uses [`ForceLaw::normal`]).
     #[inline(always)]
     fn coefficients(&self, pair: &PairParams, r_eff: f64, m_eff: f64, delta: f64) -> (f64, f64, f64, f64) {
-        let a = contact_radius(r_eff, pair.e_star, pair.work_of_adhesion, delta);
-        let sn = 2.0 * pair.e_star * a;
-        let gn = -HERTZ_DAMPING * pair.beta * (sn * m_eff).sqrt();
-        (2.0 / 3.0 * sn, gn, 8.0 * pair.g_star * a, gn * pair.damping_ratio_tn)
+        jkr_stiffnesses(pair, contact_radius(r_eff, pair.e_star, pair.work_of_adhesion, delta), m_eff)
     }
 
     #[inline(always)]
@@ -105,9 +111,8 @@ impl ForceLaw for Jkr {
         let w = pair.work_of_adhesion;
         let a = contact_radius(c.r_eff, pair.e_star, w, c.delta);
         let (repulsive, adhesive) = jkr_force_parts(c.r_eff, pair.e_star, w, a);
-        let sn = 2.0 * pair.e_star * a;
-        let gn = -HERTZ_DAMPING * pair.beta * (sn * c.m_eff).sqrt();
-        Normal { repulsive, adhesive, gn, kt: 8.0 * pair.g_star * a, gt: gn * pair.damping_ratio_tn }
+        let (_, gn, kt, gt) = jkr_stiffnesses(pair, a, c.m_eff);
+        Normal { repulsive, adhesive, gn, kt, gt }
     }
 
     #[inline(always)]

@@ -733,17 +733,21 @@ impl Contacts {
             self.build_wall_slots(p, t);
         }
         self.contact_of.resize(self.list.len(), NO_CONTACT);
-        let rolling = self.model.rolling.then_some(self.model.rolling_model);
-        self.prepare_rolling(rolling);
+        self.prepare_rolling();
         // The law and its options are chosen once here; the loops below are monomorphised for them.
-        with_law!(self.model, law => self.run_with(law, rolling, p, (t, dt), force, torque, has))
+        with_law!(self.model, law => self.run_with(law, p, (t, dt), force, torque, has))
     }
 
-    /// Sizes the rolling histories for `rolling`: with EPSD2 one per contact (as the tangential history)
-    /// and per wall slot, none otherwise.
-    fn prepare_rolling(&mut self, rolling: Option<RollingModel>) {
-        if rolling == Some(RollingModel::Epsd2) {
-            // The pairs' are sized by `run`, with the tangential histories.
+    /// The rolling resistance model in use, if any.
+    fn rolling(&self) -> Option<RollingModel> {
+        self.model.rolling.then_some(self.model.rolling_model)
+    }
+
+    /// Sizes the rolling histories: with EPSD2 one per contact (as the tangential history) and per wall
+    /// slot, none otherwise.
+    fn prepare_rolling(&mut self) {
+        if self.rolling() == Some(RollingModel::Epsd2) {
+            // The pairs' rolling torques are sized by `run`, with the tangential histories.
             self.wall_rolling.resize(self.wall_history.len(), DVec3::ZERO);
         } else {
             (self.rolling, self.rolling_prev, self.wall_rolling) = (Vec::new(), Vec::new(), Vec::new());
@@ -755,7 +759,6 @@ impl Contacts {
     fn run_with<L: ForceLaw>(
         &mut self,
         law: L,
-        rolling: Option<RollingModel>,
         p: &Particles,
         times: (f64, f64),
         force: &mut [DVec3],
@@ -763,10 +766,10 @@ impl Contacts {
         has: &mut [bool],
     ) {
         match (self.model.limit_force, self.model.tangential_damping) {
-            (false, true) => self.run_in(WithOptions::<L, false, true>(law), rolling, p, times, force, torque, has),
-            (true, true) => self.run_in(WithOptions::<L, true, true>(law), rolling, p, times, force, torque, has),
-            (false, false) => self.run_in(WithOptions::<L, false, false>(law), rolling, p, times, force, torque, has),
-            (true, false) => self.run_in(WithOptions::<L, true, false>(law), rolling, p, times, force, torque, has),
+            (false, true) => self.run_in(WithOptions::<L, false, true>(law), p, times, force, torque, has),
+            (true, true) => self.run_in(WithOptions::<L, true, true>(law), p, times, force, torque, has),
+            (false, false) => self.run_in(WithOptions::<L, false, false>(law), p, times, force, torque, has),
+            (true, false) => self.run_in(WithOptions::<L, true, false>(law), p, times, force, torque, has),
         }
     }
 
@@ -775,7 +778,6 @@ impl Contacts {
     fn run_in<L: ForceLaw>(
         &mut self,
         law: L,
-        rolling: Option<RollingModel>,
         p: &Particles,
         times: (f64, f64),
         force: &mut [DVec3],
@@ -783,8 +785,8 @@ impl Contacts {
         has: &mut [bool],
     ) {
         match self.periodic {
-            None => self.run(law, NoImage, rolling, p, times, force, torque, has),
-            Some(b) => self.run(law, b, rolling, p, times, force, torque, has),
+            None => self.run(law, NoImage, p, times, force, torque, has),
+            Some(b) => self.run(law, b, p, times, force, torque, has),
         }
     }
 
@@ -822,7 +824,6 @@ impl Contacts {
         &mut self,
         law: L,
         image: I,
-        rolling: Option<RollingModel>,
         p: &Particles,
         (t, dt): (f64, f64),
         force: &mut [DVec3],
@@ -831,6 +832,7 @@ impl Contacts {
     ) {
         let n = p.len();
         assert!(p.radius.len() == n && self.list.row_start.len() == n + 1, "particle arrays and list disagree");
+        let rolling = self.rolling();
         let chunk = chunk_len(n);
         let (list, materials, walls) = (&self.list, &self.materials, &self.walls);
         let (wall_start, wall_ids, wall_particle) = (&self.wall_start, &self.wall_ids, &self.wall_particle);

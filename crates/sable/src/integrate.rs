@@ -166,6 +166,10 @@ struct Buffers {
     pair_films: Vec<crate::field::lubrication::PairFilm>,
     v_before: Vec<DVec3>,
     dv: Vec<DVec3>,
+    /// Scratch for the hydrodynamic interactions: each particle's force on the fluid (N) and the flow
+    /// induced at it (m/s).
+    hydro_force: Vec<DVec3>,
+    hydro_flow: Vec<DVec3>,
 }
 
 impl Buffers {
@@ -244,11 +248,12 @@ impl Buffers {
     fn add_hydrodynamic_interactions(&mut self, p: &Particles, field: &ForceField, coef: &Coefficients) {
         let Some(fluid) = &field.fluid else { return };
         let n = p.len();
-        let force: Vec<DVec3> =
-            (0..n).map(|j| (self.acc[j] - coef.drag_rate[j] * fluid.velocity) / coef.inv_mass[j]).collect();
-        let mut induced = vec![DVec3::ZERO; n];
-        crate::field::hydro::induced_velocities(&p.pos, &p.radius, &force, fluid.viscosity, &mut induced);
-        for ((a, u), g) in self.acc.iter_mut().zip(&induced).zip(&coef.drag_rate) {
+        self.hydro_force.clear();
+        self.hydro_force.extend((0..n).map(|j| (self.acc[j] - coef.drag_rate[j] * fluid.velocity) / coef.inv_mass[j]));
+        self.hydro_flow.resize(n, DVec3::ZERO);
+        let (force, induced) = (&self.hydro_force, &mut self.hydro_flow);
+        crate::field::hydro::induced_velocities(&p.pos, &p.radius, force, fluid.viscosity, induced);
+        for ((a, u), g) in self.acc.iter_mut().zip(induced.iter()).zip(&coef.drag_rate) {
             *a += *g * *u;
         }
     }
@@ -313,25 +318,17 @@ impl Buffers {
         self.since_eval += h;
     }
 
-    /// [`Buffers::kick_drift`], then the films between particle pairs applied to the kick as the implicit
-    /// midpoint rule has them ([`crate::field::lubrication::apply_pair_films`]), with the positions the pass
-    /// drifted corrected by the velocity change times `drift_h` (twice that for the look-ahead positions).
-    #[allow(clippy::too_many_arguments)]
-    fn kick_drift_films(
+    /// Applies the films between particle pairs to the kick just done ([`Buffers::kick_drift`], which saved
+    /// the velocities before it in `v_before`), as the implicit midpoint rule has them
+    /// ([`crate::field::lubrication::apply_pair_films`]), and corrects the positions the pass drifted by the
+    /// velocity change times `drift_h` (twice that for the look-ahead positions).
+    fn apply_pair_films(
         &mut self,
         p: &mut Particles,
         coef: &Coefficients,
         contacts: Option<&Contacts>,
         (kick_h, drift_h): (f64, f64),
-        domain: Option<(DVec3, DVec3)>,
-        look_ahead: bool,
-    ) -> Option<bool> {
-        if self.pair_films.is_empty() {
-            return self.kick_drift(p, coef, contacts, (kick_h, drift_h), domain, look_ahead);
-        }
-        self.v_before.clear();
-        self.v_before.extend_from_slice(&p.vel);
-        let healthy = self.kick_drift(p, coef, contacts, (kick_h, drift_h), domain, look_ahead);
+    ) {
         self.dv.resize(p.len(), DVec3::ZERO);
         crate::field::lubrication::apply_pair_films(
             &self.pair_films,
@@ -353,7 +350,6 @@ impl Buffers {
         if ahead && let Some(c) = contacts {
             self.ahead_far = c.neighbor_list().needs_rebuild(&self.ahead);
         }
-        healthy
     }
 
     /// Leapfrog kick of `v` (and `ω` when there are contacts) by `kick_h`, then `x += v drift_h` in the
@@ -364,7 +360,8 @@ impl Buffers {
     ///
     /// With `look_ahead` (leapfrog-dkd with contacts), the pass also drifts each particle by `drift_h`
     /// once more and leaves those positions in `ahead`, with the neighbour list's rebuild test on them in
-    /// `ahead_far`: the next step's first drift is then done (see [`Integrator::step`]).
+    /// `ahead_far`: the next step's first drift is then done (see [`Integrator::step`]). With films between
+    /// particle pairs, [`Buffers::apply_pair_films`] then corrects the kick.
     fn kick_drift(
         &mut self,
         p: &mut Particles,
@@ -374,6 +371,12 @@ impl Buffers {
         domain: Option<(DVec3, DVec3)>,
         look_ahead: bool,
     ) -> Option<bool> {
+        // The films between particle pairs correct the kick afterwards, from the velocities before it.
+        let films = !self.pair_films.is_empty();
+        if films {
+            self.v_before.clear();
+            self.v_before.extend_from_slice(&p.vel);
+        }
         let base = match (self.acc.is_empty(), coef.uniform_acc) {
             (true, Some(a)) => Base::Uniform(a),
             (true, None) => Base::Each(&coef.const_acc),
@@ -393,7 +396,7 @@ impl Buffers {
         }
         // The choices are made once, here: each combination is its own loop. The granular pass kicks the
         // spins too: with contacts, or with body forces (whose torques are in the buffers).
-        if contacts.is_some() || !self.torque.is_empty() {
+        let healthy = if contacts.is_some() || !self.torque.is_empty() {
             if look_ahead {
                 self.ahead.resize(p.len(), DVec3::ZERO);
             }
@@ -424,7 +427,11 @@ impl Buffers {
                 }
             });
             None
+        };
+        if films {
+            self.apply_pair_films(p, coef, contacts, (kick_h, drift_h));
         }
+        healthy
     }
 }
 
@@ -786,10 +793,10 @@ impl Integrator {
                 if self.acc_at_step != Some(step_index) {
                     b.evaluate(p, field, coef, contacts.as_deref_mut(), t);
                 }
-                b.kick_drift_films(p, coef, contacts.as_deref(), (0.5 * h, h), None, false);
+                b.kick_drift(p, coef, contacts.as_deref(), (0.5 * h, h), None, false);
                 rotate(p, h);
                 b.evaluate(p, field, coef, contacts.as_deref_mut(), t + h);
-                healthy = b.kick_drift_films(p, coef, contacts.as_deref(), (0.5 * h, 0.0), domain, false);
+                healthy = b.kick_drift(p, coef, contacts.as_deref(), (0.5 * h, 0.0), domain, false);
             }
             Scheme::LeapfrogDkd => {
                 // The last step's kick already drifted the particles to x_{n+½} (in `ahead`) and did the
@@ -804,7 +811,7 @@ impl Integrator {
                 }
                 rotate(p, 0.5 * h);
                 b.evaluate(p, field, coef, contacts.as_deref_mut(), t + 0.5 * h);
-                healthy = b.kick_drift_films(p, coef, contacts.as_deref(), (h, 0.5 * h), domain, true);
+                healthy = b.kick_drift(p, coef, contacts.as_deref(), (h, 0.5 * h), domain, true);
                 rotate(p, 0.5 * h);
                 ahead = !b.ahead.is_empty();
             }
@@ -815,7 +822,7 @@ impl Integrator {
                 let mut t_pos = t + 0.5 * w1;
                 for (kick_h, drift_h) in [(w1, 0.5 * (w1 + w0)), (w0, 0.5 * (w0 + w1)), (w1, 0.5 * w1)] {
                     b.evaluate(p, field, coef, contacts.as_deref_mut(), t_pos);
-                    healthy = b.kick_drift_films(p, coef, contacts.as_deref(), (kick_h, drift_h), domain, false);
+                    healthy = b.kick_drift(p, coef, contacts.as_deref(), (kick_h, drift_h), domain, false);
                     rotate(p, drift_h);
                     t_pos += drift_h;
                 }

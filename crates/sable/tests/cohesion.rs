@@ -167,6 +167,10 @@ fn a_sphere_below_the_sticking_velocity_stays_on_the_wall_and_above_it_rebounds(
     assert!((p.work_of_adhesion - w).abs() < 1e-15);
     let m = DENSITY * 4.0 / 3.0 * PI * R.powi(3);
     let work = jkr_work_of_separation(R, p.e_star, w);
+    // The documented W = 0.9355 F_c |δ_c|.
+    let ratio = work / (pull_off_force(R, w) * pull_off_distance(R, p.e_star, w));
+    eprintln!("W / (F_c |δ_c|) = {ratio:.5}");
+    assert!((ratio - 0.9355).abs() < 1e-4, "{ratio}");
     let v_stick = (2.0 * work / m).sqrt();
     let scale = (pull_off_force(R, w).powi(5) / (p.e_star.powi(2) * R * m.powi(3))).powf(1.0 / 6.0);
     eprintln!("W = {work:e} J, v_stick = {v_stick:e} m/s = {:.4} (F_c⁵/(E*² R* m³))^(1/6)", v_stick / scale);

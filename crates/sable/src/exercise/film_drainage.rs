@@ -44,9 +44,17 @@ impl Default for FilmDrainage {
     /// lubrication law takes to close it to 1 nm (three decades); a step of 1 ms, 4e6 times the film's
     /// time scale at the smallest gap.
     fn default() -> Self {
-        let (radius, viscosity, force) = (1e-3, 1.0, 1e-4);
-        let t_end = (1000f64).ln() * 6.0 * std::f64::consts::PI * viscosity * radius * radius / force;
-        FilmDrainage { radius, density: 1000.0, viscosity, force, gap: 1e-6, min_gap: 1e-11, dt: 1e-3, t_end }
+        let d = FilmDrainage {
+            radius: 1e-3,
+            density: 1000.0,
+            viscosity: 1.0,
+            force: 1e-4,
+            gap: 1e-6,
+            min_gap: 1e-11,
+            dt: 1e-3,
+            t_end: 0.0,
+        };
+        FilmDrainage { t_end: d.law_time(), ..d }
     }
 }
 
@@ -68,6 +76,11 @@ pub struct FilmDrainageResult {
 const COLUMNS: &[&str] = &["t_s", "gap_m", "gap_exact_m", "relative_error", "gap_lubrication_law_m"];
 
 impl FilmDrainage {
+    /// The time the lubrication law h0 exp(−F t/(6π μ R²)) takes to close the gap by 1000, s.
+    pub fn law_time(&self) -> f64 {
+        1000f64.ln() * 6.0 * std::f64::consts::PI * self.viscosity * self.radius * self.radius / self.force
+    }
+
     /// The exact quasi-static gap at time `t` (s), m: the root of h + R ln h = h0 + R ln h0 − F t/(6π μ R).
     pub fn exact_gap(&self, t: f64) -> f64 {
         let r = self.radius;
