@@ -21,9 +21,11 @@ use crate::system::System;
 
 /// File magic.
 pub const MAGIC: &[u8; 8] = b"SABLECKP";
-/// Version of the format written by this build. Version 4 added the contacts' rolling histories (EPSD2);
-/// this build also reads version 3 (whose contacts have none).
-pub const VERSION: u32 = 4;
+/// Version of the format written by this build. Version 4 added the contacts' rolling histories (EPSD2),
+/// version 5 the velocities the hydrodynamic interactions remember; this build also reads versions 3
+/// (no rolling histories) and 4 (no remembered velocities: the first evaluation after the restart then
+/// takes no inertial force, as at a start).
+pub const VERSION: u32 = 5;
 /// The oldest version this build reads.
 pub const OLDEST_VERSION: u32 = 3;
 const HEADER: usize = 8 + 4 + 8 + 4;
@@ -414,7 +416,7 @@ pub fn decode_allowing(
         None => None,
     };
     let mut it_new = it.clone();
-    it_new.load(&mut r, n)?;
+    it_new.load(&mut r, n, version >= 5)?;
     if r.pos != payload.len() {
         return Err(err("trailing bytes"));
     }

@@ -170,6 +170,11 @@ struct Buffers {
     /// induced at it (m/s).
     hydro_force: Vec<DVec3>,
     hydro_flow: Vec<DVec3>,
+    /// The velocities at the last evaluation with hydrodynamic interactions (m/s; empty before the
+    /// first): the velocity change since then estimates each particle's inertial force.
+    hydro_vel: Vec<DVec3>,
+    /// The time the velocities were kicked over since the last evaluation, s.
+    kicked: f64,
 }
 
 impl Buffers {
@@ -239,17 +244,29 @@ impl Buffers {
             self.pair_films.clear();
         }
         self.since_eval = 0.0;
+        self.kicked = 0.0;
     }
 
     /// Adds to the position part of the acceleration the drag towards the flow the other particles'
-    /// forces induce (see [`crate::field::hydro`]): γ_i Σ_j Ω_ij F_j, F_j each particle's non-hydrodynamic
-    /// force at this evaluation, recovered from the position part as m_eff (a − γ u) (the constant part holds
-    /// γ u for the fluid's own velocity u).
+    /// forces on the fluid induce (see [`crate::field::hydro`]): γ_i Σ_j Ω_ij f_j. A particle pushes on the
+    /// fluid with its drag, f_j = F_j − m_j a_j: F_j its non-hydrodynamic force at this evaluation,
+    /// recovered from the position part as m_eff (a − γ u) (the constant part holds γ u for the fluid's own
+    /// velocity u), less its inertial force, estimated from the velocity change since the last evaluation
+    /// over the time it was kicked for (none at the first).
     fn add_hydrodynamic_interactions(&mut self, p: &Particles, field: &ForceField, coef: &Coefficients) {
         let Some(fluid) = &field.fluid else { return };
         let n = p.len();
         self.hydro_force.clear();
         self.hydro_force.extend((0..n).map(|j| (self.acc[j] - coef.drag_rate[j] * fluid.velocity) / coef.inv_mass[j]));
+        if self.hydro_vel.len() == n && self.kicked != 0.0 {
+            for ((f, (v, v0)), im) in
+                self.hydro_force.iter_mut().zip(p.vel.iter().zip(&self.hydro_vel)).zip(&coef.inv_mass)
+            {
+                *f -= (*v - *v0) / (self.kicked * *im);
+            }
+        }
+        self.hydro_vel.clear();
+        self.hydro_vel.extend_from_slice(&p.vel);
         self.hydro_flow.resize(n, DVec3::ZERO);
         let (force, induced) = (&self.hydro_force, &mut self.hydro_flow);
         crate::field::hydro::induced_velocities(&p.pos, &p.radius, force, fluid.viscosity, induced);
@@ -394,6 +411,7 @@ impl Buffers {
         if drift_h != 0.0 {
             self.since_eval += drift_h;
         }
+        self.kicked += kick_h;
         // The choices are made once, here: each combination is its own loop. The granular pass kicks the
         // spins too: with contacts, or with body forces (whose torques are in the buffers).
         let healthy = if contacts.is_some() || !self.torque.is_empty() {
@@ -642,7 +660,7 @@ impl Integrator {
             }
         }
         let b = &mut self.buf;
-        for v in [&mut b.acc, &mut b.force, &mut b.torque] {
+        for v in [&mut b.acc, &mut b.force, &mut b.torque, &mut b.hydro_vel] {
             take(v, order, n_old);
         }
         take(&mut b.has_force, order, n_old);
@@ -677,13 +695,17 @@ impl Integrator {
         w.vec3s(&self.buf.acc);
         w.vec3s(&self.contact_forces());
         w.vec3s(&self.buf.masked(&self.buf.torque));
+        w.vec3s(&self.buf.hydro_vel);
+        w.f64(self.buf.kicked);
     }
 
-    /// Reads the state written by `save` for `n` particles.
+    /// Reads the state written by `save` for `n` particles; `hydro` when the checkpoint holds the
+    /// hydrodynamic interactions' velocity memory (format 5 on).
     pub(crate) fn load(
         &mut self,
         r: &mut crate::codec::Reader<'_>,
         n: usize,
+        hydro: bool,
     ) -> Result<(), crate::codec::CheckpointError> {
         self.buf.since_eval = r.f64()?;
         if !self.buf.since_eval.is_finite() {
@@ -715,6 +737,13 @@ impl Integrator {
         // As the uninterrupted run: a particle with no contact force takes the field-only kick.
         self.buf.has_force =
             self.buf.force.iter().zip(&self.buf.torque).map(|(f, q)| *f != DVec3::ZERO || *q != DVec3::ZERO).collect();
+        (self.buf.hydro_vel, self.buf.kicked) = if hydro { (r.vec3s()?, r.f64()?) } else { (Vec::new(), 0.0) };
+        if !(self.buf.hydro_vel.is_empty() || self.buf.hydro_vel.len() == n)
+            || !self.buf.hydro_vel.iter().all(|v| v.is_finite())
+            || !self.buf.kicked.is_finite()
+        {
+            return Err(crate::codec::CheckpointError("integrator buffers: bad hydrodynamic velocities".into()));
+        }
         Ok(())
     }
 
@@ -767,6 +796,7 @@ impl Integrator {
                     for (v, a) in p.vel.iter_mut().zip(&total) {
                         *v += *a * h;
                     }
+                    b.kicked += h;
                 } else {
                     // The orientation turns by the mean spin, as the position moves by the mean velocity
                     // (half a step with each, the same to second order).
@@ -777,6 +807,7 @@ impl Integrator {
                         *v = v_new;
                     }
                     b.since_eval += h;
+                    b.kicked += h;
                 }
                 if rotation {
                     for ((w, q), ii) in p.omega.iter_mut().zip(&b.masked(&b.torque)).zip(&coef.inv_inertia) {

@@ -370,3 +370,62 @@ mod fuzz {
         }
     }
 }
+
+/// The hydrodynamic interactions remember the velocities of their last evaluation (their estimate of each
+/// particle's inertial force): a run with them resumes bit for bit too, for every scheme. Dense beads
+/// sedimenting side by side and pushed apart by a spring, so that the inertial part matters.
+#[test]
+fn a_run_with_hydrodynamic_interactions_resumes_bit_for_bit() {
+    use sable::Fluid;
+    use sable::field::spring::{Bond, Springs};
+    use std::sync::Arc;
+    let system = || {
+        let mut p = Particles::new();
+        for (k, x) in [0.0, 3e-4, 7e-4].into_iter().enumerate() {
+            let pos = DVec3::new(x, 1e-4 * k as f64, 0.0);
+            p.push(ParticleInit { pos, mass: sphere_mass(7800.0, 1e-4), radius: 1e-4, ..Default::default() });
+        }
+        let spring = Bond {
+            i: 0,
+            j: 1,
+            stiffness: 1e-3,
+            damping: 0.0,
+            rest_length: 4e-4,
+            amplitude: 0.0,
+            frequency: 0.0,
+            phase: 0.0,
+        };
+        let field = ForceField {
+            gravity: DVec3::new(0.0, 0.0, -9.81),
+            fluid: Some(Fluid { density: 1000.0, viscosity: 1e-3, velocity: DVec3::ZERO, added_mass: false }),
+            hydrodynamic_interactions: true,
+            body: vec![Arc::new(Springs { bonds: vec![spring] })],
+            ..Default::default()
+        };
+        System::new(p, field).unwrap()
+    };
+    for scheme in Scheme::ALL {
+        let dt = 1e-4;
+        let mut full = system();
+        let mut it = Integrator::new(scheme, dt).unwrap();
+        for _ in 0..300 {
+            it.step(&mut full);
+        }
+        let mut first = system();
+        let mut it1 = Integrator::new(scheme, dt).unwrap();
+        for _ in 0..123 {
+            it1.step(&mut first);
+        }
+        let bytes = checkpoint::encode(&first, &it1);
+        let mut resumed = system();
+        let mut it2 = Integrator::new(scheme, dt).unwrap();
+        checkpoint::decode_into(&bytes, &mut resumed, &mut it2).unwrap();
+        for _ in 123..300 {
+            it2.step(&mut resumed);
+        }
+        let (a, b) = (full.particles(), resumed.particles());
+        assert!(bits(&a.pos) == bits(&b.pos) && bits(&a.vel) == bits(&b.vel), "{scheme}: the resumed run differs");
+        // Still accelerating at the checkpoint (τ = 17 ms, 12 ms in): the inertial part was not zero.
+        assert!(first.particles().vel[0].z.abs() < 0.9 * a.vel[0].z.abs(), "{scheme}: at terminal speed already");
+    }
+}

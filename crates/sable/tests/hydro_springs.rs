@@ -103,3 +103,56 @@ fn hydrodynamic_interactions_without_a_fluid_are_refused() {
     let err = System::new(p, ForceField { hydrodynamic_interactions: true, ..Default::default() }).unwrap_err();
     assert!(err.to_string().contains("fluid"), "{err}");
 }
+
+/// A sphere pushed by a constant force F across its line to a free neighbour, both starting at rest: the
+/// neighbour is carried by the flow of the pushed sphere's *drag*, which builds up with its inertia (time
+/// τ = m/(6πμa)), not by F from the first instant. With c = 6πμa Ω⊥ (Ω⊥ the RPY mobility across the line),
+/// the sum and difference of the two velocities relax exactly (for fixed positions) as
+/// s = (F/γ)(1 + c)(1 − e^(−t/(τ(1+c)))) and d = (F/γ)(1 − c)(1 − e^(−t/(τ(1−c)))); the neighbour moves at
+/// (s − d)/2, which starts as t², where a flow set by F would start it linearly (and be 0.2 Ω F ahead at
+/// τ/2).
+#[test]
+fn the_flow_that_carries_a_neighbour_builds_up_with_the_pushed_spheres_inertia() {
+    let (a, rho, mu, d) = (1e-4, 1000.0, 1e-3, 4e-4);
+    let mass = sable::state::sphere_mass(rho, a);
+    let gamma = 6.0 * PI * mu * a;
+    let tau = mass / gamma;
+    // A force on sphere 0 only: a charge in a uniform field (1 µm/s terminal speed, so the spheres move
+    // 1e-5 of their distance during the test and the mobility stays put).
+    let (q, e) = (1e-12, 1e-6 * gamma / 1e-12);
+    let force = q * e;
+    let omega = (1.0 + 2.0 * a * a / (3.0 * d * d)) / (8.0 * PI * mu * d);
+    let c = gamma * omega;
+    let exact = |t: f64| {
+        let s = force / gamma * (1.0 + c) * (1.0 - (-t / (tau * (1.0 + c))).exp());
+        let dd = force / gamma * (1.0 - c) * (1.0 - (-t / (tau * (1.0 - c))).exp());
+        0.5 * (s - dd)
+    };
+    for scheme in Scheme::ALL {
+        let mut p = Particles::new();
+        p.push(ParticleInit { pos: DVec3::ZERO, mass, radius: a, charge: q, ..Default::default() });
+        p.push(ParticleInit { pos: DVec3::X * d, mass, radius: a, ..Default::default() });
+        let fluid = Fluid { density: 0.0, viscosity: mu, velocity: DVec3::ZERO, added_mass: false };
+        let field = ForceField {
+            electric: DVec3::Y * e,
+            fluid: Some(fluid),
+            hydrodynamic_interactions: true,
+            ..Default::default()
+        };
+        let mut sys = System::new(p, field).unwrap();
+        let dt = tau / 1000.0;
+        let mut it = Integrator::new(scheme, dt).unwrap();
+        let mut worst = 0.0f64;
+        for step in 1..=3000 {
+            it.step(&mut sys);
+            if step % 100 == 0 {
+                let v = sys.particles().vel[1].y;
+                worst = worst.max((v - exact(sys.time)).abs() / (omega * force));
+            }
+        }
+        let late = sys.particles().vel[1].y / (omega * force);
+        eprintln!("{scheme}: largest error {worst:.2e} Ω F from 0.1 τ to 3 τ; v = {late:.4} Ω F at 3 τ");
+        // A flow set by F from the start would be 0.2 Ω F ahead at τ/2.
+        assert!(worst < 2e-3, "{scheme}: {worst}");
+    }
+}

@@ -8,10 +8,14 @@
 //! pairs (r < a_i + a_j) are taken at contact distance. Each particle's Stokes drag is then computed against
 //! the fluid's own velocity plus the sum of the others' `u_i`: `−6π μ a_i (v_i − u − Σ_j Ω_ij F_j)`.
 //!
-//! The forces F_j are each particle's non-hydrodynamic forces at the evaluation (weight less buoyancy, the
-//! fields, body forces such as springs and dipoles; contact forces are not included): in the overdamped
-//! limit these are exactly the forces the particles exert on the fluid, and the two-sphere sedimentation
-//! speeds along and across their line, `v/v_s = 1 + 3a/(2r) − a³/r³` and `1 + 3a/(4r) + a³/(2r³)`, follow.
+//! The forces F_j are the forces the particles exert on the fluid, their drags: by Newton's law each
+//! particle's non-hydrodynamic force at the evaluation (weight less buoyancy, the fields, body forces such
+//! as springs and dipoles; contact forces are not included) less its inertial force m_j a_j, a_j estimated
+//! from the velocity change since the previous evaluation (zero at the first). In the overdamped limit
+//! the inertial part vanishes and the two-sphere sedimentation speeds along and across their line,
+//! `v/v_s = 1 + 3a/(2r) − a³/r³` and `1 + 3a/(4r) + a³/(2r³)`, follow; for dense beads (steel in water,
+//! m/(6πμa) comparable to the period of their motion) the inertial part is what makes the flow lag the
+//! forces, as it does.
 //! Valid to O(r⁻³) in the far field (no lubrication, no rotation coupling), O(N²) per evaluation, for the
 //! small systems of swimmers and sedimenting clusters. The drag stays implicit in v (its rate is
 //! unchanged); the induced velocities enter the position part of the acceleration, explicit.
