@@ -36,6 +36,43 @@ pub enum Exercise {
     /// t-end the time the law takes to close the gap by 1000.
     #[command(allow_negative_numbers = true, name = "film-drainage")]
     FilmDrainage(FilmDrainageArgs),
+    /// The magnetocapillary swimmer (Grosjean et al. 2016): three floating steel beads of two sizes
+    /// self-assemble in a line in a static tilted field, then swim when a horizontal field oscillates; one
+    /// run per frequency, the speed against the frequency plotted with `--out`; reference: Golestanian &
+    /// Ajdari's velocity for the measured stroke. Defaults: dt 1e-4 s, t-end 30 s (10 s to assemble).
+    #[command(allow_negative_numbers = true)]
+    Magnetocapillary(MagnetocapillaryArgs),
+}
+
+/// Magnetocapillary swimmer parameters.
+#[derive(Debug, Args)]
+pub struct MagnetocapillaryArgs {
+    #[command(flatten)]
+    common: Common,
+    /// Frequencies of the oscillating field, in Hz, comma-separated: one run each.
+    #[arg(long, value_delimiter = ',', default_value = "0.5,1,1.5,2,2.5,3,3.5,4,4.5,5,6,7,8,10", value_parser = positive)]
+    frequencies: Vec<f64>,
+    /// Radii of the three beads along the line (−x to +x), in m, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "2.5e-4,2.5e-4,2e-4", value_parser = positive)]
+    radii: Vec<f64>,
+    /// Bead density, in kg/m³ (the meniscus parameters follow from the beads' weight).
+    #[arg(long, default_value_t = 7800.0, value_parser = positive, allow_hyphen_values = true)]
+    density: f64,
+    /// Static vertical field, in T.
+    #[arg(long = "vertical-field", default_value_t = 8e-3, value_parser = positive, allow_hyphen_values = true)]
+    vertical_field: f64,
+    /// Static horizontal field along the line, in T.
+    #[arg(long = "horizontal-field", default_value_t = 3e-3, value_parser = finite, allow_hyphen_values = true)]
+    horizontal_field: f64,
+    /// Amplitude of the oscillating horizontal field, in T.
+    #[arg(long, default_value_t = 5e-4, value_parser = non_negative, allow_hyphen_values = true)]
+    amplitude: f64,
+    /// Time given to the assembly before the speed is measured, in s.
+    #[arg(long = "assembly-time", default_value_t = 10.0, value_parser = non_negative, allow_hyphen_values = true)]
+    assembly_time: f64,
+    /// Hydrodynamic interactions (off: the scallop theorem, no net motion).
+    #[arg(long, value_enum, default_value = "on")]
+    hydrodynamics: Switch,
 }
 
 /// Film-drainage parameters.
@@ -283,7 +320,111 @@ pub fn run(ex: Exercise) -> Result<(), CliError> {
             p.validate()?;
             report("film-drainage", &a.common, p.dt, p.t_end, Map::new(), |s| p.run(s))
         }
+        Exercise::Magnetocapillary(a) => magnetocapillary(a),
     }
+}
+
+/// The magnetocapillary swimmer: one run per scheme and frequency; `--out` writes the speed against the
+/// frequency (CSV and PNG) and each run's trajectory.
+fn magnetocapillary(a: MagnetocapillaryArgs) -> Result<(), CliError> {
+    let radii: [f64; 3] = a
+        .radii
+        .as_slice()
+        .try_into()
+        .map_err(|_| CliError::Input(format!("--radii: three radii, got {}", a.radii.len())))?;
+    let d = exercise::MagnetocapillarySwimmer::default();
+    let base = exercise::MagnetocapillarySwimmer {
+        radii,
+        density: a.density,
+        menisci: radii.map(|r| exercise::MagnetocapillarySwimmer::weight_meniscus(a.density, r, d.surface_tension)),
+        vertical_field: a.vertical_field,
+        horizontal_field: a.horizontal_field,
+        amplitude: a.amplitude,
+        assembly_time: a.assembly_time,
+        hydrodynamics: a.hydrodynamics == Switch::On,
+        dt: a.common.dt.unwrap_or(d.dt),
+        t_end: a.common.t_end.unwrap_or(d.t_end),
+        ..d
+    };
+    let runs: Vec<exercise::MagnetocapillarySwimmer> =
+        a.frequencies.iter().map(|&frequency| exercise::MagnetocapillarySwimmer { frequency, ..base }).collect();
+    for p in &runs {
+        p.validate()?;
+    }
+    let mut outcomes = Vec::new();
+    for scheme in a.common.schemes() {
+        for p in &runs {
+            let o = p.run(scheme)?;
+            for w in &o.warnings {
+                eprintln!("warning: {w}");
+            }
+            outcomes.push(o);
+        }
+    }
+    let results: Vec<Value> = outcomes
+        .iter()
+        .map(|o| serde_json::to_value(&o.result).map_err(|e| CliError::Output(e.to_string())))
+        .collect::<Result<_, _>>()?;
+    let name = "magnetocapillary";
+    if let Some(dir) = &a.common.out {
+        output::ensure_dir(dir)?;
+        let mut csv = String::from("scheme,frequency_hz,velocity_m_s,velocity_reference_m_s,stable\n");
+        for o in &outcomes {
+            let r = &o.result;
+            csv +=
+                &format!("{},{:e},{:e},{:e},{}\n", r.scheme, r.frequency, r.velocity, r.velocity_reference, r.stable);
+            let file = format!("{name}_{}_{}hz.csv", r.scheme, r.frequency);
+            output::write_csv(&dir.join(file), &o.trajectory)?;
+        }
+        output::write_atomic(&dir.join(format!("{name}_speed.csv")), csv.as_bytes())?;
+        let lines: Vec<plot::SweepLine> = a
+            .common
+            .schemes()
+            .into_iter()
+            .map(|scheme| plot::SweepLine {
+                scheme,
+                points: outcomes
+                    .iter()
+                    .filter(|o| o.result.scheme == scheme && o.result.stable)
+                    .map(|o| (o.result.frequency, o.result.velocity))
+                    .collect(),
+            })
+            .collect();
+        // The reference for the strokes of leapfrog-dkd's runs, or of the one scheme asked for (each
+        // scheme measures its own stroke).
+        let first = a.common.scheme.unwrap_or(sable::Scheme::LeapfrogDkd);
+        let reference: Vec<(f64, f64)> = outcomes
+            .iter()
+            .filter(|o| o.result.scheme == first && o.result.stable)
+            .map(|o| (o.result.frequency, o.result.velocity_reference))
+            .collect();
+        plot::sweep(
+            &dir.join(format!("{name}_speed.png")),
+            "magnetocapillary swimmer: mean speed along +x",
+            ("field frequency (Hz)", "speed (m/s)"),
+            &lines,
+            Some((&format!("Golestanian & Ajdari for the measured stroke ({first})"), &reference)),
+        )?;
+    }
+    let mut doc = Map::new();
+    doc.insert("exercise".into(), json!(name));
+    doc.insert("dt".into(), json!(base.dt));
+    doc.insert("t_end".into(), json!(base.t_end));
+    doc.insert("assembly_time".into(), json!(base.assembly_time));
+    doc.insert("results".into(), Value::Array(results.clone()));
+    if a.common.json {
+        println!("{}", serde_json::to_string_pretty(&Value::Object(doc)).map_err(|e| CliError::Output(e.to_string()))?);
+    } else {
+        println!(
+            "exercise {name}: dt = {:e} s, t_end = {:e} s, assembly_time = {:e} s",
+            base.dt, base.t_end, base.assembly_time
+        );
+        output::print_table(&results);
+        if let Some(dir) = &a.common.out {
+            println!("wrote {}/{name}_speed.csv, {name}_speed.png and one trajectory CSV per run", dir.display());
+        }
+    }
+    Ok(())
 }
 
 /// Runs `run` for each scheme asked for, then prints the table or JSON and writes `--out` files.

@@ -315,3 +315,79 @@ pub fn scaling(path: &Path, points: &[(f64, f64)]) -> Result<(), CliError> {
     }
     output::write_png(path, pixels, 900, 700)
 }
+
+/// One line of a [`sweep`] plot: a scheme's measured points.
+pub struct SweepLine {
+    /// The scheme whose colour and name the line takes.
+    pub scheme: Scheme,
+    /// The points (x, y).
+    pub points: Vec<(f64, f64)>,
+}
+
+/// Draws a quantity against a swept parameter: one line with markers per scheme, and a reference curve
+/// in black (dashed-looking thin line with hollow markers) when given.
+pub fn sweep(
+    path: &Path,
+    title: &str,
+    (x_desc, y_desc): (&str, &str),
+    lines: &[SweepLine],
+    reference: Option<(&str, &[(f64, f64)])>,
+) -> Result<(), CliError> {
+    register_font();
+    let mut pixels = vec![0u8; 1000 * 700 * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut pixels, (1000, 700)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
+        let refs = reference.map(|(_, r)| r).unwrap_or(&[]);
+        let all = || lines.iter().flat_map(|l| l.points.iter()).chain(refs.iter());
+        let (x0, x1) = range(all().map(|p| p.0));
+        let (y0, y1) = range(all().map(|p| p.1).chain([0.0]));
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 24))
+            .margin(15)
+            .x_label_area_size(50)
+            .y_label_area_size(100)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(|e| plot_err(path, e))?;
+        chart
+            .configure_mesh()
+            .x_desc(x_desc)
+            .y_desc(y_desc)
+            .y_label_formatter(&|v| format!("{v:.2e}"))
+            .label_style(("sans-serif", 16))
+            .draw()
+            .map_err(|e| plot_err(path, e))?;
+        if let Some((label, pts)) = reference {
+            let pts: Vec<(f64, f64)> = pts.iter().copied().filter(|(a, b)| a.is_finite() && b.is_finite()).collect();
+            chart
+                .draw_series(LineSeries::new(pts.clone(), BLACK.stroke_width(1)))
+                .map_err(|e| plot_err(path, e))?
+                .label(label)
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(1)));
+            chart
+                .draw_series(pts.into_iter().map(|p| Circle::new(p, 5, BLACK.stroke_width(1))))
+                .map_err(|e| plot_err(path, e))?;
+        }
+        for l in lines {
+            let c = color(l.scheme);
+            let pts: Vec<(f64, f64)> =
+                l.points.iter().copied().filter(|(a, b)| a.is_finite() && b.is_finite()).collect();
+            chart
+                .draw_series(LineSeries::new(pts.clone(), c.stroke_width(width(l.scheme))))
+                .map_err(|e| plot_err(path, e))?
+                .label(l.scheme.id())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+            chart.draw_series(pts.into_iter().map(|p| Circle::new(p, 4, c.filled()))).map_err(|e| plot_err(path, e))?;
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 16))
+            .draw()
+            .map_err(|e| plot_err(path, e))?;
+        root.present().map_err(|e| plot_err(path, e))?;
+    }
+    output::write_png(path, pixels, 1000, 700)
+}

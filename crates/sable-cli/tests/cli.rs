@@ -202,3 +202,32 @@ fn film_drainage_json_has_the_fixed_shape() {
     assert_eq!(r["stable"], true);
     assert!(r["max_relative_error"].as_f64().unwrap() < 0.01, "{r}");
 }
+
+#[test]
+fn magnetocapillary_sweeps_the_frequencies_and_plots_the_speed() {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("magnetocapillary_out");
+    let _ = std::fs::remove_dir_all(&dir);
+    let args = ["exercise", "magnetocapillary", "--json", "--scheme", "leapfrog-dkd", "--frequencies", "2,4"];
+    let doc = json(&[&args[..], &["--out", dir.to_str().unwrap()]].concat());
+    assert_eq!(doc["exercise"], "magnetocapillary");
+    assert_eq!(doc["dt"].as_f64(), Some(1e-4));
+    let r = doc["results"].as_array().unwrap();
+    assert_eq!(r.len(), 2);
+    for (e, f) in r.iter().zip([2.0, 4.0]) {
+        assert_eq!(e["frequency"].as_f64(), Some(f));
+        assert_eq!(e["stable"], true);
+        for key in ["velocity", "velocity_reference", "arms", "strokes", "phase_lead", "bend"] {
+            assert!(e.get(key).is_some(), "{key} missing: {e}");
+        }
+    }
+    // Faster near the arms' resonance (4 Hz) than at 2 Hz, towards the small bead (+x).
+    let v: Vec<f64> = r.iter().map(|e| e["velocity"].as_f64().unwrap()).collect();
+    assert!(v[1] > 3.0 * v[0] && v[0] > 0.0, "{v:?}");
+    assert_eq!(&std::fs::read(dir.join("magnetocapillary_speed.png")).unwrap()[..4], b"\x89PNG");
+    let csv = std::fs::read_to_string(dir.join("magnetocapillary_speed.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 3, "{csv}");
+    // Bad radii are refused with the flag named.
+    let out = sable(&["exercise", "magnetocapillary", "--radii", "1e-4,1e-4"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8(out.stderr).unwrap().contains("--radii"));
+}

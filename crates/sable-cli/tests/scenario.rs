@@ -213,13 +213,15 @@ fn check_shows_the_periodic_axes() {
 /// hydrodynamic interactions do work the energy watch cannot count, so it must stay off for them.
 #[test]
 fn swimmer_and_magnetocapillary_examples_run_to_the_end() {
-    for name in ["swimmer.toml", "magnetocapillary-pair.toml"] {
+    for (name, t_end) in
+        [("swimmer.toml", 1.0), ("magnetocapillary-pair.toml", 10.0), ("magnetocapillary-swimmer.toml", 30.0)]
+    {
         let dir = tmp(&format!("example_{name}"));
         let file = examples().join(name);
         let o = sable(&["run", file.to_str().unwrap(), "--out", dir.to_str().unwrap(), "--quiet", "--json"]);
         assert!(o.status.success(), "{name}: {}", String::from_utf8_lossy(&o.stderr));
         let v: Value = serde_json::from_slice(&o.stdout).unwrap();
-        assert!(v["time"].as_f64().unwrap() > 0.99 * if name == "swimmer.toml" { 1.0 } else { 10.0 }, "{v}");
+        assert!(v["time"].as_f64().unwrap() > 0.99 * t_end, "{v}");
     }
 }
 

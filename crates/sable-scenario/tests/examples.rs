@@ -150,3 +150,19 @@ fn film_drainage_file_is_the_film_drainage_exercise() {
     assert!((gap / ex.result.h - 1.0).abs() < 1e-6, "{gap} vs {}", ex.result.h);
     assert!((gap / ex.result.h_exact - 1.0).abs() < 1e-3, "{gap} vs exact {}", ex.result.h_exact);
 }
+
+/// `examples/magnetocapillary-swimmer.toml` is `sable exercise magnetocapillary` at 4 Hz: the same
+/// centroid at the end, and the assembly swims towards its small bead (+x) at the documented 3.4 µm/s.
+#[test]
+fn the_magnetocapillary_swimmer_example_is_the_exercise() {
+    let s = example("magnetocapillary-swimmer.toml");
+    let sys = run(&s);
+    let ex = sable::exercise::MagnetocapillarySwimmer { frequency: 4.0, ..Default::default() }
+        .run(Scheme::LeapfrogDkd)
+        .unwrap();
+    let last = ex.trajectory.rows().last().unwrap();
+    let centroid = sys.particles().pos.iter().sum::<glam::DVec3>() / 3.0;
+    assert!((centroid.x - last[1]).abs() < 1e-12 && (centroid.y - last[2]).abs() < 1e-12, "{centroid} vs {last:?}");
+    assert!((sys.time - last[0]).abs() < 1e-9);
+    assert!((ex.result.velocity - 3.45e-6).abs() < 0.01e-6, "{}", ex.result.velocity);
+}

@@ -126,3 +126,49 @@ fn the_interface_holds_floating_beads_in_its_plane_in_a_tilted_field() {
     let r = (held.particles().pos[1] - held.particles().pos[0]).length();
     assert!(v < 1e-9 && r > 2.0 * a && r < 3e-3, "v {v}, r {r}");
 }
+
+/// The magnetocapillary swimmer (Grosjean et al. 2016): three floating steel beads, two large and a small
+/// one, start scattered, line up in the tilted static field, and swim when the horizontal field
+/// oscillates. At 4 Hz, near the arms' resonance, the speed is that of the Najafi–Golestanian swimmer
+/// for the stroke it makes (Golestanian & Ajdari 2008) to within 10%, towards the small bead; the mirror
+/// image swims the other way; three equal beads and the same beads without hydrodynamic interactions do
+/// not move (mirror symmetry; the scallop theorem), to round-off.
+#[test]
+fn the_magnetocapillary_swimmer_lines_up_and_swims_towards_its_small_bead() {
+    use sable::exercise::MagnetocapillarySwimmer;
+    let s = MagnetocapillarySwimmer { frequency: 4.0, ..Default::default() };
+    let run = |s: MagnetocapillarySwimmer| s.run(Scheme::LeapfrogDkd).unwrap().result;
+    let r = run(s);
+    eprintln!("{r:?}");
+    assert!(r.stable);
+    // Started bent (the middle bead half a radius off the line), assembled in a straight line.
+    assert!(r.bend < 1e-9, "bend {}", r.bend);
+    assert!(r.velocity > 1e-6, "towards +x, the small bead: {}", r.velocity);
+    assert!((r.velocity / r.velocity_reference - 1.0).abs() < 0.1, "{} vs {}", r.velocity, r.velocity_reference);
+    let [q0, _, q2] = s.menisci;
+    let mirror = run(MagnetocapillarySwimmer { radii: [2e-4, 2.5e-4, 2.5e-4], menisci: [q2, q0, q0], ..s });
+    eprintln!("mirrored: {:e} m/s", mirror.velocity);
+    assert!((mirror.velocity / r.velocity + 1.0).abs() < 1e-3, "{} vs {}", mirror.velocity, r.velocity);
+    let equal = run(MagnetocapillarySwimmer { radii: [2.5e-4; 3], menisci: [q0; 3], ..s });
+    let still = run(MagnetocapillarySwimmer { hydrodynamics: false, ..s });
+    eprintln!("equal beads: {:e} m/s; no hydrodynamic interactions: {:e} m/s", equal.velocity, still.velocity);
+    assert!(equal.stable && equal.strokes[0] > 1e-5, "equal beads still make strokes: {equal:?}");
+    assert!(equal.velocity.abs() < 1e-12 * r.velocity, "{}", equal.velocity);
+    assert!(still.velocity.abs() < 1e-9 * r.velocity, "{}", still.velocity);
+}
+
+/// Without the beads' inertia (density 7.8 kg/m³, the menisci of steel beads kept) the swimmer is the
+/// overdamped Najafi–Golestanian swimmer: its speed is Golestanian & Ajdari's for the measured stroke to
+/// within 10% (a/L ≈ 0.3 here) at every frequency, below and above the resonance. (Steel's inertia,
+/// m/(6πμa) = 0.1 s, adds speed at low frequencies: a dense swimmer is not the overdamped one.)
+#[test]
+fn the_overdamped_magnetocapillary_swimmer_swims_at_the_golestanian_ajdari_speed_of_its_stroke() {
+    use sable::exercise::MagnetocapillarySwimmer;
+    for f in [1.0, 3.0, 6.0] {
+        let s = MagnetocapillarySwimmer { frequency: f, density: 7.8, dt: 2e-5, ..Default::default() };
+        let r = s.run(Scheme::LeapfrogDkd).unwrap().result;
+        let ratio = r.velocity / r.velocity_reference;
+        eprintln!("f = {f} Hz: V = {:.4e} m/s, GA {:.4e} m/s, ratio {ratio:.4}", r.velocity, r.velocity_reference);
+        assert!(r.stable && (ratio - 1.0).abs() < 0.1, "{f} Hz: {ratio}");
+    }
+}

@@ -7,6 +7,7 @@
 mod charges;
 mod film_drainage;
 mod free_fall;
+mod magnetocapillary;
 mod sinking;
 mod swimmer;
 mod thomson;
@@ -14,6 +15,7 @@ mod thomson;
 pub use charges::{Charges, ChargesResult};
 pub use film_drainage::{FilmDrainage, FilmDrainageResult};
 pub use free_fall::{FreeFall, FreeFallResult};
+pub use magnetocapillary::{MagnetocapillaryResult, MagnetocapillarySwimmer};
 pub use sinking::{Sinking, SinkingResult};
 pub use swimmer::{Swimmer, SwimmerResult};
 pub use thomson::{Thomson, ThomsonResult};
