@@ -42,6 +42,43 @@ pub enum Exercise {
     /// Ajdari's velocity for the measured stroke. Defaults: dt 1e-4 s, t-end 30 s (10 s to assemble).
     #[command(allow_negative_numbers = true)]
     Magnetocapillary(MagnetocapillaryArgs),
+    /// A sphere thrown at a wall through a viscous liquid: the wet restitution coefficient against the
+    /// Stokes number m v/(6πμR²), one run per Stokes number, and the critical Stokes number below which it
+    /// does not rebound (bisection); reference: the film-only estimate 1 − (1 + 1/e_dry) ln(h_c/h_min)/St.
+    /// Default dt: 50 steps per Hertz contact and 2000 across the film, per impact.
+    #[command(allow_negative_numbers = true, name = "wet-impact")]
+    WetImpact(WetImpactArgs),
+}
+
+/// Wet-impact parameters.
+#[derive(Debug, Args)]
+pub struct WetImpactArgs {
+    #[command(flatten)]
+    common: Common,
+    /// Stokes numbers of the impacts, comma-separated: one run each.
+    #[arg(long, value_delimiter = ',', default_value = "5,10,15,20,30,50,100,300,1000", value_parser = positive)]
+    stokes: Vec<f64>,
+    /// Sphere radius R, in m.
+    #[arg(long, default_value_t = 1e-3, value_parser = positive, allow_hyphen_values = true)]
+    radius: f64,
+    /// Sphere density, in kg/m³.
+    #[arg(long, default_value_t = 7800.0, value_parser = positive, allow_hyphen_values = true)]
+    density: f64,
+    /// Young's modulus of sphere and wall, in Pa.
+    #[arg(long, default_value_t = 2e11, value_parser = positive, allow_hyphen_values = true)]
+    young: f64,
+    /// Dry coefficient of restitution, in (0, 1].
+    #[arg(long, default_value_t = 0.9, value_parser = positive, allow_hyphen_values = true)]
+    restitution: f64,
+    /// Liquid viscosity, in Pa·s.
+    #[arg(long, default_value_t = 1e-3, value_parser = positive, allow_hyphen_values = true)]
+    viscosity: f64,
+    /// The film's cutoff gap over the radius (the sphere starts there).
+    #[arg(long, default_value_t = 0.1, value_parser = positive, allow_hyphen_values = true)]
+    cutoff: f64,
+    /// The film's smallest gap (roughness) over the radius.
+    #[arg(long = "min-gap", default_value_t = 1e-4, value_parser = positive, allow_hyphen_values = true)]
+    min_gap: f64,
 }
 
 /// Magnetocapillary swimmer parameters.
@@ -321,6 +358,7 @@ pub fn run(ex: Exercise) -> Result<(), CliError> {
             report("film-drainage", &a.common, p.dt, p.t_end, Map::new(), |s| p.run(s))
         }
         Exercise::Magnetocapillary(a) => magnetocapillary(a),
+        Exercise::WetImpact(a) => wet_impact(a),
     }
 }
 
@@ -404,6 +442,7 @@ fn magnetocapillary(a: MagnetocapillaryArgs) -> Result<(), CliError> {
             ("field frequency (Hz)", "speed (m/s)"),
             &lines,
             Some((&format!("Golestanian & Ajdari for the measured stroke ({first})"), &reference)),
+            plotters::prelude::SeriesLabelPosition::UpperRight,
         )?;
     }
     let mut doc = Map::new();
@@ -471,6 +510,106 @@ fn report<R: Serialize>(
         output::print_table(&results);
         if let Some(dir) = &common.out {
             println!("wrote {}/{name}_<scheme>.csv and {}/{name}.png", dir.display(), dir.display());
+        }
+    }
+    Ok(())
+}
+
+/// The wet impact: one run per scheme and Stokes number, the critical Stokes number per scheme where the
+/// sweep brackets it; `--out` writes the curve (CSV and PNG) and each run's trajectory.
+fn wet_impact(a: WetImpactArgs) -> Result<(), CliError> {
+    if a.common.t_end.is_some() {
+        return Err(CliError::Input(
+            "--t-end: not used by wet-impact (each impact runs until the sphere leaves the film or rests)".into(),
+        ));
+    }
+    let base = exercise::WetImpact {
+        radius: a.radius,
+        density: a.density,
+        young: a.young,
+        restitution: a.restitution,
+        viscosity: a.viscosity,
+        cutoff: a.cutoff,
+        min_gap: a.min_gap,
+        dt: a.common.dt.unwrap_or(0.0),
+        ..exercise::WetImpact::default()
+    };
+    let mut stokes = a.stokes.clone();
+    stokes.sort_by(f64::total_cmp);
+    let runs: Vec<exercise::WetImpact> = stokes.iter().map(|&st| exercise::WetImpact { stokes: st, ..base }).collect();
+    for p in &runs {
+        p.validate()?;
+    }
+    let mut outcomes = Vec::new();
+    let mut critical = Vec::new();
+    for scheme in a.common.schemes() {
+        let mine: Vec<_> = runs.iter().map(|p| p.run(scheme)).collect::<Result<_, _>>()?;
+        // The bracket: the last Stokes number without rebound before the first with one.
+        let first = mine.iter().position(|o| o.result.restitution_wet > 0.0);
+        let st_c = match first {
+            Some(k) if k > 0 => base.critical_stokes(scheme, stokes[k - 1], stokes[k], 2e-3)?,
+            _ => None,
+        };
+        critical.push(json!({"scheme": scheme, "stokes_critical": st_c}));
+        outcomes.extend(mine);
+    }
+    let results: Vec<Value> = outcomes
+        .iter()
+        .map(|o| serde_json::to_value(&o.result).map_err(|e| CliError::Output(e.to_string())))
+        .collect::<Result<_, _>>()?;
+    let name = "wet-impact";
+    if let Some(dir) = &a.common.out {
+        output::ensure_dir(dir)?;
+        let mut csv = String::from("scheme,stokes,restitution_wet,ratio,ratio_estimate,stable\n");
+        for o in &outcomes {
+            let r = &o.result;
+            csv += &format!(
+                "{},{:e},{:e},{:e},{:e},{}\n",
+                r.scheme, r.stokes, r.restitution_wet, r.ratio, r.ratio_estimate, r.stable
+            );
+            output::write_csv(&dir.join(format!("{name}_{}_st{}.csv", r.scheme, r.stokes)), &o.trajectory)?;
+        }
+        output::write_atomic(&dir.join(format!("{name}_restitution.csv")), csv.as_bytes())?;
+        let lines: Vec<plot::SweepLine> = a
+            .common
+            .schemes()
+            .into_iter()
+            .map(|scheme| plot::SweepLine {
+                scheme,
+                points: outcomes
+                    .iter()
+                    .filter(|o| o.result.scheme == scheme && o.result.stable)
+                    .map(|o| (o.result.stokes.log10(), o.result.ratio))
+                    .collect(),
+            })
+            .collect();
+        let estimate: Vec<(f64, f64)> = runs.iter().map(|p| (p.stokes.log10(), p.ratio_estimate())).collect();
+        plot::sweep(
+            &dir.join(format!("{name}_restitution.png")),
+            "wet impact: restitution against the Stokes number",
+            ("log10 St,  St = m v / (6 pi mu R^2)", "e_wet / e_dry"),
+            &lines,
+            Some(("film only: 1 - (1 + 1/e_dry) ln(h_c/h_min) / St", &estimate)),
+            plotters::prelude::SeriesLabelPosition::LowerRight,
+        )?;
+    }
+    let mut doc = Map::new();
+    doc.insert("exercise".into(), json!(name));
+    doc.insert("dt".into(), if base.dt > 0.0 { json!(base.dt) } else { Value::Null });
+    doc.insert("t_end".into(), Value::Null);
+    doc.insert("stokes_critical".into(), Value::Array(critical.clone()));
+    doc.insert("results".into(), Value::Array(results.clone()));
+    if a.common.json {
+        println!("{}", serde_json::to_string_pretty(&Value::Object(doc)).map_err(|e| CliError::Output(e.to_string()))?);
+    } else {
+        println!("exercise {name}: dt per impact (50 per Hertz contact, 2000 across the film) unless --dt");
+        output::print_table(&results);
+        output::print_table(&critical);
+        if let Some(dir) = &a.common.out {
+            println!(
+                "wrote {}/{name}_restitution.csv, {name}_restitution.png and one trajectory CSV per run",
+                dir.display()
+            );
         }
     }
     Ok(())

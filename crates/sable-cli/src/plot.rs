@@ -332,6 +332,7 @@ pub fn sweep(
     (x_desc, y_desc): (&str, &str),
     lines: &[SweepLine],
     reference: Option<(&str, &[(f64, f64)])>,
+    legend: SeriesLabelPosition,
 ) -> Result<(), CliError> {
     register_font();
     let mut pixels = vec![0u8; 1000 * 700 * 3];
@@ -381,7 +382,7 @@ pub fn sweep(
         }
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
+            .position(legend)
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
             .label_font(("sans-serif", 16))

@@ -6,7 +6,7 @@ use clap::Args;
 
 use sable::Scheme;
 use sable_scenario::Scenario;
-use sable_scenario::advice::{TimeStepAdvice, advise, body_force_time_scale};
+use sable_scenario::advice::{TimeStepAdvice, advise, body_force_time_scale, film_time_scale};
 
 use crate::simulate::{self, RunOptions, RunSummary};
 use crate::{CliError, positive};
@@ -119,7 +119,9 @@ fn print_advice(s: &Scenario, a: &TimeStepAdvice) {
 fn body_force_advice(s: &Scenario, print: bool) {
     if let Some((t, name)) = body_force_time_scale(s) {
         if print {
-            println!("  {name}: shortest period {t:.4e} s (dt {:.1}% of it; recommended at most 5%)", 100.0 * s.dt / t);
+            let pct = 100.0 * s.dt / t;
+            let pct = if pct >= 0.1 { format!("{pct:.1}") } else { format!("{pct:.1e}") };
+            println!("  {name}: shortest period {t:.4e} s (dt {pct}% of it; recommended at most 5%)");
         }
         if s.dt > t / 20.0 {
             eprintln!(
@@ -128,6 +130,25 @@ fn body_force_advice(s: &Scenario, print: bool) {
                 s.dt
             );
         }
+    }
+}
+
+/// Prints the lubrication film's time scale, and warns when an explicit scheme steps over it.
+fn film_advice(s: &Scenario, print: bool) {
+    let Some(t) = film_time_scale(s) else { return };
+    let implicit = !matches!(s.scheme, sable::Scheme::Euler | sable::Scheme::Trapezoid);
+    if print {
+        println!(
+            "  lubrication film: time scale {t:.4e} s at the smallest gap (dt {:.3e} times it; {})",
+            s.dt / t,
+            if implicit { "implicit in this scheme: stable at any step" } else { "explicit in this scheme" }
+        );
+    }
+    if !implicit && s.dt > t {
+        eprintln!(
+            "warning: dt = {:e} s exceeds the lubrication film's time scale {t:.3e} s at the smallest gap: {} treats              the film explicitly and will blow up when a gap closes (leapfrog-dkd treats it implicitly)",
+            s.dt, s.scheme
+        );
     }
 }
 
@@ -166,6 +187,7 @@ pub fn run(a: RunArgs) -> Result<(), CliError> {
         warn_dt(&s, &adv);
     }
     body_force_advice(&s, false);
+    film_advice(&s, false);
     let o = &s.output;
     let any_output = o.vtk_every.unwrap_or(0) > 0 || o.series_every.unwrap_or(0) > 0 || o.snapshot;
     let any_output = any_output || o.checkpoint_every.unwrap_or(0) > 0;
@@ -266,6 +288,7 @@ pub fn check(a: CheckArgs) -> Result<(), CliError> {
         None => println!("  no contacts (no [[material]])"),
     }
     body_force_advice(&s, true);
+    film_advice(&s, true);
     match s.initial_overlap {
         Some((ratio, i, j)) => {
             println!("  largest initial overlap: {:.3e} of the smaller radius (particles {i} and {j})", ratio)

@@ -231,3 +231,34 @@ fn magnetocapillary_sweeps_the_frequencies_and_plots_the_speed() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8(out.stderr).unwrap().contains("--radii"));
 }
+
+#[test]
+fn wet_impact_gives_the_restitution_curve_and_the_critical_stokes_number() {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("wet_impact_out");
+    let _ = std::fs::remove_dir_all(&dir);
+    let doc = json(&[
+        "exercise",
+        "wet-impact",
+        "--json",
+        "--scheme",
+        "leapfrog-dkd",
+        "--stokes",
+        "30,10",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(doc["exercise"], "wet-impact");
+    assert!(doc["dt"].is_null(), "automatic per impact");
+    let r = doc["results"].as_array().unwrap();
+    // Sorted by Stokes number: no rebound at 10, a rebound at 30 below the film-only estimate.
+    assert_eq!(r[0]["stokes"].as_f64(), Some(10.0));
+    assert_eq!(r[0]["restitution_wet"].as_f64(), Some(0.0));
+    let (ratio, estimate) = (r[1]["ratio"].as_f64().unwrap(), r[1]["ratio_estimate"].as_f64().unwrap());
+    assert!(ratio > 0.3 && ratio < estimate, "{}", r[1]);
+    let st_c = doc["stokes_critical"][0]["stokes_critical"].as_f64().unwrap();
+    assert!((st_c - 17.5).abs() < 0.1, "{st_c}");
+    assert_eq!(&std::fs::read(dir.join("wet-impact_restitution.png")).unwrap()[..4], b"\x89PNG");
+    // --t-end has no meaning here: refused, not ignored.
+    let out = sable(&["exercise", "wet-impact", "--t-end", "1"]);
+    assert_eq!(out.status.code(), Some(2));
+}

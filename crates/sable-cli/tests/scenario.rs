@@ -239,3 +239,27 @@ fn check_gives_the_spring_period_and_warns_about_a_coarse_step() {
     let err = String::from_utf8(o.stderr).unwrap();
     assert!(err.contains("more than 1/20 of the springs' shortest period 2.875e-7 s"), "{err}");
 }
+
+/// `sable check` gives the lubrication film's time scale and says whether the scheme treats it
+/// implicitly; an explicit scheme stepping over it is warned about. The magnetic field's oscillation
+/// period is advice too.
+#[test]
+fn check_gives_the_film_time_scale_and_the_field_period() {
+    let dir = tmp("film_advice");
+    let file = examples().join("film-drainage.toml");
+    let o = sable(&["check", file.to_str().unwrap()]);
+    let out = String::from_utf8(o.stdout).unwrap();
+    assert!(
+        out.contains("lubrication film: time scale 2.2222e-12 s at the smallest gap (dt 4.500e8 times it; implicit"),
+        "{out}"
+    );
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("film"));
+    let text = std::fs::read_to_string(&file).unwrap();
+    let euler = write(&dir, "euler.toml", &text.replace("[simulation]", "[simulation]\nintegrator = \"euler\""));
+    let o = sable(&["check", euler.to_str().unwrap()]);
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert!(err.contains("exceeds the lubrication film's time scale 2.222e-12 s at the smallest gap: euler"), "{err}");
+    let o = sable(&["check", examples().join("magnetocapillary-swimmer.toml").to_str().unwrap()]);
+    let out = String::from_utf8(o.stdout).unwrap();
+    assert!(out.contains("magnetic dipoles: shortest period 2.5000e-1 s (dt 4.0e-2% of it"), "{out}");
+}

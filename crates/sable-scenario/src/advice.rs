@@ -21,6 +21,19 @@ pub fn body_force_time_scale(s: &Scenario) -> Option<(f64, String)> {
         .min_by(|a, b| a.0.total_cmp(&b.0))
 }
 
+/// The lubrication film's shortest time scale, s: `m h_min / (6π μ R²)` for the particle that makes it
+/// shortest (the film against a wall at the smallest gap; between two equal spheres it is twice that).
+/// `None` without a film. The leapfrogs and yoshida4 treat the film implicitly and are stable at any step
+/// against it; euler and trapezoid are explicit and blow up beyond about twice it.
+pub fn film_time_scale(s: &Scenario) -> Option<f64> {
+    let lub = s.field.lubrication.as_ref()?;
+    let mu = s.field.fluid.as_ref()?.viscosity;
+    let p = &s.particles;
+    (0..p.len())
+        .map(|i| p.mass[i] * lub.min_gap / (6.0 * std::f64::consts::PI * mu * p.radius[i] * p.radius[i]))
+        .min_by(f64::total_cmp)
+}
+
 /// The advice for one scenario.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TimeStepAdvice {

@@ -156,3 +156,23 @@ fn an_induced_moment_follows_the_field_and_feels_no_torque() {
     assert_eq!(sys.particles().omega[0], DVec3::ZERO);
     assert!(!sys.field().is_conservative(), "a field that changes in time does work");
 }
+
+/// The time-step advice: a permanent dipole's pendulum period 2π √(I/(m B_max)) in the strongest field
+/// (static plus every wave's amplitude), or a wave's period when shorter; none for induced moments in a
+/// static field.
+#[test]
+fn the_dipoles_time_scale_is_the_pendulum_period_or_the_wave_period() {
+    let mut p = Particles::new();
+    p.push(bead(DVec3::ZERO, DVec3::X * 2e-3));
+    let (b0, b1) = (0.01, 0.005);
+    let wave = |f: f64| FieldWave { amplitude: DVec3::Y * b1, frequency: f, phase: 0.0 };
+    let d =
+        |f: f64| MagneticDipoles { static_field: DVec3::Z * b0, waves: vec![wave(f)], interactions: true, cutoff: 0.0 };
+    let pendulum = 2.0 * PI * (p.inertia[0] / (2e-3 * (b0 + b1))).sqrt();
+    assert!((d(1e-3).time_scale(&p).unwrap() / pendulum - 1.0).abs() < 1e-15);
+    assert_eq!(d(10.0 / pendulum).time_scale(&p), Some(pendulum / 10.0));
+    let mut q = Particles::new();
+    q.push(ParticleInit { susceptibility: 1.0, ..bead(DVec3::ZERO, DVec3::ZERO) });
+    let still = MagneticDipoles { static_field: DVec3::Z * b0, waves: vec![], interactions: true, cutoff: 0.0 };
+    assert_eq!(still.time_scale(&q), None);
+}

@@ -40,78 +40,34 @@ fn the_exact_gap_solves_the_quasi_static_balance() {
     }
 }
 
-/// A sphere thrown at a wall through a viscous liquid: the film slows it on the way in and on the way out,
-/// so it does not rebound below a critical Stokes number St = m v / (6π μ R²) and rebounds with
-/// e_wet / e_dry rising towards 1 above it (measured by Gondret et al. 2002, Joseph et al. 2001: St_c ≈ 10).
-/// With only the film (cutoff h_c = R/10, roughness h_min = 1e-4 R), each passage costs
-/// Δv = (6πμR²/m) ln(h_c/h_min) = v ln(1000)/St, which puts St_c near (1 + 1/e_dry) ln 1000 ≈ 14.
+/// A sphere thrown at a wall through a viscous liquid (`sable::exercise::WetImpact`): the film slows it
+/// on the way in and on the way out, so it does not rebound below a critical Stokes number
+/// St = m v / (6π μ R²) and rebounds with e_wet / e_dry rising towards 1 above it (measured by Gondret et
+/// al. 2002, Joseph et al. 2001: St_c ≈ 10). With the film alone (cutoff h_c = R/10, roughness
+/// h_min = 1e-4 R) each passage costs Δv = v ln(h_c/h_min)/St: e_wet/e_dry = 1 − (1 + 1/e_dry) ln(1000)/St,
+/// St_c ≈ 14.6. The contact adds to the loss (during it the film acts at the roughness gap), so sable's
+/// curve lies below that estimate, by less and less as St grows.
 #[test]
 fn the_wet_restitution_rises_from_zero_above_a_critical_stokes_number() {
-    use glam::DVec3;
-    use sable::contact::ContactModel;
-    use sable::field::lubrication::Lubrication;
-    use sable::granular::Contacts;
-    use sable::material::{Material, MaterialTable};
-    use sable::wall::Wall;
-    use sable::{Fluid, ForceField, Integrator, ParticleInit, Particles, System};
-    let (r, rho, mu, e_dry) = (1e-3, 7800.0, 1e-3, 0.9);
-    let mass = sable::state::sphere_mass(rho, r);
-    let wet = |st: f64| {
-        let v0 = st * 6.0 * PI * mu * r * r / mass;
-        let h_c = 0.1 * r;
-        let mut p = Particles::new();
-        p.push(ParticleInit { pos: DVec3::Z * (r + h_c), vel: DVec3::Z * -v0, mass, radius: r, ..Default::default() });
-        let fluid = Fluid { density: 0.0, viscosity: mu, velocity: DVec3::ZERO, added_mass: false };
-        let field = ForceField {
-            fluid: Some(fluid),
-            lubrication: Some(Lubrication { cutoff: h_c, min_gap: 1e-4 * r }),
-            ..Default::default()
-        };
-        let table = MaterialTable::new(vec![Material::new("steel", 2e11, 0.3, rho, e_dry, 0.3)], &[]).unwrap();
-        let contacts = Contacts::new(
-            ContactModel::default(),
-            table,
-            vec![Wall::plane(DVec3::ZERO, DVec3::Z, DVec3::ZERO, 0)],
-            0.2 * r,
-        )
-        .unwrap();
-        let mut sys = System::with_contacts(p, field, contacts).unwrap();
-        // About 50 steps per Hertz contact at this speed, and at least 2000 across the film.
-        let t_contact = 2.87 * (mass * mass / (r * (2e11f64 / 0.91).powi(2) * v0)).powf(0.2);
-        let dt = (t_contact / 50.0).min(h_c / v0 / 2000.0);
-        let mut it = Integrator::new(Scheme::LeapfrogDkd, dt).unwrap();
-        for _ in 0..5_000_000 {
-            it.step(&mut sys);
-            let gap = sys.particles().pos[0].z - r;
-            // Out of the film going away, or settled.
-            if gap > h_c {
-                return sys.particles().vel[0].z / v0;
-            }
-            if sys.particles().vel[0].length() < 1e-6 * v0 {
-                return 0.0;
-            }
-        }
-        0.0
-    };
+    use sable::exercise::WetImpact;
+    let base = WetImpact::default();
     let mut curve = vec![];
     for st in [5.0, 10.0, 15.0, 20.0, 30.0, 50.0, 100.0, 300.0, 1000.0] {
-        let e = wet(st) / e_dry;
-        eprintln!("St = {st:6}: e_wet / e_dry = {e:.4}");
-        curve.push((st, e));
+        let r = WetImpact { stokes: st, ..base }.run(Scheme::LeapfrogDkd).unwrap().result;
+        eprintln!("St = {st:6}: e_wet / e_dry = {:.4} (film-only estimate {:.4})", r.ratio, r.ratio_estimate);
+        assert!(r.stable);
+        assert!(r.ratio <= r.ratio_estimate + 1e-9, "below the film-only estimate: {r:?}");
+        curve.push((st, r.ratio, r.ratio_estimate));
     }
-    // No rebound at low St; rebound, rising with St, above.
+    // No rebound at low St; rebound, rising with St, above; the estimate's limit at large St.
     assert_eq!(curve[0].1, 0.0, "St = 5 should not rebound");
     assert!(curve.windows(2).all(|w| w[1].1 >= w[0].1), "rising with St: {curve:?}");
     assert!(curve.last().unwrap().1 > 0.95, "near 1 at St = 1000: {curve:?}");
-    // The critical Stokes number, by bisection between the last St without rebound and the first with.
-    let k = curve.iter().position(|c| c.1 > 0.0).unwrap();
-    let (mut lo, mut hi) = (curve[k - 1].0, curve[k].0);
-    for _ in 0..7 {
-        let mid = 0.5 * (lo + hi);
-        if wet(mid) > 0.0 { hi = mid } else { lo = mid }
-    }
-    eprintln!("St_c = {:.2}", 0.5 * (lo + hi));
-    assert!((10.0..=20.0).contains(&hi), "critical St {hi}");
+    let shortfall: Vec<f64> = curve[3..].iter().map(|c| c.2 - c.1).collect();
+    assert!(shortfall.windows(2).all(|w| w[1] < w[0]), "closer to the estimate as St grows: {shortfall:?}");
+    let st_c = base.critical_stokes(Scheme::LeapfrogDkd, 15.0, 20.0, 5e-3).unwrap().unwrap();
+    eprintln!("St_c = {st_c:.3}");
+    assert!((st_c - 17.5).abs() < 0.15, "the documented critical St: {st_c}");
 }
 
 /// Two equal spheres squeezed together by opposite forces ±F through a viscous liquid: the film between

@@ -11,6 +11,7 @@ mod magnetocapillary;
 mod sinking;
 mod swimmer;
 mod thomson;
+mod wet_impact;
 
 pub use charges::{Charges, ChargesResult};
 pub use film_drainage::{FilmDrainage, FilmDrainageResult};
@@ -19,6 +20,7 @@ pub use magnetocapillary::{MagnetocapillaryResult, MagnetocapillarySwimmer};
 pub use sinking::{Sinking, SinkingResult};
 pub use swimmer::{Swimmer, SwimmerResult};
 pub use thomson::{Thomson, ThomsonResult};
+pub use wet_impact::{WetImpact, WetImpactResult};
 
 use crate::error::ParamError;
 

@@ -131,6 +131,22 @@ impl BodyForce for MagneticDipoles {
         }
     }
 
+    /// The shortest of: each oscillating component's period 1/f_k, which explicit forces resolve with
+    /// about 20 steps; and each permanent dipole's small-oscillation period in the strongest applied field,
+    /// 2π √(I / (|m⁰| B_max)) (the dipole pendulum), B_max = |B0| + Σ|B_k|.
+    fn time_scale(&self, p: &Particles) -> Option<f64> {
+        if !p.is_magnetic() {
+            return None;
+        }
+        let waves =
+            self.waves.iter().filter(|w| w.frequency > 0.0 && w.amplitude != DVec3::ZERO).map(|w| 1.0 / w.frequency);
+        let b_max = self.static_field.length() + self.waves.iter().map(|w| w.amplitude.length()).sum::<f64>();
+        let pendulums = (0..p.len().min(p.moment.len()))
+            .filter(|&i| p.moment[i] != DVec3::ZERO && b_max > 0.0 && p.inertia[i] > 0.0)
+            .map(|i| 2.0 * PI * (p.inertia[i] / (p.moment[i].length() * b_max)).sqrt());
+        waves.chain(pendulums).min_by(f64::total_cmp)
+    }
+
     /// Conservative when the applied field is static: then the energy is −m⁰·B0 for each permanent
     /// moment plus the pairs' dipolar energy (induced moments, fixed by the uniform field, add a constant).
     fn is_conservative(&self) -> bool {
