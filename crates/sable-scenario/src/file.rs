@@ -100,6 +100,13 @@ pub struct ContactSection {
     /// `constant` (default) or `epsd2`: the rolling resistance model when `rolling` is on.
     #[serde(default = "default_rolling_model")]
     pub rolling_model: String,
+    /// `lagged` (default for now) or `second-order`: which velocity the dashpots read.
+    #[serde(default = "default_dashpot")]
+    pub dashpot: String,
+}
+
+fn default_dashpot() -> String {
+    "lagged".into()
 }
 
 fn default_cohesion() -> String {
@@ -130,6 +137,7 @@ impl Default for ContactSection {
             tangential_damping: true,
             cohesion: default_cohesion(),
             rolling_model: default_rolling_model(),
+            dashpot: default_dashpot(),
         }
     }
 }

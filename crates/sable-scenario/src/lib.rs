@@ -569,6 +569,10 @@ impl Scenario {
                     },
                     limit_force: f.contact.limit_force,
                     tangential_damping: f.contact.tangential_damping,
+                    dashpot: match f.contact.dashpot.as_str() {
+                        "second-order" => sable::contact::Dashpot::SecondOrder,
+                        _ => sable::contact::Dashpot::Lagged,
+                    },
                 },
                 materials: table,
                 walls,

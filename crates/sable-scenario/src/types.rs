@@ -65,6 +65,7 @@ pub(crate) const SECTIONS: &[(&str, &[(&str, Ty)])] = &[
             ("tangential_damping", Bool),
             ("cohesion", Str),
             ("rolling_model", Str),
+            ("dashpot", Str),
         ],
     ),
     (

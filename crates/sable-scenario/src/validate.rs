@@ -259,6 +259,9 @@ pub fn check_file(f: &ScenarioFile, errors: &mut Errors<'_>) {
         "jkr" => {}
         other => errors.add("contact.cohesion", format!("'{other}' is not a cohesion model (valid: none, jkr, sjkr)")),
     }
+    if !matches!(c.dashpot.as_str(), "lagged" | "second-order") {
+        errors.add("contact.dashpot", format!("'{}' is not a dashpot (valid: lagged, second-order)", c.dashpot));
+    }
     if !matches!(c.rolling_model.as_str(), "constant" | "epsd2") {
         errors.add(
             "contact.rolling_model",

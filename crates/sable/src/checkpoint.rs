@@ -202,6 +202,9 @@ fn fingerprints(sys: &System, it: &Integrator) -> [u64; 9] {
         {
             contact.u(3).u(model.cohesion as u64).u(model.rolling_model as u64);
         }
+        if model.dashpot != crate::contact::Dashpot::Lagged {
+            contact.u(4).u(model.dashpot as u64);
+        }
         max_overlap.f(c.max_overlap());
     }
     let f = sys.field();

@@ -72,6 +72,30 @@ pub enum RollingModel {
     Epsd2,
 }
 
+/// How the contact dashpots read the velocity (see docs/GRANULAR.md, "Dashpots to second order").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Dashpot {
+    /// The velocity held at the force evaluation, which the leapfrogs hold half a step away from the
+    /// positions (LIGGGHTS' treatment): the restitution is first-order accurate in Δt.
+    #[default]
+    Lagged,
+    /// Second order with the leapfrogs: the dashpots read the velocity extrapolated to the positions' time
+    /// from the last three evaluations, and the normal force of Hertz and Hooke is its exact average over
+    /// the step for an overlap changing linearly at that velocity (which resolves the onset and the end of
+    /// each contact within the step; pairs closer than the step's approach are tested too).
+    SecondOrder,
+}
+
+impl Dashpot {
+    /// The scenario name: `lagged` or `second-order`.
+    pub fn id(self) -> &'static str {
+        match self {
+            Dashpot::Lagged => "lagged",
+            Dashpot::SecondOrder => "second-order",
+        }
+    }
+}
+
 /// The contact model of a scenario.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ContactModel {
@@ -89,6 +113,8 @@ pub struct ContactModel {
     /// The tangential dashpot γ_t (LIGGGHTS' `tangential_damping on`, the default); off, the tangential
     /// force is the spring alone (below the Coulomb limit).
     pub tangential_damping: bool,
+    /// Which velocity the dashpots read, and whether the normal force is averaged over the step.
+    pub dashpot: Dashpot,
 }
 
 impl Default for ContactModel {
@@ -100,6 +126,7 @@ impl Default for ContactModel {
             rolling_model: RollingModel::Constant,
             limit_force: false,
             tangential_damping: true,
+            dashpot: Dashpot::Lagged,
         }
     }
 }
@@ -125,6 +152,15 @@ pub struct ContactInput {
     pub w_i: DVec3,
     /// Angular velocity of j (zero for a wall), in rad/s.
     pub w_j: DVec3,
+    /// What the dashpots read with [`Dashpot::SecondOrder`]: the relative velocity of the centres and the
+    /// angular velocities at the positions' time (m/s, rad/s); equal to `v_rel`, `w_i`, `w_j` otherwise.
+    pub v_dash: DVec3,
+    /// See `v_dash`.
+    pub w_dash_i: DVec3,
+    /// See `v_dash`.
+    pub w_dash_j: DVec3,
+    /// The step the force acts over, s (for the averaged normal force of [`Dashpot::SecondOrder`]).
+    pub dt: f64,
     /// Whether j is a wall.
     pub wall: bool,
 }
@@ -162,6 +198,9 @@ pub trait ForceLaw: Copy + Send + Sync {
     const ADHESIVE: bool = false;
     /// Whether a contact, once formed (at δ > 0), lasts until δ ≤ −[`ForceLaw::reach`] (JKR's hysteresis).
     const HYSTERESIS: bool = false;
+    /// Whether the dashpots read [`ContactInput::v_dash`] and the normal force is averaged over the step
+    /// ([`Dashpot::SecondOrder`]).
+    const SECOND_ORDER: bool = false;
 
     /// `(k_n, γ_n, k_t, γ_t)`: normal force `k_n δ − γ_n v_n`, tangential spring `k_t`, damping `γ_t`.
     fn coefficients(&self, pair: &PairParams, r_eff: f64, m_eff: f64, delta: f64) -> (f64, f64, f64, f64);
@@ -172,6 +211,18 @@ pub trait ForceLaw: Copy + Send + Sync {
     fn normal(&self, pair: &PairParams, c: &ContactInput) -> Normal {
         let (kn, gn, kt, gt) = self.coefficients(pair, c.r_eff, c.m_eff, c.delta);
         Normal { repulsive: kn * c.delta, adhesive: 0.0, gn, kt, gt }
+    }
+
+    /// [`ForceLaw::normal`] averaged over the step `c.dt` for an overlap changing linearly at the rate
+    /// −`c.v_dash`·n around `c.delta` (which may be negative: a contact that starts within the step), as
+    /// [`Dashpot::SecondOrder`] uses it. By default the point values (laws without a closed form).
+    #[inline(always)]
+    fn averaged(&self, pair: &PairParams, c: &ContactInput) -> Normal {
+        if c.delta > 0.0 {
+            self.normal(pair, c)
+        } else {
+            Normal { repulsive: 0.0, adhesive: 0.0, gn: 0.0, kt: 0.0, gt: 0.0 }
+        }
     }
 
     /// The load whose μ-multiple bounds the tangential force, N, for the normal force `f_n` (|f_n| unless
@@ -208,13 +259,14 @@ pub trait ForceLaw: Copy + Send + Sync {
 /// A force law with the options of [`ContactModel`] fixed at compile time, so that the contact loops are
 /// compiled once per combination and test nothing per contact.
 #[derive(Debug, Clone, Copy)]
-pub struct WithOptions<L, const LIMIT_FORCE: bool, const TANGENTIAL_DAMPING: bool>(pub L);
+pub struct WithOptions<L, const LIMIT_FORCE: bool, const TANGENTIAL_DAMPING: bool, const SECOND_ORDER: bool>(pub L);
 
-impl<L: ForceLaw, const LIMIT_FORCE: bool, const TANGENTIAL_DAMPING: bool> ForceLaw
-    for WithOptions<L, LIMIT_FORCE, TANGENTIAL_DAMPING>
+impl<L: ForceLaw, const LIMIT_FORCE: bool, const TANGENTIAL_DAMPING: bool, const SECOND_ORDER: bool> ForceLaw
+    for WithOptions<L, LIMIT_FORCE, TANGENTIAL_DAMPING, SECOND_ORDER>
 {
     const ADHESIVE: bool = L::ADHESIVE;
     const HYSTERESIS: bool = L::HYSTERESIS;
+    const SECOND_ORDER: bool = SECOND_ORDER;
 
     #[inline(always)]
     fn coefficients(&self, pair: &PairParams, r_eff: f64, m_eff: f64, delta: f64) -> (f64, f64, f64, f64) {
@@ -224,7 +276,7 @@ impl<L: ForceLaw, const LIMIT_FORCE: bool, const TANGENTIAL_DAMPING: bool> Force
 
     #[inline(always)]
     fn normal(&self, pair: &PairParams, c: &ContactInput) -> Normal {
-        let n = self.0.normal(pair, c);
+        let n = if SECOND_ORDER { self.0.averaged(pair, c) } else { self.0.normal(pair, c) };
         Normal { gt: if TANGENTIAL_DAMPING { n.gt } else { 0.0 }, ..n }
     }
 
@@ -261,6 +313,31 @@ impl ForceLaw for Hertz {
         let gn = -HERTZ_DAMPING * pair.beta * (sn * m_eff).sqrt();
         (2.0 / 3.0 * sn, gn, st, gn * pair.damping_ratio_tn)
     }
+
+    /// k_n δ = K δ^(3/2) and γ_n = G δ^(1/4) averaged over δ ∈ [δ − w/2, δ + w/2] (clipped at 0),
+    /// w = |v_n| Δt: K (δ₊^(5/2) − δ₋^(5/2)) / (5/2 w) and G (δ₊^(5/4) − δ₋^(5/4)) / (5/4 w); γ_t with the same
+    /// average, k_t at the midpoint overlap.
+    #[inline(always)]
+    fn averaged(&self, pair: &PairParams, c: &ContactInput) -> Normal {
+        let w = (c.v_dash.dot(c.n) * c.dt).abs();
+        let hi = (c.delta + 0.5 * w).max(0.0);
+        let lo = (c.delta - 0.5 * w).max(0.0);
+        let sr = c.r_eff.sqrt();
+        let k = 4.0 / 3.0 * pair.e_star * sr;
+        let g = -HERTZ_DAMPING * pair.beta * (2.0 * pair.e_star * sr * c.m_eff).sqrt();
+        let (shi, slo) = (hi.sqrt(), lo.sqrt());
+        // Below a relative width of 1e-6 the point values (the average's difference quotient would lose
+        // every digit).
+        let point = w <= 1e-6 * c.delta.abs() || w.is_nan();
+        let (rep, damp) = if point {
+            (k * hi * shi, g * shi.sqrt())
+        } else {
+            (k * (hi * hi * shi - lo * lo * slo) / (2.5 * w), g * (hi * shi.sqrt() - lo * slo.sqrt()) / (1.25 * w))
+        };
+        let mid = c.delta.max(0.0);
+        let st = 8.0 * pair.g_star * (c.r_eff * mid).sqrt();
+        Normal { repulsive: rep, adhesive: 0.0, gn: damp, kt: st, gt: damp * pair.damping_ratio_tn }
+    }
 }
 
 /// Linear spring–dashpot (see the module documentation).
@@ -284,6 +361,23 @@ impl ForceLaw for Hooke {
         });
         let kt = self.kt.unwrap_or(2.0 / 7.0 * kn);
         (kn, -2.0 * pair.beta * (kn * m_eff).sqrt(), kt, -2.0 * pair.beta * (kt * m_eff).sqrt())
+    }
+
+    /// k_n δ and the (constant) dampings averaged over δ ∈ [δ − w/2, δ + w/2] clipped at 0, w = |v_n| Δt:
+    /// k_n (δ₊² − δ₋²)/(2w), and γ times the fraction of the step in contact, (δ₊ − δ₋)/w.
+    #[inline(always)]
+    fn averaged(&self, pair: &PairParams, c: &ContactInput) -> Normal {
+        let (kn, gn, kt, gt) = self.coefficients(pair, c.r_eff, c.m_eff, c.delta);
+        let w = (c.v_dash.dot(c.n) * c.dt).abs();
+        let hi = (c.delta + 0.5 * w).max(0.0);
+        let lo = (c.delta - 0.5 * w).max(0.0);
+        let (mean, part) = if w <= 1e-6 * c.delta.abs() || w.is_nan() {
+            (hi, if hi > 0.0 { 1.0 } else { 0.0 })
+        } else {
+            ((hi * hi - lo * lo) / (2.0 * w), (hi - lo) / w)
+        };
+        let touching = if c.delta > 0.0 { 1.0 } else { 0.0 };
+        Normal { repulsive: kn * mean, adhesive: 0.0, gn: gn * part, kt: kt * touching, gt: gt * part }
     }
 }
 
@@ -320,13 +414,22 @@ pub fn resolve_core<L: ForceLaw, const SELECT: bool>(
     let vn = c.v_rel.dot(n);
     let vc = c.v_rel - (c.ri * c.w_i + c.rj * c.w_j).cross(n);
     let vt = vc - vc.dot(n) * n;
-    let f_n = repulsive - gn * vn;
+    // The history moves with the held velocity (the midpoint of the interval between two evaluations);
+    // second-order dashpots read the velocity at the positions' time.
+    let (vn_d, vt_d) = if L::SECOND_ORDER {
+        let vc = c.v_dash - (c.ri * c.w_dash_i + c.rj * c.w_dash_j).cross(n);
+        (c.v_dash.dot(n), vc - vc.dot(n) * n)
+    } else {
+        (vn, vt)
+    };
+    let f_n = repulsive - gn * vn_d;
     let f_n = if law.limit_force() { f_n.max(0.0) } else { f_n };
     // Cohesion acts after the dashpot's limit: `limit_force` keeps the dashpot from pulling, not the
     // surfaces' adhesion.
     let f_n = if L::ADHESIVE { f_n - adhesive } else { f_n };
     let load = if L::ADHESIVE { law.friction_load(pair, c, f_n) } else { f_n.abs() };
-    let xi = hist - hist.dot(n) * n + vt * dt;
+    // A pair tested because it may touch within the step has no history until its overlap is positive.
+    let xi = if L::SECOND_ORDER && c.delta <= 0.0 { DVec3::ZERO } else { hist - hist.dot(n) * n + vt * dt };
     let ft = -kt * xi;
     let limit = pair.friction * load;
     let spring2 = ft.length_squared();
@@ -338,12 +441,12 @@ pub fn resolve_core<L: ForceLaw, const SELECT: bool>(
     let (xi, ft) = if SELECT {
         let scale = limit / spring2.sqrt();
         let s = glam::BVec3::splat(slip);
-        (DVec3::select(s, xi * scale, xi), DVec3::select(s, ft * scale, ft - gt * vt))
+        (DVec3::select(s, xi * scale, xi), DVec3::select(s, ft * scale, ft - gt * vt_d))
     } else if slip {
         let scale = limit / spring2.sqrt();
         (xi * scale, ft * scale)
     } else {
-        (xi, ft - gt * vt)
+        (xi, ft - gt * vt_d)
     };
     let arm = n.cross(ft);
     Resolved { force: f_n * n + ft, torque_i: -c.ri * arm, torque_j: -c.rj * arm, hist: xi, f_n }

@@ -27,8 +27,8 @@ use rayon::prelude::*;
 
 use crate::cohesion::{Jkr, Sjkr};
 use crate::contact::{
-    Cohesion, ContactInput, ContactLaw, ContactModel, ForceLaw, Hertz, Hooke, RollingModel, Wall, WithOptions, resolve,
-    resolve_epsd2,
+    Cohesion, ContactInput, ContactLaw, ContactModel, Dashpot, ForceLaw, Hertz, Hooke, RollingModel, Wall, WithOptions,
+    resolve, resolve_epsd2,
 };
 use crate::domain::{Image, NoImage, Periodic};
 use crate::error::ParamError;
@@ -167,6 +167,12 @@ pub struct Contacts {
     rebuild_due: Option<bool>,
     /// The periodic box, if any axis is periodic.
     periodic: Option<Periodic>,
+    /// With [`Dashpot::SecondOrder`]: what the dashpots read, per particle (m/s, rad/s), written by the
+    /// integrator before each evaluation ([`Contacts::dash_mut`]), and how far apart (m) pairs and walls
+    /// are tested for a contact that starts within the step.
+    dash_vel: Vec<DVec3>,
+    dash_omega: Vec<DVec3>,
+    dash_reach: f64,
 }
 
 impl Contacts {
@@ -223,7 +229,22 @@ impl Contacts {
             bad_wall: usize::MAX,
             rebuild_due: None,
             periodic: None,
+            dash_vel: Vec::new(),
+            dash_omega: Vec::new(),
+            dash_reach: 0.0,
         })
+    }
+
+    /// With [`Dashpot::SecondOrder`], the buffers the integrator fills before each evaluation: the
+    /// velocities and angular velocities the dashpots read (one per particle), and the reach (m), the
+    /// largest distance a pair or a particle and a wall close during the step; `None` with lagged
+    /// dashpots.
+    pub(crate) fn dash_mut(&mut self) -> Option<(&mut Vec<DVec3>, &mut Vec<DVec3>, &mut f64)> {
+        (self.model.dashpot == Dashpot::SecondOrder).then_some((
+            &mut self.dash_vel,
+            &mut self.dash_omega,
+            &mut self.dash_reach,
+        ))
     }
 
     /// Drifts the particles, `x += v h` (`h` in s), and does the neighbour list's rebuild test on the new
@@ -765,11 +786,22 @@ impl Contacts {
         torque: &mut [DVec3],
         has: &mut [bool],
     ) {
-        match (self.model.limit_force, self.model.tangential_damping) {
-            (false, true) => self.run_in(WithOptions::<L, false, true>(law), p, times, force, torque, has),
-            (true, true) => self.run_in(WithOptions::<L, true, true>(law), p, times, force, torque, has),
-            (false, false) => self.run_in(WithOptions::<L, false, false>(law), p, times, force, torque, has),
-            (true, false) => self.run_in(WithOptions::<L, true, false>(law), p, times, force, torque, has),
+        // Second-order dashpots need the velocities the integrator extrapolated (lagged otherwise).
+        let second = self.model.dashpot == Dashpot::SecondOrder && self.dash_vel.len() == p.len();
+        macro_rules! go {
+            ($lf:literal, $td:literal, $so:literal) => {
+                self.run_in(WithOptions::<L, $lf, $td, $so>(law), p, times, force, torque, has)
+            };
+        }
+        match (self.model.limit_force, self.model.tangential_damping, second) {
+            (false, true, false) => go!(false, true, false),
+            (true, true, false) => go!(true, true, false),
+            (false, false, false) => go!(false, false, false),
+            (true, false, false) => go!(true, false, false),
+            (false, true, true) => go!(false, true, true),
+            (true, true, true) => go!(true, true, true),
+            (false, false, true) => go!(false, false, true),
+            (true, false, true) => go!(true, false, true),
         }
     }
 
@@ -901,6 +933,8 @@ impl Contacts {
         let slot_row = list.rows();
         let no_history = (self.history_prev.len() - 1) as u32;
         let src = Sources::new(p, &self.history_prev);
+        let src = if L::SECOND_ORDER { src.with_dash(&self.dash_vel, &self.dash_omega) } else { src };
+        let (dash_vel, dash_omega, reach) = (&self.dash_vel, &self.dash_omega, self.dash_reach);
         let rolling_prev = &self.rolling_prev[..];
         let (bad_slot, bad_wall) = parts
             .into_par_iter()
@@ -967,6 +1001,10 @@ impl Contacts {
                             let (ri, rj) = (p.radius[i], p.radius[j]);
                             let pair = materials.pair(p.material[i], p.material[j]);
                             law.touches(pair, ri * rj / touch, touch - dist2.sqrt(), prev != NO_CONTACT)
+                        } else if L::SECOND_ORDER {
+                            // Also the pairs that may touch within the step.
+                            let t = touch + reach;
+                            dist2 < t * t
                         } else {
                             dist2 < touch * touch
                         };
@@ -1006,6 +1044,8 @@ impl Contacts {
                     #[allow(clippy::neg_cmp_op_on_partial_ord)]
                     let on = if L::HYSTERESIS {
                         law.touches(materials.pair(p.material[i], wall.material()), ri, delta, wtouch[lw])
+                    } else if L::SECOND_ORDER {
+                        !(dist >= ri + reach)
                     } else {
                         !(dist >= ri)
                     };
@@ -1029,6 +1069,10 @@ impl Contacts {
                         v_rel: p.vel[i] - wc.velocity,
                         w_i: p.omega[i],
                         w_j: DVec3::ZERO,
+                        v_dash: if L::SECOND_ORDER { dash_vel[i] - wc.velocity } else { p.vel[i] - wc.velocity },
+                        w_dash_i: if L::SECOND_ORDER { dash_omega[i] } else { p.omega[i] },
+                        w_dash_j: DVec3::ZERO,
+                        dt,
                         wall: true,
                     };
                     let pair = materials.pair(p.material[i], wall.material());

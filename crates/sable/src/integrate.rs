@@ -175,6 +175,13 @@ struct Buffers {
     hydro_vel: Vec<DVec3>,
     /// The time the velocities were kicked over since the last evaluation, s.
     kicked: f64,
+    /// With second-order dashpots: the velocities and angular velocities held at the last two
+    /// evaluations (most recent first; empty until there), from which the dashpots' velocities are
+    /// extrapolated, and whether the scheme's evaluations are evenly spaced with the velocities half a
+    /// step behind the positions (the leapfrogs), which the extrapolation assumes.
+    dash_vel: [Vec<DVec3>; 2],
+    dash_omega: [Vec<DVec3>; 2],
+    extrapolate: bool,
 }
 
 impl Buffers {
@@ -204,6 +211,9 @@ impl Buffers {
             self.force.resize(n, DVec3::ZERO);
             self.torque.resize(n, DVec3::ZERO);
             self.has_force.resize(n, false);
+            if let Some((dv, dw, reach)) = c.dash_mut() {
+                self.dash_velocities(p, dv, dw, reach);
+            }
             c.evaluate(p, t, self.since_eval, &mut self.force, &mut self.torque, &mut self.has_force);
             self.complete = false;
         } else if !field.body.is_empty() {
@@ -245,6 +255,40 @@ impl Buffers {
         }
         self.since_eval = 0.0;
         self.kicked = 0.0;
+    }
+
+    /// The velocities the second-order dashpots read (see [`crate::contact::Dashpot`]): with the
+    /// leapfrogs, the velocity at the positions' time, half a step after the held one, by quadratic
+    /// extrapolation through the held velocities of this and the last two evaluations,
+    /// `v(t + h/2) ≈ (15 v_k − 10 v_{k−1} + 3 v_{k−2}) / 8` (linear, `(3 v_k − v_{k−1}) / 2`, with one
+    /// earlier evaluation; the held velocity with none or with the other schemes); and the reach, the
+    /// largest distance a pair closes in half a step either side of the evaluation, `h max|v|`.
+    fn dash_velocities(&mut self, p: &Particles, dv: &mut Vec<DVec3>, dw: &mut Vec<DVec3>, reach: &mut f64) {
+        let n = p.len();
+        let [v1, v2] = &self.dash_vel;
+        let [w1, w2] = &self.dash_omega;
+        dv.clear();
+        dw.clear();
+        if self.extrapolate && v2.len() == n && v1.len() == n {
+            dv.extend((0..n).map(|i| (15.0 * p.vel[i] - 10.0 * v1[i] + 3.0 * v2[i]) / 8.0));
+            dw.extend((0..n).map(|i| (15.0 * p.omega[i] - 10.0 * w1[i] + 3.0 * w2[i]) / 8.0));
+        } else if self.extrapolate && v1.len() == n {
+            dv.extend((0..n).map(|i| (3.0 * p.vel[i] - v1[i]) / 2.0));
+            dw.extend((0..n).map(|i| (3.0 * p.omega[i] - w1[i]) / 2.0));
+        } else {
+            dv.extend_from_slice(&p.vel);
+            dw.extend_from_slice(&p.omega);
+        }
+        *reach = self.since_eval.abs() * dv.iter().map(|v| v.length_squared()).fold(0.0, f64::max).sqrt();
+        // Shift the memory: this evaluation's held velocities become the most recent.
+        let [a, b] = &mut self.dash_vel;
+        std::mem::swap(a, b);
+        a.clear();
+        a.extend_from_slice(&p.vel);
+        let [a, b] = &mut self.dash_omega;
+        std::mem::swap(a, b);
+        a.clear();
+        a.extend_from_slice(&p.omega);
     }
 
     /// Adds to the position part of the acceleration the drag towards the flow the other particles'
@@ -663,6 +707,9 @@ impl Integrator {
         for v in [&mut b.acc, &mut b.force, &mut b.torque, &mut b.hydro_vel] {
             take(v, order, n_old);
         }
+        for v in b.dash_vel.iter_mut().chain(b.dash_omega.iter_mut()) {
+            take(v, order, n_old);
+        }
         take(&mut b.has_force, order, n_old);
         b.ahead.clear();
         self.ahead_at_step = None;
@@ -697,6 +744,9 @@ impl Integrator {
         w.vec3s(&self.buf.masked(&self.buf.torque));
         w.vec3s(&self.buf.hydro_vel);
         w.f64(self.buf.kicked);
+        for v in self.buf.dash_vel.iter().chain(&self.buf.dash_omega) {
+            w.vec3s(v);
+        }
     }
 
     /// Reads the state written by `save` for `n` particles; `hydro` when the checkpoint holds the
@@ -738,6 +788,17 @@ impl Integrator {
         self.buf.has_force =
             self.buf.force.iter().zip(&self.buf.torque).map(|(f, q)| *f != DVec3::ZERO || *q != DVec3::ZERO).collect();
         (self.buf.hydro_vel, self.buf.kicked) = if hydro { (r.vec3s()?, r.f64()?) } else { (Vec::new(), 0.0) };
+        for k in 0..4 {
+            let v = if hydro { r.vec3s()? } else { Vec::new() };
+            if !(v.is_empty() || v.len() == n) || !v.iter().all(|x| x.is_finite()) {
+                return Err(crate::codec::CheckpointError("integrator buffers: bad dashpot velocities".into()));
+            }
+            if k < 2 {
+                self.buf.dash_vel[k] = v;
+            } else {
+                self.buf.dash_omega[k - 2] = v;
+            }
+        }
         if !(self.buf.hydro_vel.is_empty() || self.buf.hydro_vel.len() == n)
             || !self.buf.hydro_vel.iter().all(|v| v.is_finite())
             || !self.buf.kicked.is_finite()
@@ -764,6 +825,7 @@ impl Integrator {
         let (p, field, coef, mut contacts) = sys.parts_mut();
         let rotation = contacts.is_some() || !field.body.is_empty();
         let b = &mut self.buf;
+        b.extrapolate = matches!(self.scheme, Scheme::LeapfrogDkd | Scheme::LeapfrogKdk);
         let domain = self.domain;
         // Whether the state after the step is finite and inside the domain, when the last pass found out.
         let mut healthy = None;

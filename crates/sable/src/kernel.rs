@@ -35,6 +35,13 @@ pub struct Lanes {
     pub wi: [[f64; LANES]; 3],
     /// Angular velocity of j, rad/s.
     pub wj: [[f64; LANES]; 3],
+    /// What the second-order dashpots read (see [`crate::contact::Dashpot`]): the relative velocity and
+    /// the angular velocities at the positions' time; loaded only from [`Sources`] that carry them.
+    pub vd: [[f64; LANES]; 3],
+    /// See `vd`.
+    pub wdi: [[f64; LANES]; 3],
+    /// See `vd`.
+    pub wdj: [[f64; LANES]; 3],
     /// Tangential history ξ, m: read, and replaced by the updated history.
     pub hist: [[f64; LANES]; 3],
     /// E* of the pair, Pa.
@@ -80,6 +87,10 @@ pub struct Sources<'a> {
     pub mass: &'a [f64],
     /// Tangential histories, m (x, y, z per contact).
     pub hist: &'a [f64],
+    /// The velocities and angular velocities the second-order dashpots read (empty otherwise).
+    pub vel_dash: &'a [f64],
+    /// See `vel_dash`.
+    pub omega_dash: &'a [f64],
 }
 
 impl<'a> Sources<'a> {
@@ -92,7 +103,14 @@ impl<'a> Sources<'a> {
             radius: &p.radius,
             mass: &p.mass,
             hist: bytemuck::cast_slice(hist),
+            vel_dash: &[],
+            omega_dash: &[],
         }
+    }
+
+    /// These sources with the velocities the second-order dashpots read (m/s, rad/s; one per particle).
+    pub fn with_dash(self, vel: &'a [DVec3], omega: &'a [DVec3]) -> Self {
+        Sources { vel_dash: bytemuck::cast_slice(vel), omega_dash: bytemuck::cast_slice(omega), ..self }
     }
 }
 
@@ -166,7 +184,19 @@ impl Lanes {
         set(&mut self.v, l, v_rel);
         set(&mut self.wi, l, wi);
         set(&mut self.wj, l, wj);
+        set(&mut self.vd, l, v_rel);
+        set(&mut self.wdi, l, wi);
+        set(&mut self.wdj, l, wj);
         set(&mut self.hist, l, hist);
+    }
+
+    /// Writes the velocities lane `l`'s second-order dashpots read (by default those of
+    /// [`Lanes::load_state`]).
+    #[inline(always)]
+    pub fn load_dash(&mut self, l: usize, v_rel: DVec3, (wi, wj): (DVec3, DVec3)) {
+        set(&mut self.vd, l, v_rel);
+        set(&mut self.wdi, l, wi);
+        set(&mut self.wdj, l, wj);
     }
 
     /// Writes every lane from the particle arrays, for the contacts between particles `i[l]` and `j[l]`
@@ -182,6 +212,7 @@ impl Lanes {
                 && src.pos.len() == 3 * n
                 && src.vel.len() == 3 * n
                 && src.omega.len() == 3 * n
+                && (src.vel_dash.is_empty() || (src.vel_dash.len() == 3 * n && src.omega_dash.len() == 3 * n))
                 && src.mass.len() == n
                 && h.iter().all(|&k| 3 * (k as usize) + 2 < src.hist.len()),
             "contact batch index out of range"
@@ -208,6 +239,15 @@ impl Lanes {
                 self.wi[c][l] = at(src.omega, i[l], c);
                 self.wj[c][l] = at(src.omega, j[l], c);
                 self.hist[c][l] = at(src.hist, h[l], c);
+            }
+        }
+        if !src.vel_dash.is_empty() {
+            for c in 0..3 {
+                for l in 0..LANES {
+                    self.vd[c][l] = at(src.vel_dash, i[l], c) - at(src.vel_dash, j[l], c);
+                    self.wdi[c][l] = at(src.omega_dash, i[l], c);
+                    self.wdj[c][l] = at(src.omega_dash, j[l], c);
+                }
             }
         }
     }
@@ -237,6 +277,9 @@ impl Lanes {
                 self.v[c][l] = self.v[c][0];
                 self.wi[c][l] = self.wi[c][0];
                 self.wj[c][l] = self.wj[c][0];
+                self.vd[c][l] = self.vd[c][0];
+                self.wdi[c][l] = self.wdi[c][0];
+                self.wdj[c][l] = self.wdj[c][0];
                 self.hist[c][l] = self.hist[c][0];
             }
         }
@@ -260,7 +303,7 @@ impl Lanes {
 
     /// The contact geometry of lane `l`, as [`crate::contact::resolve`] takes it.
     #[inline(always)]
-    fn input(&self, l: usize) -> ContactInput {
+    fn input(&self, l: usize, dt: f64) -> ContactInput {
         let d = lane(&self.d, l);
         let (ri, rj) = (self.ri[l], self.rj[l]);
         let touch = ri + rj;
@@ -276,6 +319,10 @@ impl Lanes {
             v_rel: lane(&self.v, l),
             w_i: lane(&self.wi, l),
             w_j: lane(&self.wj, l),
+            v_dash: lane(&self.vd, l),
+            w_dash_i: lane(&self.wdi, l),
+            w_dash_j: lane(&self.wdj, l),
+            dt,
             wall: false,
         }
     }
@@ -285,7 +332,7 @@ impl Lanes {
     #[inline(always)]
     pub fn resolve<L: ForceLaw>(&mut self, law: L, dt: f64) {
         for l in 0..LANES {
-            let c = self.input(l);
+            let c = self.input(l, dt);
             let r = crate::contact::resolve_core::<L, true>(law, &self.pair(l), &c, lane(&self.hist, l), dt);
             set(&mut self.hist, l, r.hist);
             set(&mut self.force, l, r.force);
@@ -299,7 +346,7 @@ impl Lanes {
     /// The rolling resistance torque on i of lane `l` (the opposite acts on j), N·m, for rolling friction
     /// `mu_r`, as [`crate::contact::resolve`] adds it.
     pub fn rolling_torque(&self, l: usize, mu_r: f64) -> DVec3 {
-        let c = self.input(l);
+        let c = self.input(l, 0.0);
         crate::rolling::constant_torque(mu_r, c.r_eff, self.f_n[l], c.w_i, c.w_j)
     }
 
@@ -307,7 +354,7 @@ impl Lanes {
     /// `m_prev` (N·m), for the force law `law` and `dt` the time since the previous evaluation (s), as
     /// [`crate::contact::resolve_epsd2`] computes it. It is also the rolling history to keep.
     pub fn epsd2_torque<L: ForceLaw>(&self, l: usize, law: L, m_prev: DVec3, dt: f64) -> DVec3 {
-        crate::contact::epsd2(law, &self.pair(l), &self.input(l), self.f_n[l], m_prev, dt)
+        crate::contact::epsd2(law, &self.pair(l), &self.input(l, dt), self.f_n[l], m_prev, dt)
     }
 }
 
@@ -315,7 +362,7 @@ impl Lanes {
 #[cfg(test)]
 fn reference<L: ForceLaw>(lanes: &Lanes, l: usize, law: L, dt: f64) -> (crate::contact::ContactOutput, DVec3) {
     let mut hist = lane(&lanes.hist, l);
-    let out = crate::contact::resolve(law, &lanes.pair(l), &lanes.input(l), false, &mut hist, dt);
+    let out = crate::contact::resolve(law, &lanes.pair(l), &lanes.input(l, dt), false, &mut hist, dt);
     (out, hist)
 }
 
@@ -323,7 +370,7 @@ fn reference<L: ForceLaw>(lanes: &Lanes, l: usize, law: L, dt: f64) -> (crate::c
 mod tests {
     use super::*;
     use crate::cohesion::{Jkr, Sjkr};
-    use crate::contact::{Hertz, Hooke};
+    use crate::contact::{Hertz, Hooke, WithOptions};
     use crate::material::{Material, MaterialTable};
     use proptest::prelude::*;
 
@@ -376,20 +423,31 @@ mod tests {
             lanes.pad(cs.len());
             let before = lanes;
             let hooke = Hooke { kn: None, kt: None, characteristic_velocity: 1.0 };
-            for law in 0..4 {
+            // Second-order dashpots read other velocities (here the held ones, perturbed).
+            let mut before = before;
+            for (l, c) in cs.iter().enumerate() {
+                before.load_dash(l, c.5 * 1.1 - c.6 * 0.05, (c.7 * 1e3, c.8 * 0.9e3));
+            }
+            before.pad(cs.len());
+            let (h2, k2) = (WithOptions::<Hertz, false, true, true>(Hertz), WithOptions::<Hooke, true, true, true>(hooke));
+            for law in 0..6 {
                 let mut out = before;
                 match law {
                     0 => out.resolve(Hertz, dt),
                     1 => out.resolve(hooke, dt),
                     2 => out.resolve(Jkr, dt),
-                    _ => out.resolve(Sjkr(Hertz), dt),
+                    3 => out.resolve(Sjkr(Hertz), dt),
+                    4 => out.resolve(h2, dt),
+                    _ => out.resolve(k2, dt),
                 }
                 for l in 0..cs.len() {
                     let (r, hist) = match law {
                         0 => reference(&before, l, Hertz, dt),
                         1 => reference(&before, l, hooke, dt),
                         2 => reference(&before, l, Jkr, dt),
-                        _ => reference(&before, l, Sjkr(Hertz), dt),
+                        3 => reference(&before, l, Sjkr(Hertz), dt),
+                        4 => reference(&before, l, h2, dt),
+                        _ => reference(&before, l, k2, dt),
                     };
                     let bits = |v: DVec3| v.to_array().map(f64::to_bits);
                     prop_assert_eq!(bits(lane(&out.force, l)), bits(r.force));
@@ -420,6 +478,8 @@ mod tests {
                 radius: &radius,
                 mass: &mass,
                 hist: bytemuck::cast_slice(&hist),
+                vel_dash: &[],
+                omega_dash: &[],
             };
             let (mut i, mut j, mut h) = ([0; LANES], [0; LANES], [0; LANES]);
             for (l, &(a, b, c)) in pairs.iter().enumerate() {
@@ -462,8 +522,16 @@ mod tests {
         let (x, r) = (vec![DVec3::ZERO; 2], vec![1e-3; 2]);
         let hist = [[0.0; 3]];
         let flat = bytemuck::cast_slice(&x);
-        let src =
-            Sources { pos: flat, vel: flat, omega: flat, radius: &r, mass: &r, hist: bytemuck::cast_slice(&hist) };
+        let src = Sources {
+            pos: flat,
+            vel: flat,
+            omega: flat,
+            radius: &r,
+            mass: &r,
+            hist: bytemuck::cast_slice(&hist),
+            vel_dash: &[],
+            omega_dash: &[],
+        };
         let mut lanes = Lanes::default();
         let mut j = [1; LANES];
         j[3] = 2;

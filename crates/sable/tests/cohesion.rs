@@ -57,6 +57,10 @@ fn head_on(delta: f64) -> ContactInput {
         v_rel: DVec3::ZERO,
         w_i: DVec3::ZERO,
         w_j: DVec3::ZERO,
+        v_dash: DVec3::ZERO,
+        w_dash_i: DVec3::ZERO,
+        w_dash_j: DVec3::ZERO,
+        dt: 0.0,
         wall: false,
     }
 }

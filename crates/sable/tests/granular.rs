@@ -651,12 +651,16 @@ fn without_tangential_damping_the_tangential_force_is_the_spring_alone() {
         v_rel: DVec3::new(-0.1, 0.02, 0.0),
         w_i: DVec3::ZERO,
         w_j: DVec3::ZERO,
+        v_dash: DVec3::new(-0.1, 0.02, 0.0),
+        w_dash_i: DVec3::ZERO,
+        w_dash_j: DVec3::ZERO,
+        dt: 1e-7,
         wall: false,
     };
     let dt = 1e-7;
     let (mut h_on, mut h_off) = (DVec3::new(0.0, 1e-8, 0.0), DVec3::new(0.0, 1e-8, 0.0));
-    let on = resolve(WithOptions::<Hertz, false, true>(Hertz), pair, &c, false, &mut h_on, dt);
-    let off = resolve(WithOptions::<Hertz, false, false>(Hertz), pair, &c, false, &mut h_off, dt);
+    let on = resolve(WithOptions::<Hertz, false, true, false>(Hertz), pair, &c, false, &mut h_on, dt);
+    let off = resolve(WithOptions::<Hertz, false, false, false>(Hertz), pair, &c, false, &mut h_off, dt);
     use sable::contact::ForceLaw;
     let (_, _, kt, gt) = Hertz.coefficients(pair, c.r_eff, c.m_eff, c.delta);
     let xi = DVec3::new(0.0, 1e-8 + 0.02 * dt, 0.0);
