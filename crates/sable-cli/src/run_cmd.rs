@@ -62,6 +62,9 @@ pub struct BenchArgs {
     /// Time step, in s (the benchmark's 5 µs by default).
     #[arg(long, default_value_t = 5e-6, value_parser = positive)]
     dt: f64,
+    /// Contact dashpots: lagged (LIGGGHTS' treatment) or second-order (docs/GRANULAR.md).
+    #[arg(long, value_name = "ID", default_value = "lagged", value_parser = ["lagged", "second-order"])]
+    dashpot: String,
     /// Print the result as JSON on stdout.
     #[arg(long)]
     json: bool,
@@ -299,7 +302,13 @@ pub fn check(a: CheckArgs) -> Result<(), CliError> {
 }
 
 /// The shared granular benchmark (`../shared/bench/README.md`) as a scenario.
-pub fn bench_scenario(input: &std::path::Path, steps: u64, scheme: Scheme, dt: f64) -> Result<Scenario, CliError> {
+pub fn bench_scenario(
+    input: &std::path::Path,
+    steps: u64,
+    scheme: Scheme,
+    dt: f64,
+    dashpot: &str,
+) -> Result<Scenario, CliError> {
     let input =
         std::fs::canonicalize(input).map_err(|e| CliError::Input(format!("cannot read {}: {e}", input.display())))?;
     let file = input.to_string_lossy().replace('\\', "\\\\").replace('"', "\\\"");
@@ -316,6 +325,7 @@ gravity = [0.0, 0.0, -9.81]
 
 [contact]
 law = "hertz-mindlin"
+dashpot = "{dashpot}"
 
 [[material]]
 name = "bench"
@@ -350,7 +360,7 @@ pub fn bench(a: BenchArgs) -> Result<(), CliError> {
             sable_scenario::validate::MAX_STEPS
         )));
     }
-    let s = bench_scenario(&a.input, a.steps, a.scheme, a.dt)?;
+    let s = bench_scenario(&a.input, a.steps, a.scheme, a.dt, &a.dashpot)?;
     let opts = RunOptions { out_dir: None, quiet: true, threads: a.threads, resume: false, allow: Vec::new() };
     let (r, _) = simulate::run(&s, &opts)?;
     if a.json {
@@ -388,7 +398,7 @@ pub fn scaling(a: ScalingArgs) -> Result<(), CliError> {
     let mut points = Vec::new();
     println!("{:>10} {:>8} {:>14} {:>16} {:>12}", "n", "threads", "s_per_step", "particle_steps/s", "contacts/p");
     for input in &a.inputs {
-        let s = bench_scenario(input, a.steps, a.scheme, 5e-6)?;
+        let s = bench_scenario(input, a.steps, a.scheme, 5e-6, "lagged")?;
         let opts = RunOptions { out_dir: None, quiet: true, threads: a.threads, resume: false, allow: Vec::new() };
         let (r, _) = simulate::run(&s, &opts)?;
         let per_step = r.seconds / r.steps as f64;

@@ -161,6 +161,9 @@ pub struct ContactInput {
     pub w_dash_j: DVec3,
     /// The step the force acts over, s (for the averaged normal force of [`Dashpot::SecondOrder`]).
     pub dt: f64,
+    /// Whether the averaged normal force may need its closed form: some contact of the batch starts or
+    /// ends within the step (always true for one contact at a time).
+    pub edge: bool,
     /// Whether j is a wall.
     pub wall: bool,
 }
@@ -315,27 +318,35 @@ impl ForceLaw for Hertz {
     }
 
     /// k_n δ = K δ^(3/2) and γ_n = G δ^(1/4) averaged over δ ∈ [δ − w/2, δ + w/2] (clipped at 0),
-    /// w = |v_n| Δt: K (δ₊^(5/2) − δ₋^(5/2)) / (5/2 w) and G (δ₊^(5/4) − δ₋^(5/4)) / (5/4 w); γ_t with the same
-    /// average, k_t at the midpoint overlap.
+    /// w = |v_n| Δt: where the step starts or ends the contact (δ < w), K (δ₊^(5/2) − δ₋^(5/2)) / (5/2 w)
+    /// and G (δ₊^(5/4) − δ₋^(5/4)) / (5/4 w); elsewhere the point values times their average's series in
+    /// x = w/δ ≤ 1, 1 + x²/32 + 9x⁴/30720 and 1 − x²/128 − 77x⁴/163840 (to 5e-5 at x = 1). γ_t with γ_n's
+    /// average, k_t at the midpoint overlap. The closed form is computed only for the batches that have
+    /// such a contact (`c.edge`).
     #[inline(always)]
     fn averaged(&self, pair: &PairParams, c: &ContactInput) -> Normal {
         let w = (c.v_dash.dot(c.n) * c.dt).abs();
-        let hi = (c.delta + 0.5 * w).max(0.0);
-        let lo = (c.delta - 0.5 * w).max(0.0);
-        let sr = c.r_eff.sqrt();
-        let k = 4.0 / 3.0 * pair.e_star * sr;
-        let g = -HERTZ_DAMPING * pair.beta * (2.0 * pair.e_star * sr * c.m_eff).sqrt();
-        let (shi, slo) = (hi.sqrt(), lo.sqrt());
-        // Below a relative width of 1e-6 the point values (the average's difference quotient would lose
-        // every digit).
-        let point = w <= 1e-6 * c.delta.abs() || w.is_nan();
-        let (rep, damp) = if point {
-            (k * hi * shi, g * shi.sqrt())
-        } else {
-            (k * (hi * hi * shi - lo * lo * slo) / (2.5 * w), g * (hi * shi.sqrt() - lo * slo.sqrt()) / (1.25 * w))
-        };
-        let mid = c.delta.max(0.0);
-        let st = 8.0 * pair.g_star * (c.r_eff * mid).sqrt();
+        let d = c.delta.max(0.0);
+        let (kn, gn, st, _) = self.coefficients(pair, c.r_eff, c.m_eff, d);
+        let x2 = if d > 0.0 { (w / d) * (w / d) } else { 0.0 };
+        let (mut rep, mut damp) = (
+            kn * d * (1.0 + x2 * (1.0 / 32.0 + x2 * (9.0 / 30720.0))),
+            gn * (1.0 - x2 * (1.0 / 128.0 + x2 * (77.0 / 163840.0))),
+        );
+        if c.edge {
+            let hi = (c.delta + 0.5 * w).max(0.0);
+            let lo = (c.delta - 0.5 * w).max(0.0);
+            let sr = c.r_eff.sqrt();
+            let k = 4.0 / 3.0 * pair.e_star * sr;
+            let g = -HERTZ_DAMPING * pair.beta * (2.0 * pair.e_star * sr * c.m_eff).sqrt();
+            let (shi, slo) = (hi.sqrt(), lo.sqrt());
+            let exact =
+                (k * (hi * hi * shi - lo * lo * slo) / (2.5 * w), g * (hi * shi.sqrt() - lo * slo.sqrt()) / (1.25 * w));
+            // The series up to x = 1; the closed form beyond, where it keeps its digits (w ≥ δ).
+            if c.delta < w && w > 0.0 {
+                (rep, damp) = exact;
+            }
+        }
         Normal { repulsive: rep, adhesive: 0.0, gn: damp, kt: st, gt: damp * pair.damping_ratio_tn }
     }
 }
@@ -371,8 +382,9 @@ impl ForceLaw for Hooke {
         let w = (c.v_dash.dot(c.n) * c.dt).abs();
         let hi = (c.delta + 0.5 * w).max(0.0);
         let lo = (c.delta - 0.5 * w).max(0.0);
-        let (mean, part) = if w <= 1e-6 * c.delta.abs() || w.is_nan() {
-            (hi, if hi > 0.0 { 1.0 } else { 0.0 })
+        // The mean of δ is δ itself while the whole step is in contact.
+        let (mean, part) = if lo > 0.0 || w.is_nan() || w == 0.0 {
+            (c.delta.max(0.0), if hi > 0.0 { 1.0 } else { 0.0 })
         } else {
             ((hi * hi - lo * lo) / (2.0 * w), (hi - lo) / w)
         };
@@ -428,8 +440,22 @@ pub fn resolve_core<L: ForceLaw, const SELECT: bool>(
     // surfaces' adhesion.
     let f_n = if L::ADHESIVE { f_n - adhesive } else { f_n };
     let load = if L::ADHESIVE { law.friction_load(pair, c, f_n) } else { f_n.abs() };
-    // A pair tested because it may touch within the step has no history until its overlap is positive.
-    let xi = if L::SECOND_ORDER && c.delta <= 0.0 { DVec3::ZERO } else { hist - hist.dot(n) * n + vt * dt };
+    // Second order: a pair tested because it may touch within the step has no history until its overlap
+    // is positive, and the history of a contact that started since the last evaluation grows only over
+    // the time it has been touching, δ/u at the approach rate u.
+    let span = if L::SECOND_ORDER {
+        let u = -vn_d;
+        if c.delta <= 0.0 {
+            0.0
+        } else if c.delta < u * dt {
+            c.delta / u
+        } else {
+            dt
+        }
+    } else {
+        dt
+    };
+    let xi = if L::SECOND_ORDER && c.delta <= 0.0 { DVec3::ZERO } else { hist - hist.dot(n) * n + vt * span };
     let ft = -kt * xi;
     let limit = pair.friction * load;
     let spring2 = ft.length_squared();

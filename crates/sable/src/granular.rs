@@ -1073,6 +1073,7 @@ impl Contacts {
                         w_dash_i: if L::SECOND_ORDER { dash_omega[i] } else { p.omega[i] },
                         w_dash_j: DVec3::ZERO,
                         dt,
+                        edge: true,
                         wall: true,
                     };
                     let pair = materials.pair(p.material[i], wall.material());

@@ -181,6 +181,8 @@ struct Buffers {
     /// step behind the positions (the leapfrogs), which the extrapolation assumes.
     dash_vel: [Vec<DVec3>; 2],
     dash_omega: [Vec<DVec3>; 2],
+    /// How many of those evaluations the memory holds (0 to 2).
+    dash_known: u8,
     extrapolate: bool,
 }
 
@@ -265,30 +267,39 @@ impl Buffers {
     /// largest distance a pair closes in half a step either side of the evaluation, `h max|v|`.
     fn dash_velocities(&mut self, p: &Particles, dv: &mut Vec<DVec3>, dw: &mut Vec<DVec3>, reach: &mut f64) {
         let n = p.len();
-        let [v1, v2] = &self.dash_vel;
-        let [w1, w2] = &self.dash_omega;
-        dv.clear();
-        dw.clear();
-        if self.extrapolate && v2.len() == n && v1.len() == n {
-            dv.extend((0..n).map(|i| (15.0 * p.vel[i] - 10.0 * v1[i] + 3.0 * v2[i]) / 8.0));
-            dw.extend((0..n).map(|i| (15.0 * p.omega[i] - 10.0 * w1[i] + 3.0 * w2[i]) / 8.0));
-        } else if self.extrapolate && v1.len() == n {
-            dv.extend((0..n).map(|i| (3.0 * p.vel[i] - v1[i]) / 2.0));
-            dw.extend((0..n).map(|i| (3.0 * p.omega[i] - w1[i]) / 2.0));
-        } else {
-            dv.extend_from_slice(&p.vel);
-            dw.extend_from_slice(&p.omega);
+        if self.dash_vel.iter().chain(&self.dash_omega).any(|v| v.len() != n) {
+            self.dash_known = 0;
         }
-        *reach = self.since_eval.abs() * dv.iter().map(|v| v.length_squared()).fold(0.0, f64::max).sqrt();
-        // Shift the memory: this evaluation's held velocities become the most recent.
-        let [a, b] = &mut self.dash_vel;
-        std::mem::swap(a, b);
-        a.clear();
-        a.extend_from_slice(&p.vel);
-        let [a, b] = &mut self.dash_omega;
-        std::mem::swap(a, b);
-        a.clear();
-        a.extend_from_slice(&p.omega);
+        // 15/8, −10/8, 3/8 with two earlier evaluations; 3/2, −1/2 with one; the held velocity otherwise.
+        let (c0, c1, c2) = match (self.extrapolate, self.dash_known) {
+            (true, 2..) => (15.0 / 8.0, -10.0 / 8.0, 3.0 / 8.0),
+            (true, 1) => (1.5, -0.5, 0.0),
+            _ => (1.0, 0.0, 0.0),
+        };
+        self.dash_known = (self.dash_known + 1).min(2);
+        dv.resize(n, DVec3::ZERO);
+        dw.resize(n, DVec3::ZERO);
+        for k in 0..2 {
+            self.dash_vel[k].resize(n, DVec3::ZERO);
+            self.dash_omega[k].resize(n, DVec3::ZERO);
+        }
+        // One pass: extrapolate, and shift the memory (this evaluation's held velocities become the most
+        // recent), the older slot taking the newest values.
+        let [v1, v2] = &mut self.dash_vel;
+        let [w1, w2] = &mut self.dash_omega;
+        let mut vmax2 = 0.0f64;
+        for i in 0..n {
+            let (v, w) = (p.vel[i], p.omega[i]);
+            let d = c0 * v + c1 * v1[i] + c2 * v2[i];
+            dv[i] = d;
+            dw[i] = c0 * w + c1 * w1[i] + c2 * w2[i];
+            vmax2 = vmax2.max(d.length_squared());
+            v2[i] = v;
+            w2[i] = w;
+        }
+        std::mem::swap(v1, v2);
+        std::mem::swap(w1, w2);
+        *reach = self.since_eval.abs() * vmax2.sqrt();
     }
 
     /// Adds to the position part of the acceleration the drag towards the flow the other particles'
@@ -719,6 +730,7 @@ impl Integrator {
     /// Follows an addition of particles: the next step evaluates every force and drifts from the
     /// current positions.
     pub(crate) fn particles_added(&mut self) {
+        self.buf.dash_known = 0;
         self.acc_at_step = None;
         self.ahead_at_step = None;
         self.buf.ahead.clear();
@@ -747,6 +759,7 @@ impl Integrator {
         for v in self.buf.dash_vel.iter().chain(&self.buf.dash_omega) {
             w.vec3s(v);
         }
+        w.u8(self.buf.dash_known);
     }
 
     /// Reads the state written by `save` for `n` particles; `hydro` when the checkpoint holds the
@@ -799,6 +812,7 @@ impl Integrator {
                 self.buf.dash_omega[k - 2] = v;
             }
         }
+        self.buf.dash_known = if hydro { r.u8()?.min(2) } else { 0 };
         if !(self.buf.hydro_vel.is_empty() || self.buf.hydro_vel.len() == n)
             || !self.buf.hydro_vel.iter().all(|v| v.is_finite())
             || !self.buf.kicked.is_finite()

@@ -303,7 +303,7 @@ impl Lanes {
 
     /// The contact geometry of lane `l`, as [`crate::contact::resolve`] takes it.
     #[inline(always)]
-    fn input(&self, l: usize, dt: f64) -> ContactInput {
+    fn input(&self, l: usize, dt: f64, edge: bool) -> ContactInput {
         let d = lane(&self.d, l);
         let (ri, rj) = (self.ri[l], self.rj[l]);
         let touch = ri + rj;
@@ -323,16 +323,31 @@ impl Lanes {
             w_dash_i: lane(&self.wdi, l),
             w_dash_j: lane(&self.wdj, l),
             dt,
+            edge,
             wall: false,
         }
+    }
+
+    /// Whether some lane's contact may start or end within the step `dt` (its overlap below the distance
+    /// the dashpots' velocity closes in `dt`), for [`crate::contact::Dashpot::SecondOrder`].
+    #[inline(always)]
+    fn any_edge(&self, dt: f64) -> bool {
+        let mut any = false;
+        for l in 0..LANES {
+            let delta = self.ri[l] + self.rj[l] - self.dist2[l].sqrt();
+            let v2 = self.vd[0][l] * self.vd[0][l] + self.vd[1][l] * self.vd[1][l] + self.vd[2][l] * self.vd[2][l];
+            any |= delta * delta < v2 * dt * dt || delta < 0.0;
+        }
+        any
     }
 
     /// Resolves every lane: fills `force`, `torque_i`, `torque_j`, `delta`, `f_n` and replaces `hist` by
     /// the updated history; `dt` is the time since the previous evaluation (s).
     #[inline(always)]
     pub fn resolve<L: ForceLaw>(&mut self, law: L, dt: f64) {
+        let edge = L::SECOND_ORDER && self.any_edge(dt);
         for l in 0..LANES {
-            let c = self.input(l, dt);
+            let c = self.input(l, dt, edge);
             let r = crate::contact::resolve_core::<L, true>(law, &self.pair(l), &c, lane(&self.hist, l), dt);
             set(&mut self.hist, l, r.hist);
             set(&mut self.force, l, r.force);
@@ -346,7 +361,7 @@ impl Lanes {
     /// The rolling resistance torque on i of lane `l` (the opposite acts on j), N·m, for rolling friction
     /// `mu_r`, as [`crate::contact::resolve`] adds it.
     pub fn rolling_torque(&self, l: usize, mu_r: f64) -> DVec3 {
-        let c = self.input(l, 0.0);
+        let c = self.input(l, 0.0, true);
         crate::rolling::constant_torque(mu_r, c.r_eff, self.f_n[l], c.w_i, c.w_j)
     }
 
@@ -354,7 +369,7 @@ impl Lanes {
     /// `m_prev` (N·m), for the force law `law` and `dt` the time since the previous evaluation (s), as
     /// [`crate::contact::resolve_epsd2`] computes it. It is also the rolling history to keep.
     pub fn epsd2_torque<L: ForceLaw>(&self, l: usize, law: L, m_prev: DVec3, dt: f64) -> DVec3 {
-        crate::contact::epsd2(law, &self.pair(l), &self.input(l, dt), self.f_n[l], m_prev, dt)
+        crate::contact::epsd2(law, &self.pair(l), &self.input(l, dt, true), self.f_n[l], m_prev, dt)
     }
 }
 
@@ -362,7 +377,7 @@ impl Lanes {
 #[cfg(test)]
 fn reference<L: ForceLaw>(lanes: &Lanes, l: usize, law: L, dt: f64) -> (crate::contact::ContactOutput, DVec3) {
     let mut hist = lane(&lanes.hist, l);
-    let out = crate::contact::resolve(law, &lanes.pair(l), &lanes.input(l, dt), false, &mut hist, dt);
+    let out = crate::contact::resolve(law, &lanes.pair(l), &lanes.input(l, dt, true), false, &mut hist, dt);
     (out, hist)
 }
 

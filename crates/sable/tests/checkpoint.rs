@@ -429,3 +429,43 @@ fn a_run_with_hydrodynamic_interactions_resumes_bit_for_bit() {
         assert!(first.particles().vel[0].z.abs() < 0.9 * a.vel[0].z.abs(), "{scheme}: at terminal speed already");
     }
 }
+
+/// Second-order dashpots remember the velocities of the last two evaluations: a resumed run is still
+/// the uninterrupted one, bit for bit, with both leapfrogs.
+#[test]
+fn second_order_dashpots_resume_bit_for_bit() {
+    let model = ContactModel {
+        law: ContactLaw::HertzMindlin,
+        dashpot: sable::contact::Dashpot::SecondOrder,
+        ..Default::default()
+    };
+    let material = Material::new("m", 5e6, 0.45, 2500.0, 0.3, 0.5);
+    for scheme in [Scheme::LeapfrogDkd, Scheme::LeapfrogKdk] {
+        let dt = 5e-6;
+        let mut full = pile_with(model, material.clone());
+        let mut it = Integrator::new(scheme, dt).unwrap();
+        for _ in 0..2000 {
+            it.step(&mut full);
+        }
+        let mut first = pile_with(model, material.clone());
+        let mut it1 = Integrator::new(scheme, dt).unwrap();
+        for _ in 0..777 {
+            it1.step(&mut first);
+        }
+        let bytes = checkpoint::encode(&first, &it1);
+        let mut resumed = pile_with(model, material.clone());
+        let mut it2 = Integrator::new(scheme, dt).unwrap();
+        checkpoint::decode_into(&bytes, &mut resumed, &mut it2).unwrap();
+        for _ in 777..2000 {
+            it2.step(&mut resumed);
+        }
+        assert_same(&full, &resumed);
+        // And it is not the lagged run.
+        let mut lagged = pile();
+        let mut it3 = Integrator::new(scheme, dt).unwrap();
+        for _ in 0..2000 {
+            it3.step(&mut lagged);
+        }
+        assert!(bits(&lagged.particles().vel) != bits(&full.particles().vel));
+    }
+}

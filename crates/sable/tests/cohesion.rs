@@ -61,6 +61,7 @@ fn head_on(delta: f64) -> ContactInput {
         w_dash_i: DVec3::ZERO,
         w_dash_j: DVec3::ZERO,
         dt: 0.0,
+        edge: true,
         wall: false,
     }
 }

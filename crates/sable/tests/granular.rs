@@ -655,6 +655,7 @@ fn without_tangential_damping_the_tangential_force_is_the_spring_alone() {
         w_dash_i: DVec3::ZERO,
         w_dash_j: DVec3::ZERO,
         dt: 1e-7,
+        edge: true,
         wall: false,
     };
     let dt = 1e-7;

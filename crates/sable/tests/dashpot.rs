@@ -1,0 +1,143 @@
+//! Contact dashpots to second order (`Dashpot::SecondOrder`) against the lagged ones (LIGGGHTS'
+//! treatment): the coefficient of restitution of head-on impacts, averaged over where in a step each
+//! contact starts, against the input restitution (exact for Hertz–Mindlin's and Hooke's dashpots).
+
+use glam::DVec3;
+use sable::contact::{ContactLaw, ContactModel, Dashpot, Wall};
+use sable::granular::Contacts;
+use sable::material::{Material, MaterialTable};
+use sable::{ForceField, Integrator, ParticleInit, Particles, Scheme, System};
+
+#[derive(Clone, Copy)]
+struct Case {
+    law: ContactLaw,
+    wall: bool,
+    dashpot: Dashpot,
+    scheme: Scheme,
+}
+
+/// The measured restitution over the input, minus 1, of a head-on impact at 1 m/s (sphere–sphere or
+/// sphere–wall, R = 5 mm, E = 100 MPa) with `per_contact` steps per Hertz contact duration, the contact
+/// starting at fraction `phase` of a step.
+fn restitution_error(c: Case, e: f64, per_contact: f64, phase: f64) -> f64 {
+    let (r, rho, young, v) = (0.005f64, 2500.0, 1e8, 1.0);
+    let mat = Material::new("m", young, 0.3, rho, e, 0.5);
+    let m = sable::state::sphere_mass(rho, r);
+    let e_star = young / (2.0 * (1.0 - 0.09));
+    let (r_eff, m_eff, vr) = if c.wall { (r, m, v) } else { (r / 2.0, m / 2.0, 2.0 * v) };
+    let delta = (15.0 * m_eff * vr * vr / (16.0 * e_star * r_eff.sqrt())).powf(0.4);
+    let t_contact = 2.9432 * delta / vr;
+    let dt = t_contact / per_contact;
+    let gap = vr * dt * (3.0 + phase);
+    let mut p = Particles::new();
+    let walls = if c.wall {
+        p.push(ParticleInit {
+            pos: DVec3::X * (r + gap),
+            vel: DVec3::X * -v,
+            mass: m,
+            radius: r,
+            ..Default::default()
+        });
+        vec![Wall::plane(DVec3::ZERO, DVec3::X, DVec3::ZERO, 0)]
+    } else {
+        for (x, u) in [(-r - gap / 2.0, v), (r + gap / 2.0, -v)] {
+            p.push(ParticleInit { pos: DVec3::X * x, vel: DVec3::X * u, mass: m, radius: r, ..Default::default() });
+        }
+        vec![]
+    };
+    let table = MaterialTable::new(vec![mat], &[]).unwrap();
+    let model = ContactModel { law: c.law, dashpot: c.dashpot, ..Default::default() };
+    let contacts = Contacts::new(model, table, walls, 1e-3).unwrap();
+    let mut sys = System::with_contacts(p, ForceField::default(), contacts).unwrap();
+    let mut it = Integrator::new(c.scheme, dt).unwrap();
+    for _ in 0..(3.0 * t_contact / dt) as usize + 10 {
+        it.step(&mut sys);
+    }
+    let q = sys.particles();
+    let measured = if c.wall { q.vel[0].x / v } else { (q.vel[1].x - q.vel[0].x) / vr };
+    measured / e - 1.0
+}
+
+/// The error averaged over 8 phases of the contact's start within a step.
+fn mean_error(c: Case, e: f64, per_contact: f64) -> f64 {
+    (0..8).map(|k| restitution_error(c, e, per_contact, (k as f64 + 0.5) / 8.0)).sum::<f64>() / 8.0
+}
+
+const HOOKE: ContactLaw = ContactLaw::Hooke { kn: None, kt: None, characteristic_velocity: 1.0 };
+
+/// Second order: below 0.5% at 15 steps per contact and falling as Δt² (observed order at least 1.75
+/// from 60 to 240 steps per contact; 1.83 to 2.0 measured), for e = 0.3, 0.6, 0.9, Hertz–Mindlin between
+/// two spheres and on a wall, Hooke between two spheres, with both leapfrogs.
+#[test]
+fn second_order_dashpots_give_the_restitution_to_second_order() {
+    let cases = [
+        (ContactLaw::HertzMindlin, false, Scheme::LeapfrogDkd),
+        (ContactLaw::HertzMindlin, true, Scheme::LeapfrogDkd),
+        (HOOKE, false, Scheme::LeapfrogDkd),
+        (ContactLaw::HertzMindlin, false, Scheme::LeapfrogKdk),
+    ];
+    for (law, wall, scheme) in cases {
+        let c = Case { law, wall, dashpot: Dashpot::SecondOrder, scheme };
+        for e in [0.3, 0.6, 0.9] {
+            let errs = [15.0, 60.0, 240.0].map(|k| mean_error(c, e, k));
+            let order = (errs[1] / errs[2]).abs().log2() / 2.0;
+            eprintln!("{law:?} wall {wall} {scheme} e {e}: errors {errs:?} (15, 60, 240 steps), order {order:.3}");
+            assert!(errs[0].abs() < 5e-3, "{e}: {errs:?}");
+            assert!(order > 1.75, "{e}: order {order}");
+        }
+    }
+}
+
+/// Lagged dashpots (the default, as LIGGGHTS): first order, −4% at 15 steps per contact for e = 0.3.
+#[test]
+fn lagged_dashpots_give_the_restitution_to_first_order() {
+    let c = Case { law: ContactLaw::HertzMindlin, wall: false, dashpot: Dashpot::Lagged, scheme: Scheme::LeapfrogDkd };
+    let errs = [15.0, 60.0, 240.0].map(|k| mean_error(c, 0.3, k));
+    let order = (errs[1] / errs[2]).abs().log2() / 2.0;
+    eprintln!("lagged e 0.3: errors {errs:?}, order {order:.3}");
+    assert!(errs[0] < -0.03 && errs[0] > -0.05, "{errs:?}");
+    assert!((order - 1.0).abs() < 0.2, "order {order}");
+}
+
+/// The tangential restitution of an oblique impact on a wall (1 m/s normal, 0.3 m/s tangential, e = 0.6,
+/// μ = 0.5: the contact slides, then sticks), against a run at 4000 steps per contact: both dashpots
+/// converge at first order, the slip–stick transition inside a step bounding it; the second-order one
+/// has half the error.
+#[test]
+fn the_tangential_restitution_of_an_oblique_impact_converges_at_first_order() {
+    let run = |per_contact: f64, phase: f64, dashpot: Dashpot| {
+        let (r, rho, young, vn, vt) = (0.005f64, 2500.0, 1e8, 1.0, 0.3);
+        let mat = Material::new("m", young, 0.3, rho, 0.6, 0.5);
+        let m = sable::state::sphere_mass(rho, r);
+        let e_star = young / (2.0 * (1.0 - 0.09));
+        let delta = (15.0 * m * vn * vn / (16.0 * e_star * r.sqrt())).powf(0.4);
+        let t_contact = 2.9432 * delta / vn;
+        let dt = t_contact / per_contact;
+        let mut p = Particles::new();
+        let pos = DVec3::Z * (r + vn * dt * (3.0 + phase));
+        p.push(ParticleInit { pos, vel: DVec3::new(vt, 0.0, -vn), mass: m, radius: r, ..Default::default() });
+        let table = MaterialTable::new(vec![mat], &[]).unwrap();
+        let walls = vec![Wall::plane(DVec3::ZERO, DVec3::Z, DVec3::ZERO, 0)];
+        let contacts = Contacts::new(ContactModel { dashpot, ..Default::default() }, table, walls, 1e-3).unwrap();
+        let mut sys = System::with_contacts(p, ForceField::default(), contacts).unwrap();
+        let mut it = Integrator::new(Scheme::LeapfrogDkd, dt).unwrap();
+        for _ in 0..(3.0 * t_contact / dt) as usize + 10 {
+            it.step(&mut sys);
+        }
+        let q = sys.particles();
+        // The contact point's tangential velocity after over before.
+        (q.vel[0].x - r * q.omega[0].y) / vt
+    };
+    let mean = |k: f64, d: Dashpot| (0..8).map(|i| run(k, (i as f64 + 0.5) / 8.0, d)).sum::<f64>() / 8.0;
+    let mut errs = vec![];
+    for d in [Dashpot::Lagged, Dashpot::SecondOrder] {
+        let reference = run(4000.0, 0.5, d);
+        let e = [30.0, 120.0].map(|k| mean(k, d) - reference);
+        let order = (e[0] / e[1]).abs().log2() / 2.0;
+        eprintln!("{d:?}: e_t {reference:.5}, errors {e:?} at 30 and 120 steps per contact, order {order:.3}");
+        assert!(reference > 0.05 && reference < 0.2, "{reference}");
+        assert!((order - 1.0).abs() < 0.15, "{d:?}: order {order}");
+        errs.push(e[1]);
+    }
+    assert!(errs[1].abs() < 0.6 * errs[0].abs(), "{errs:?}");
+}
