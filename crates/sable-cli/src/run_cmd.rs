@@ -6,7 +6,7 @@ use clap::Args;
 
 use sable::Scheme;
 use sable_scenario::Scenario;
-use sable_scenario::advice::{TimeStepAdvice, advise, body_force_time_scale, film_time_scale};
+use sable_scenario::advice::{TimeStepAdvice, advise, body_force_time_scale, film_time_scale, restitution_check};
 
 use crate::simulate::{self, RunOptions, RunSummary};
 use crate::{CliError, positive};
@@ -155,6 +155,39 @@ fn film_advice(s: &Scenario, print: bool) {
     }
 }
 
+/// Prints what a head-on impact of two of the smallest particles gives at the scenario's step, and warns
+/// when the scheme is not suited to contacts (euler, trapezoid: first order and energy-gaining; yoshida4:
+/// its order does not survive non-smooth forces), saying by how much.
+fn restitution_advice(s: &Scenario, print: bool) {
+    let Some(c) = restitution_check(s) else { return };
+    let off = |e: f64| 100.0 * (e / c.input - 1.0);
+    if print {
+        println!(
+            "  restitution at {:.1} steps per contact: {:.4} for the input {:.4} ({:+.2}%; leapfrog-dkd with \
+             second-order dashpots {:+.2}%)",
+            c.steps_per_contact,
+            c.measured,
+            c.input,
+            off(c.measured),
+            off(c.best)
+        );
+    }
+    let why = match s.scheme {
+        sable::Scheme::Euler | sable::Scheme::Trapezoid => "first order and energy-gaining with contacts",
+        sable::Scheme::Yoshida4 => "its fourth order does not survive the contacts' non-smooth forces",
+        _ => return,
+    };
+    eprintln!(
+        "warning: {} is not suited to contacts ({why}): at {:.1} steps per contact the restitution is {:+.1}% off \
+         the input {} ({:+.2}% with leapfrog-dkd and [contact] dashpot = \"second-order\")",
+        s.scheme,
+        c.steps_per_contact,
+        off(c.measured),
+        c.input,
+        off(c.best)
+    );
+}
+
 /// Warns on stderr when dt exceeds 20% of the Rayleigh time.
 fn warn_dt(s: &Scenario, a: &TimeStepAdvice) {
     if s.dt > 0.2 * a.rayleigh_time {
@@ -191,6 +224,7 @@ pub fn run(a: RunArgs) -> Result<(), CliError> {
     }
     body_force_advice(&s, false);
     film_advice(&s, false);
+    restitution_advice(&s, false);
     let o = &s.output;
     let any_output = o.vtk_every.unwrap_or(0) > 0 || o.series_every.unwrap_or(0) > 0 || o.snapshot;
     let any_output = any_output || o.checkpoint_every.unwrap_or(0) > 0;
@@ -292,6 +326,7 @@ pub fn check(a: CheckArgs) -> Result<(), CliError> {
     }
     body_force_advice(&s, true);
     film_advice(&s, true);
+    restitution_advice(&s, true);
     match s.initial_overlap {
         Some((ratio, i, j)) => {
             println!("  largest initial overlap: {:.3e} of the smaller radius (particles {i} and {j})", ratio)

@@ -263,3 +263,27 @@ fn check_gives_the_film_time_scale_and_the_field_period() {
     let out = String::from_utf8(o.stdout).unwrap();
     assert!(out.contains("magnetic dipoles: shortest period 2.5000e-1 s (dt 4.0e-2% of it"), "{out}");
 }
+
+/// `sable check` measures the restitution of two of the smallest particles at the scenario's step, and
+/// warns when the scheme is not suited to contacts, saying by how much it is off.
+#[test]
+fn check_measures_the_restitution_and_warns_about_schemes_unsuited_to_contacts() {
+    let dir = tmp("scheme_advice");
+    let file = examples().join("settling-column.toml");
+    let o = sable(&["check", file.to_str().unwrap()]);
+    let out = String::from_utf8(o.stdout).unwrap();
+    assert!(out.contains("restitution at 45.7 steps per contact: 0.4978 for the input 0.5000 (-0.44%"), "{out}");
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("not suited"));
+    let text = std::fs::read_to_string(&file).unwrap();
+    for (scheme, off) in [("euler", "+12.7%"), ("yoshida4", "-2.8%")] {
+        let edited = text.replace("integrator = \"leapfrog-dkd\"", &format!("integrator = \"{scheme}\""));
+        let f = write(&dir, &format!("{scheme}.toml"), &edited);
+        let o = sable(&["check", f.to_str().unwrap()]);
+        let err = String::from_utf8(o.stderr).unwrap();
+        assert!(
+            err.contains(&format!("warning: {scheme} is not suited to contacts"))
+                && err.contains(&format!("at 45.7 steps per contact the restitution is {off} off the input 0.5")),
+            "{err}"
+        );
+    }
+}

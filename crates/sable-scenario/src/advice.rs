@@ -85,3 +85,76 @@ pub fn advise(s: &Scenario) -> Option<TimeStepAdvice> {
         recommended_dt: (0.2 * rayleigh_time).min(hertz_time / 50.0),
     })
 }
+
+/// What a head-on impact of two of the scenario's smallest particles gives at its time step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RestitutionCheck {
+    /// The input coefficient of restitution of their material.
+    pub input: f64,
+    /// Steps per Hertz contact duration at the impact speed.
+    pub steps_per_contact: f64,
+    /// The measured restitution with the scenario's scheme and dashpot.
+    pub measured: f64,
+    /// The measured restitution with leapfrog-dkd and second-order dashpots, for comparison.
+    pub best: f64,
+}
+
+/// Runs two of the smallest particles head-on at the advice's impact speed with the scenario's contact
+/// model, scheme and time step (and with leapfrog-dkd and second-order dashpots), averaged over four
+/// positions of the contact's start within a step; `None` without contacts, without an impact speed, or
+/// when the step does not resolve the contact at all (fewer than 3 steps per contact).
+pub fn restitution_check(s: &Scenario) -> Option<RestitutionCheck> {
+    use sable::contact::Dashpot;
+    use sable::granular::Contacts;
+    let g = s.granular.as_ref()?;
+    let adv = advise(s)?;
+    let p = &s.particles;
+    let i = (0..p.len()).min_by(|&a, &b| p.radius[a].total_cmp(&p.radius[b]))?;
+    let (r, m, mat) = (p.radius[i], p.mass[i], p.material[i]);
+    let pair = g.materials.pair(mat, mat);
+    let v = adv.impact_speed;
+    if !(v > 0.0) || !adv.hertz_time.is_finite() {
+        return None;
+    }
+    let steps = adv.hertz_time / s.dt;
+    if steps < 3.0 {
+        return None;
+    }
+    let run = |scheme: sable::Scheme, dashpot: Dashpot, phase: f64| -> Option<f64> {
+        let mut q = sable::Particles::new();
+        let gap = v * s.dt * (2.0 + phase);
+        for (x, u) in [(-r - 0.5 * gap, 0.5 * v), (r + 0.5 * gap, -0.5 * v)] {
+            q.push(sable::ParticleInit {
+                pos: glam::DVec3::X * x,
+                vel: glam::DVec3::X * u,
+                mass: m,
+                radius: r,
+                material: mat,
+                ..Default::default()
+            });
+        }
+        let model = sable::contact::ContactModel { dashpot, ..g.model };
+        let contacts = Contacts::new(model, g.materials.clone(), Vec::new(), 0.1 * r).ok()?;
+        let mut sys = sable::System::with_contacts(q, sable::ForceField::default(), contacts).ok()?;
+        let mut it = sable::Integrator::new(scheme, s.dt).ok()?;
+        for _ in 0..(3.0 * steps) as usize + 10 {
+            it.step(&mut sys);
+        }
+        let w = sys.particles().vel.clone();
+        let e = (w[1].x - w[0].x) / v;
+        e.is_finite().then_some(e)
+    };
+    let mean = |scheme, dashpot| -> Option<f64> {
+        let mut sum = 0.0;
+        for k in 0..4 {
+            sum += run(scheme, dashpot, (k as f64 + 0.5) / 4.0)?;
+        }
+        Some(sum / 4.0)
+    };
+    Some(RestitutionCheck {
+        input: pair.restitution,
+        steps_per_contact: steps,
+        measured: mean(s.scheme, g.model.dashpot)?,
+        best: mean(sable::Scheme::LeapfrogDkd, Dashpot::SecondOrder)?,
+    })
+}
