@@ -113,7 +113,7 @@ pub fn restitution_check(s: &Scenario) -> Option<RestitutionCheck> {
     let (r, m, mat) = (p.radius[i], p.mass[i], p.material[i]);
     let pair = g.materials.pair(mat, mat);
     let v = adv.impact_speed;
-    if !(v > 0.0) || !adv.hertz_time.is_finite() {
+    if v.is_nan() || v <= 0.0 || !adv.hertz_time.is_finite() {
         return None;
     }
     let steps = adv.hertz_time / s.dt;
