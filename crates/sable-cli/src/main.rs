@@ -8,6 +8,7 @@ mod plot;
 mod render;
 mod run_cmd;
 mod simulate;
+mod verify_cmd;
 mod vtk;
 
 use std::path::PathBuf;
@@ -40,6 +41,9 @@ enum Command {
     Bench(run_cmd::BenchArgs),
     /// Run the benchmark on several packings: time per step against the number of particles.
     Scaling(run_cmd::ScalingArgs),
+    /// Run the verification suite: exercises, orders of convergence, Chung & Ooi, slip cessation,
+    /// LIGGGHTS' contact check, second-order dashpots; exit status 4 when a case fails.
+    Verify(verify_cmd::VerifyArgs),
 }
 
 /// Options shared by every exercise.
@@ -81,6 +85,8 @@ pub enum CliError {
     BlowUp(String),
     /// Stopped by SIGINT or SIGTERM after a clean checkpoint: exit 130.
     Interrupted(String),
+    /// A verification case failed (`sable verify`): exit 4.
+    Failed(String),
 }
 
 impl From<ParamError> for CliError {
@@ -160,6 +166,7 @@ fn main() -> ExitCode {
         Command::Check(args) => run_cmd::check(args),
         Command::Bench(args) => run_cmd::bench(args),
         Command::Scaling(args) => run_cmd::scaling(args),
+        Command::Verify(args) => verify_cmd::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -178,6 +185,10 @@ fn main() -> ExitCode {
         Err(CliError::Interrupted(msg)) => {
             eprintln!("{msg}");
             ExitCode::from(130)
+        }
+        Err(CliError::Failed(msg)) => {
+            eprintln!("error: {msg}");
+            ExitCode::from(4)
         }
     }
 }

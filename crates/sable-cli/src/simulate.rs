@@ -383,7 +383,11 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
 
 fn output_error(e: CliError) -> OutputError {
     match e {
-        CliError::Output(m) | CliError::Input(m) | CliError::BlowUp(m) | CliError::Interrupted(m) => OutputError(m),
+        CliError::Output(m)
+        | CliError::Input(m)
+        | CliError::BlowUp(m)
+        | CliError::Interrupted(m)
+        | CliError::Failed(m) => OutputError(m),
     }
 }
 

@@ -262,3 +262,22 @@ fn wet_impact_gives_the_restitution_curve_and_the_critical_stokes_number() {
     let out = sable(&["exercise", "wet-impact", "--t-end", "1"]);
     assert_eq!(out.status.code(), Some(2));
 }
+
+#[test]
+fn verify_passes_every_case_with_the_fixed_json_shape_and_writes_a_report() {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("verify_out");
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = sable(&["verify", "--json", "--out", dir.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let doc: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let cases = doc["cases"].as_array().unwrap();
+    assert_eq!(doc["failed"].as_u64(), Some(0));
+    assert_eq!(doc["passed"].as_u64(), Some(cases.len() as u64));
+    for key in ["name", "value", "reference", "tolerance", "pass", "source"] {
+        assert!(cases[0].get(key).is_some(), "{key} missing: {}", cases[0]);
+    }
+    assert!(cases.iter().any(|c| c["name"].as_str().unwrap().starts_with("LIGGGHTS contact check")));
+    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(report.contains("cases pass, 0 fail"), "{report}");
+    assert_eq!(&std::fs::read(dir.join("convergence_dipole.png")).unwrap()[..4], b"\x89PNG");
+}

@@ -46,6 +46,7 @@ pub mod rolling;
 pub mod run;
 pub mod state;
 pub mod system;
+pub mod verify;
 pub mod wall;
 
 pub use error::ParamError;

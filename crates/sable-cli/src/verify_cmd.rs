@@ -1,0 +1,82 @@
+//! `sable verify`: the verification suite (`sable::verify`), pass or fail per case.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use clap::Args;
+use serde_json::json;
+
+use sable::Scheme;
+use sable::convergence::{Problem, study};
+
+use crate::{CliError, output, plot};
+
+/// Arguments of `sable verify`.
+#[derive(Debug, Args)]
+pub struct VerifyArgs {
+    /// Print `{"cases":[...],"passed","failed"}` on stdout.
+    #[arg(long)]
+    json: bool,
+    /// Write a report (report.md, and a PNG of each convergence study) into this directory.
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+}
+
+/// Runs every case; exit status 4 when one fails.
+pub fn run(a: VerifyArgs) -> Result<(), CliError> {
+    let cases = sable::verify::run();
+    let passed = cases.iter().filter(|c| c.pass).count();
+    let failed = cases.len() - passed;
+    if let Some(dir) = &a.out {
+        output::ensure_dir(dir)?;
+        let mut md = String::from("# sable verify\n\n");
+        let _ = writeln!(md, "{passed} cases pass, {failed} fail.\n");
+        md.push_str("| case | value | reference | tolerance | result | source |\n|---|---|---|---|---|---|\n");
+        for c in &cases {
+            let _ = writeln!(
+                md,
+                "| {} | {:.10e} | {:.10e} | {:e} ({}) | {} | {} |",
+                c.name,
+                c.value,
+                c.reference,
+                c.tolerance,
+                c.kind,
+                if c.pass { "pass" } else { "**FAIL**" },
+                c.source
+            );
+        }
+        md.push_str("\nConvergence studies (error against dt, each scheme):\n\n");
+        for p in Problem::ALL {
+            let st = study(p, None, &Scheme::ALL)?;
+            let file = format!("convergence_{}.png", p.id());
+            plot::convergence(&dir.join(&file), &st)?;
+            let _ = writeln!(md, "![{}]({file})", p.id());
+        }
+        output::write_atomic(&dir.join("report.md"), md.as_bytes())?;
+    }
+    if a.json {
+        let doc = json!({ "cases": cases, "passed": passed, "failed": failed });
+        println!("{}", serde_json::to_string_pretty(&doc).map_err(|e| CliError::Output(e.to_string()))?);
+    } else {
+        for c in &cases {
+            println!(
+                "{}  {}: {:.8e} (reference {:.8e}, {} tolerance {:e})",
+                if c.pass { "pass" } else { "FAIL" },
+                c.name,
+                c.value,
+                c.reference,
+                c.kind,
+                c.tolerance
+            );
+        }
+        println!("{passed} passed, {failed} failed");
+        if let Some(dir) = &a.out {
+            println!("wrote {}/report.md and the convergence plots", dir.display());
+        }
+    }
+    if failed > 0 {
+        let names: Vec<&str> = cases.iter().filter(|c| !c.pass).map(|c| c.name.as_str()).collect();
+        return Err(CliError::Failed(format!("{failed} verification cases failed: {}", names.join("; "))));
+    }
+    Ok(())
+}

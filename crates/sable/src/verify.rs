@@ -1,0 +1,382 @@
+//! The verification suite (`sable verify`): each case runs a system with a known answer and compares.
+//!
+//! Cases: the exercises against their exact solutions or published references; the measured order of
+//! convergence of every scheme on every problem of [`crate::convergence`]; Chung & Ooi (2011) tests 1–3
+//! (elastic normal impacts of two spheres and on a plane, the restitution of damped impacts); slip
+//! cessation of a sphere sliding on a plane (it rolls at 5/7 of its speed); LIGGGHTS 3.8.0's contact check
+//! (`../shared/peers/liggghts/in.collide`, reproduced to round-off with leapfrog-kdk and lagged
+//! dashpots); the restitution of second-order dashpots (issue 15). The test suite runs the same
+//! [`run`], so a case cannot pass in one and fail in the other.
+
+use glam::DVec3;
+use serde::Serialize;
+
+use crate::contact::{ContactLaw, ContactModel, Dashpot};
+use crate::convergence::{Problem, study};
+use crate::exercise;
+use crate::granular::Contacts;
+use crate::material::{Material, MaterialTable};
+use crate::wall::Wall;
+use crate::{ForceField, Integrator, ParticleInit, Particles, Scheme, System};
+
+/// One verification case.
+#[derive(Debug, Clone, Serialize)]
+pub struct Case {
+    /// What is checked.
+    pub name: String,
+    /// The measured value.
+    pub value: f64,
+    /// The reference value.
+    pub reference: f64,
+    /// The tolerance: relative (|value − reference| ≤ tolerance |reference|) or absolute, as `kind` says.
+    pub tolerance: f64,
+    /// `relative` or `absolute`.
+    pub kind: &'static str,
+    /// Whether the value is within the tolerance of the reference.
+    pub pass: bool,
+    /// Where the reference comes from.
+    pub source: String,
+}
+
+fn relative(name: impl Into<String>, value: f64, reference: f64, tolerance: f64, source: &str) -> Case {
+    let pass = (value - reference).abs() <= tolerance * reference.abs();
+    Case { name: name.into(), value, reference, tolerance, kind: "relative", pass, source: source.into() }
+}
+
+fn absolute(name: impl Into<String>, value: f64, reference: f64, tolerance: f64, source: &str) -> Case {
+    let pass = (value - reference).abs() <= tolerance;
+    Case { name: name.into(), value, reference, tolerance, kind: "absolute", pass, source: source.into() }
+}
+
+/// A case that could not run (its value is NaN, so it fails).
+fn failed(name: impl Into<String>, source: &str) -> Case {
+    absolute(name, f64::NAN, 0.0, 0.0, source)
+}
+
+/// Runs every case, in a fixed order.
+pub fn run() -> Vec<Case> {
+    let mut cases = Vec::new();
+    exercises(&mut cases);
+    orders(&mut cases);
+    chung_ooi(&mut cases);
+    slip_cessation(&mut cases);
+    liggghts_contact_check(&mut cases);
+    second_order_restitution(&mut cases);
+    cases
+}
+
+fn exercises(cases: &mut Vec<Case>) {
+    let s = Scheme::LeapfrogDkd;
+    match exercise::FreeFall::default().run(s) {
+        Ok(o) => {
+            cases.push(absolute("free-fall: z(T), m", o.result.z, o.result.z_exact, 1e-12, "exact: z0 + v0 t − g t²/2"))
+        }
+        Err(_) => cases.push(failed("free-fall", "exact")),
+    }
+    match exercise::Charges::default().run(s) {
+        Ok(o) => cases.push(relative(
+            "charges: closest approach, m",
+            o.result.r_min,
+            o.result.r_min_exact,
+            1e-4,
+            "exact: energy and angular momentum",
+        )),
+        Err(_) => cases.push(failed("charges", "exact")),
+    }
+    match exercise::Sinking::default().run(s) {
+        Ok(o) => {
+            cases.push(relative("sinking: v(T), m/s", o.result.v, o.result.v_exact, 1e-4, "exact: v_t (1 − e^(−t/τ))"))
+        }
+        Err(_) => cases.push(failed("sinking", "exact")),
+    }
+    match exercise::Thomson::default().run(s) {
+        Ok(o) => match (o.result.y_exit, o.result.y_exit_exact) {
+            (Some(y), Some(ye)) => {
+                cases.push(relative("thomson: deflection at exit, m", y, ye, 1e-4, "exact: crossed E and B fields"))
+            }
+            _ => cases.push(failed("thomson: the electron never left the field", "exact")),
+        },
+        Err(_) => cases.push(failed("thomson", "exact")),
+    }
+    match exercise::FilmDrainage::default().run(s) {
+        Ok(o) => cases.push(absolute(
+            "film-drainage: largest relative error of the gap over 3 decades",
+            o.result.max_relative_error,
+            0.0,
+            0.01,
+            "exact: h + R ln h = h0 + R ln h0 − F t/(6πμR) (Reynolds lubrication)",
+        )),
+        Err(_) => cases.push(failed("film-drainage", "exact")),
+    }
+    match exercise::Swimmer::default().run(s) {
+        Ok(o) => cases.push(relative(
+            "swimmer: mean velocity, m/s",
+            o.result.velocity,
+            o.result.velocity_reference,
+            0.1,
+            "Golestanian & Ajdari, Phys. Rev. E 77, 036308 (2008), (7/24) a u² ω sin Δφ / L²",
+        )),
+        Err(_) => cases.push(failed("swimmer", "Golestanian & Ajdari 2008")),
+    }
+    match (exercise::MagnetocapillarySwimmer { frequency: 4.0, ..Default::default() }).run(s) {
+        Ok(o) => cases.push(relative(
+            "magnetocapillary swimmer at 4 Hz: mean velocity, m/s",
+            o.result.velocity,
+            o.result.velocity_reference,
+            0.1,
+            "Golestanian & Ajdari 2008 for the measured stroke (Grosjean et al., Phys. Rev. E 94, 021101, 2016)",
+        )),
+        Err(_) => cases.push(failed("magnetocapillary swimmer", "Golestanian & Ajdari 2008")),
+    }
+}
+
+/// The order each scheme reaches on smooth problems.
+fn expected_order(s: Scheme) -> f64 {
+    match s {
+        Scheme::Euler | Scheme::Trapezoid => 1.0,
+        Scheme::LeapfrogKdk | Scheme::LeapfrogDkd => 2.0,
+        Scheme::Yoshida4 => 4.0,
+    }
+}
+
+fn orders(cases: &mut Vec<Case>) {
+    for problem in Problem::ALL {
+        let Ok(st) = study(problem, None, &Scheme::ALL) else {
+            cases.push(failed(format!("convergence {}", problem.id()), "the scheme's order"));
+            continue;
+        };
+        for r in &st.results {
+            let name = format!("convergence {}: {} observed order", problem.id(), r.scheme);
+            let source = "the scheme's order (observed between dt/4 and dt/8)";
+            match (r.exact, r.observed_order) {
+                (true, _) => {
+                    cases.push(absolute(format!("{name} (exact: errors at round-off)"), 0.0, 0.0, 0.0, source))
+                }
+                (false, Some(o)) => cases.push(absolute(name, o, expected_order(r.scheme), 0.15, source)),
+                (false, None) => cases.push(failed(name, source)),
+            }
+        }
+    }
+}
+
+fn sphere(pos: DVec3, vel: DVec3, r: f64, density: f64) -> ParticleInit {
+    ParticleInit { pos, vel, mass: crate::state::sphere_mass(density, r), radius: r, ..Default::default() }
+}
+
+fn system(
+    spheres: &[ParticleInit],
+    materials: Vec<Material>,
+    walls: Vec<Wall>,
+    model: ContactModel,
+    g: DVec3,
+) -> Option<System> {
+    let mut p = Particles::new();
+    for s in spheres {
+        p.push(*s);
+    }
+    let table = MaterialTable::new(materials, &[]).ok()?;
+    let r = spheres.iter().map(|s| s.radius).fold(0.0, f64::max);
+    let contacts = Contacts::new(model, table, walls, 0.2 * r).ok()?;
+    System::with_contacts(p, ForceField { gravity: g, ..Default::default() }, contacts).ok()
+}
+
+/// Hertz theory of a normal elastic impact at relative speed v: (peak force N, peak overlap m, duration s).
+fn hertz(e_star: f64, r_eff: f64, m_eff: f64, v: f64) -> (f64, f64, f64) {
+    let delta = (15.0 * m_eff * v * v / (16.0 * e_star * r_eff.sqrt())).powf(0.4);
+    (4.0 / 3.0 * e_star * r_eff.sqrt() * delta.powf(1.5), delta, 2.943_21 * delta / v)
+}
+
+/// Steps an impact until the overlap `overlap` (m) is back below zero: (peak force, peak overlap,
+/// duration, the system).
+fn impact(mut sys: System, dt: f64, overlap: impl Fn(&System) -> f64) -> Option<(f64, f64, f64, System)> {
+    let mut it = Integrator::new(Scheme::LeapfrogDkd, dt).ok()?;
+    let (mut peak_f, mut peak_d, mut start) = (0.0f64, 0.0f64, None);
+    let mut prev = overlap(&sys);
+    for _ in 0..1_000_000 {
+        let t0 = sys.time;
+        it.step(&mut sys);
+        let d = overlap(&sys);
+        peak_d = peak_d.max(d);
+        if let Some(f) = it.contact_forces().first() {
+            peak_f = peak_f.max(f.length());
+        }
+        if prev <= 0.0 && d > 0.0 && start.is_none() {
+            start = Some(t0 + dt * (-prev) / (d - prev));
+        }
+        if prev > 0.0 && d <= 0.0 {
+            let end = t0 + dt * prev / (prev - d);
+            return Some((peak_f, peak_d, end - start?, sys));
+        }
+        prev = d;
+    }
+    None
+}
+
+fn chung_ooi(cases: &mut Vec<Case>) {
+    let src1 = "Chung & Ooi, Granular Matter 13, 643 (2011), test 1 (glass, 10 m/s each): 10.7 kN, 274 µm, 40.3 µs";
+    let (r, young, nu, rho) = (0.01, 4.8e10, 0.2, 2800.0);
+    let mat = Material::new("glass", young, nu, rho, 1.0, 0.0);
+    let a = sphere(DVec3::X * (-r - 1e-5), DVec3::X * 10.0, r, rho);
+    let b = sphere(DVec3::X * (r + 1e-5), DVec3::X * -10.0, r, rho);
+    let (_, _, t) = hertz(young / (2.0 * (1.0 - nu * nu)), r / 2.0, a.mass / 2.0, 20.0);
+    let run = system(&[a, b], vec![mat], vec![], ContactModel::default(), DVec3::ZERO)
+        .and_then(|sys| impact(sys, t / 1000.0, |s| 2.0 * r - (s.particles().pos[0] - s.particles().pos[1]).length()));
+    match run {
+        Some((f, d, dur, _)) => {
+            cases.push(relative("Chung & Ooi 1: peak force, N", f, 10.7e3, 0.01, src1));
+            cases.push(relative("Chung & Ooi 1: peak overlap, m", d, 274e-6, 0.01, src1));
+            cases.push(relative("Chung & Ooi 1: contact duration, s", dur, 40.3e-6, 0.01, src1));
+        }
+        None => cases.push(failed("Chung & Ooi 1", src1)),
+    }
+    let src2 = "Chung & Ooi 2011, test 2 (aluminium on a rigid plane, 0.2 m/s): 11.5 kN, 49.3 µm, 0.726 ms";
+    let (r, young, nu, rho) = (0.1, 7.0e10, 0.33, 2699.0);
+    let al = Material::new("aluminium", young, nu, rho, 1.0, 0.0);
+    let plane = Material::rigid("plane", 1.0, 0.0);
+    let ball = sphere(DVec3::Z * (r + 1e-6), DVec3::Z * -0.2, r, rho);
+    let (_, _, t) = hertz(young / (1.0 - nu * nu), r, ball.mass, 0.2);
+    let floor = Wall::plane(DVec3::ZERO, DVec3::Z, DVec3::ZERO, 1);
+    let run = system(&[ball], vec![al, plane], vec![floor], ContactModel::default(), DVec3::ZERO)
+        .and_then(|sys| impact(sys, t / 1000.0, |s| r - s.particles().pos[0].z));
+    match run {
+        Some((f, d, dur, _)) => {
+            cases.push(relative("Chung & Ooi 2: peak force, N", f, 11.5e3, 0.01, src2));
+            cases.push(relative("Chung & Ooi 2: peak overlap, m", d, 49.3e-6, 0.01, src2));
+            cases.push(relative("Chung & Ooi 2: contact duration, s", dur, 0.726e-3, 0.01, src2));
+        }
+        None => cases.push(failed("Chung & Ooi 2", src2)),
+    }
+    let src3 = "Chung & Ooi 2011, test 3: the restitution of a damped impact on a plane equals the input";
+    for e in [0.3, 0.6, 0.9] {
+        let (r, rho) = (0.005, 2500.0);
+        let mat = Material::new("m", 1e8, 0.3, rho, e, 0.5);
+        let ball = sphere(DVec3::Z * (r + 1e-7), DVec3::Z * -1.0, r, rho);
+        let (_, _, t) = hertz(1e8 / (2.0 * (1.0 - 0.09)), r, ball.mass, 1.0);
+        let floor = Wall::plane(DVec3::ZERO, DVec3::Z, DVec3::ZERO, 0);
+        let run = system(&[ball], vec![mat], vec![floor], ContactModel::default(), DVec3::ZERO)
+            .and_then(|sys| impact(sys, t / 2000.0, |s| r - s.particles().pos[0].z));
+        match run {
+            Some((_, _, _, sys)) => cases.push(relative(
+                format!("Chung & Ooi 3: restitution, e = {e}"),
+                sys.particles().vel[0].z,
+                e,
+                0.02,
+                src3,
+            )),
+            None => cases.push(failed(format!("Chung & Ooi 3, e = {e}"), src3)),
+        }
+    }
+}
+
+/// A sphere launched sliding on a plane (no spin): friction slows it and spins it up until it rolls, at
+/// 5/7 of its initial speed, from t = 2 v0 / (7 μ g) on.
+fn slip_cessation(cases: &mut Vec<Case>) {
+    let source = "Coulomb friction on a solid sphere: v = 5/7 v0 after t = 2 v0/(7 μ g)";
+    let (r, rho, mu, g, v0, young) = (0.005, 2500.0, 0.3, 9.81, 0.5, 1e8);
+    let mat = Material::new("m", young, 0.3, rho, 0.3, mu);
+    let m = crate::state::sphere_mass(rho, r);
+    // At the static Hertz overlap, so that it does not bounce.
+    let e_star = young / (2.0 * (1.0 - 0.09));
+    let delta = (3.0 * m * g / (4.0 * e_star * r.sqrt())).powf(2.0 / 3.0);
+    let ball = sphere(DVec3::new(0.0, 0.0, r - delta), DVec3::X * v0, r, rho);
+    let floor = Wall::plane(DVec3::ZERO, DVec3::Z, DVec3::ZERO, 0);
+    let Some(mut sys) = system(&[ball], vec![mat], vec![floor], ContactModel::default(), DVec3::Z * -g) else {
+        cases.push(failed("slip cessation", source));
+        return;
+    };
+    let t_roll = 2.0 * v0 / (7.0 * mu * g);
+    let dt = 2e-6;
+    let Ok(mut it) = Integrator::new(Scheme::LeapfrogDkd, dt) else { return };
+    for _ in 0..(1.5 * t_roll / dt) as usize {
+        it.step(&mut sys);
+    }
+    let p = sys.particles();
+    cases.push(relative("slip cessation: rolling speed over v0", p.vel[0].x / v0, 5.0 / 7.0, 0.01, source));
+    cases.push(relative("slip cessation: rolling, ω R / v", p.omega[0].y * r / p.vel[0].x, 1.0, 0.01, source));
+}
+
+/// LIGGGHTS 3.8.0 on `../shared/peers/liggghts/in.collide` (`collide.sh`): a head-on pair at 0.2 m/s, a
+/// normal floor impact at 0.1 m/s and a 45° oblique one, Hertz with tangential history, e = 0.3,
+/// μ = 0.5, E = 5 MPa, ν = 0.45, Δt = 5 µs, 1000 steps, velocity Verlet. Its final velocities, printed by
+/// the deck (`COLLIDE_FINAL`), run here on 2026-12-15.
+const LIGGGHTS_COLLIDE: [(&str, f64); 6] = [
+    ("vx1", -0.0298563416860411),
+    ("vx2", 0.0298563416860411),
+    ("vz3", 0.0300915374203771),
+    ("vx4", 0.0714627948031249),
+    ("vz4", 0.0300915374203771),
+    ("wy4", 142.316730750574),
+];
+
+fn liggghts_contact_check(cases: &mut Vec<Case>) {
+    let source = "LIGGGHTS 3.8.0, ../shared/peers/liggghts/in.collide (COLLIDE_FINAL), leapfrog-kdk, lagged dashpots";
+    let (r, rho) = (0.0005, 2500.0);
+    let mat = Material::new("m", 5e6, 0.45, rho, 0.3, 0.5);
+    let balls = [
+        sphere(DVec3::new(0.0020, 0.002, 0.005), DVec3::X * 0.1, r, rho),
+        sphere(DVec3::new(0.0031, 0.002, 0.005), DVec3::X * -0.1, r, rho),
+        sphere(DVec3::new(0.0080, 0.002, 0.0006), DVec3::Z * -0.1, r, rho),
+        sphere(DVec3::new(0.0080, 0.008, 0.0006), DVec3::new(0.1, 0.0, -0.1), r, rho),
+    ];
+    let floor = Wall::plane(DVec3::ZERO, DVec3::Z, DVec3::ZERO, 0);
+    let model = ContactModel { dashpot: Dashpot::Lagged, ..Default::default() };
+    let Some(mut sys) = system(&balls, vec![mat], vec![floor], model, DVec3::ZERO) else {
+        cases.push(failed("LIGGGHTS contact check", source));
+        return;
+    };
+    let Ok(mut it) = Integrator::new(Scheme::LeapfrogKdk, 5e-6) else { return };
+    for _ in 0..1000 {
+        it.step(&mut sys);
+    }
+    let p = sys.particles();
+    let got = [p.vel[0].x, p.vel[1].x, p.vel[2].z, p.vel[3].x, p.vel[3].z, p.omega[3].y];
+    for ((name, want), v) in LIGGGHTS_COLLIDE.iter().zip(got) {
+        cases.push(relative(format!("LIGGGHTS contact check: {name}"), v, *want, 1e-9, source));
+    }
+}
+
+/// The restitution error of a head-on Hertz–Mindlin impact of two spheres (e = 0.3), mean of 8 positions
+/// of the contact's start within a step, with `per_contact` steps per contact duration.
+fn restitution_error(dashpot: Dashpot, per_contact: f64) -> Option<f64> {
+    let (r, rho, young, v, e) = (0.005f64, 2500.0, 1e8, 1.0, 0.3);
+    let mat = Material::new("m", young, 0.3, rho, e, 0.5);
+    let m = crate::state::sphere_mass(rho, r);
+    let (_, _, t) = hertz(young / (2.0 * (1.0 - 0.09)), r / 2.0, m / 2.0, 2.0 * v);
+    let dt = t / per_contact;
+    let mut sum = 0.0;
+    for k in 0..8 {
+        let gap = 2.0 * v * dt * (3.0 + (k as f64 + 0.5) / 8.0);
+        let balls = [
+            sphere(DVec3::X * (-r - gap / 2.0), DVec3::X * v, r, rho),
+            sphere(DVec3::X * (r + gap / 2.0), DVec3::X * -v, r, rho),
+        ];
+        let model = ContactModel { law: ContactLaw::HertzMindlin, dashpot, ..Default::default() };
+        let mut sys = system(&balls, vec![mat.clone()], vec![], model, DVec3::ZERO)?;
+        let mut it = Integrator::new(Scheme::LeapfrogDkd, dt).ok()?;
+        for _ in 0..(3.0 * t / dt) as usize + 10 {
+            it.step(&mut sys);
+        }
+        let p = sys.particles();
+        sum += (p.vel[1].x - p.vel[0].x) / (2.0 * v) / e - 1.0;
+    }
+    Some(sum / 8.0)
+}
+
+fn second_order_restitution(cases: &mut Vec<Case>) {
+    let source = "the input restitution (issue 15: below 0.5% at ~15 steps per contact, second order)";
+    let errs: Option<Vec<f64>> =
+        [15.0, 60.0, 240.0].iter().map(|&k| restitution_error(Dashpot::SecondOrder, k)).collect();
+    let Some(errs) = errs else {
+        cases.push(failed("second-order dashpots", source));
+        return;
+    };
+    cases.push(absolute(
+        "second-order dashpots, e = 0.3: restitution error at 15 steps per contact",
+        errs[0],
+        0.0,
+        5e-3,
+        source,
+    ));
+    let order = (errs[1] / errs[2]).abs().log2() / 2.0;
+    cases.push(absolute("second-order dashpots, e = 0.3: observed order (60 to 240 steps)", order, 2.0, 0.25, source));
+}
