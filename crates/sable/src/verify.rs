@@ -1,8 +1,9 @@
 //! The verification suite (`sable verify`): each case runs a system with a known answer and compares.
 //!
 //! Cases: the exercises against their exact solutions or published references; the measured order of
-//! convergence of every scheme on every problem of [`crate::convergence`]; Chung & Ooi (2011) tests 1–3
-//! (elastic normal impacts of two spheres and on a plane, the restitution of damped impacts); slip
+//! convergence of every scheme on every problem of [`crate::convergence`]; Chung & Ooi (2011) tests 1–4
+//! (elastic normal impacts of two spheres and on a plane, the restitution of damped impacts, an oblique
+//! impact in its gross-sliding range); slip
 //! cessation of a sphere sliding on a plane (it rolls at 5/7 of its speed); LIGGGHTS 3.8.0's contact check
 //! (`../shared/peers/liggghts/in.collide`, reproduced to round-off with leapfrog-kdk and lagged
 //! dashpots); the restitution of second-order dashpots (issue 15). The test suite runs the same
@@ -59,6 +60,7 @@ pub fn run() -> Vec<Case> {
     exercises(&mut cases);
     orders(&mut cases);
     chung_ooi(&mut cases);
+    oblique_sliding(&mut cases);
     slip_cessation(&mut cases);
     liggghts_contact_check(&mut cases);
     second_order_restitution(&mut cases);
@@ -266,6 +268,46 @@ fn chung_ooi(cases: &mut Vec<Case>) {
             None => cases.push(failed(format!("Chung & Ooi 3, e = {e}"), src3)),
         }
     }
+}
+
+/// Chung & Ooi (2011) test 4 in its gross-sliding range: a sphere hits a plane obliquely at an angle
+/// steep enough that it slides throughout the contact; Coulomb friction then changes the tangential
+/// velocity by exactly μ (1 + e) v_n and spins the sphere to ω R = (5/2) μ (1 + e) v_n.
+fn oblique_sliding(cases: &mut Vec<Case>) {
+    let source = "Chung & Ooi 2011, test 4 (oblique impact), gross sliding: Δv_t = μ(1 + e)v_n, ωR = 5/2 μ(1 + e)v_n";
+    let (r, rho, young, e, mu) = (0.005, 2500.0, 1e8, 0.6, 0.1);
+    let (vn, vt) = (0.2, 1.0);
+    let mat = Material::new("m", young, 0.3, rho, e, mu);
+    let ball = sphere(DVec3::Z * (r + 1e-7), DVec3::new(vt, 0.0, -vn), r, rho);
+    let (_, _, t) = hertz(young / (2.0 * (1.0 - 0.09)), r, ball.mass, vn);
+    let floor = Wall::plane(DVec3::ZERO, DVec3::Z, DVec3::ZERO, 0);
+    // The normal force kept ≥ 0 (limit_force), so that its impulse is m (1 + e) v_n (a dashpot that may
+    // pull lets the friction bound μ|F_n| act while F_n < 0 too), and no tangential dashpot (LIGGGHTS adds
+    // it to the spring below the Coulomb limit, so that their sum may exceed μ F_n): +9% and +5% without.
+    let model = ContactModel { limit_force: true, tangential_damping: false, ..Default::default() };
+    let run = system(&[ball], vec![mat], vec![floor], model, DVec3::ZERO)
+        .and_then(|sys| impact(sys, t / 2000.0, |s| r - s.particles().pos[0].z));
+    let Some((_, _, _, sys)) = run else {
+        cases.push(failed("Chung & Ooi 4", source));
+        return;
+    };
+    let p = sys.particles();
+    let e_n = p.vel[0].z / vn;
+    cases.push(relative(
+        "Chung & Ooi 4: tangential velocity after, m/s",
+        p.vel[0].x,
+        vt - mu * (1.0 + e_n) * vn,
+        1e-3,
+        source,
+    ));
+    // The torque's lever arm is R − δ/2 (LIGGGHTS'), R in the formula: 0.34% less spin here.
+    cases.push(relative(
+        "Chung & Ooi 4: spin after, ω R in m/s",
+        p.omega[0].y * r,
+        2.5 * mu * (1.0 + e_n) * vn,
+        5e-3,
+        source,
+    ));
 }
 
 /// A sphere launched sliding on a plane (no spin): friction slows it and spins it up until it rolls, at
