@@ -373,7 +373,7 @@ fn liggghts_contact_check(cases: &mut Vec<Case>) {
     let p = sys.particles();
     let got = [p.vel[0].x, p.vel[1].x, p.vel[2].z, p.vel[3].x, p.vel[3].z, p.omega[3].y];
     for ((name, want), v) in LIGGGHTS_COLLIDE.iter().zip(got) {
-        cases.push(relative(format!("LIGGGHTS contact check: {name}"), v, *want, 1e-9, source));
+        cases.push(relative(format!("LIGGGHTS contact check: {name}"), v, *want, 1e-12, source));
     }
 }
 
