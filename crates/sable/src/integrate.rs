@@ -181,8 +181,10 @@ struct Buffers {
     /// step behind the positions (the leapfrogs), which the extrapolation assumes.
     dash_vel: [Vec<DVec3>; 2],
     dash_omega: [Vec<DVec3>; 2],
-    /// How many of those evaluations the memory holds (0 to 2).
+    /// How many of those evaluations the memory holds (0 to 2), and the time step they were taken
+    /// with (a change of step, on a resume, starts the memory again).
     dash_known: u8,
+    dash_dt: f64,
     extrapolate: bool,
 }
 
@@ -760,6 +762,7 @@ impl Integrator {
             w.vec3s(v);
         }
         w.u8(self.buf.dash_known);
+        w.f64(self.buf.dash_dt);
     }
 
     /// Reads the state written by `save` for `n` particles; `hydro` when the checkpoint holds the
@@ -813,6 +816,7 @@ impl Integrator {
             }
         }
         self.buf.dash_known = if hydro { r.u8()?.min(2) } else { 0 };
+        self.buf.dash_dt = if hydro { r.f64()? } else { 0.0 };
         if !(self.buf.hydro_vel.is_empty() || self.buf.hydro_vel.len() == n)
             || !self.buf.hydro_vel.iter().all(|v| v.is_finite())
             || !self.buf.kicked.is_finite()
@@ -840,6 +844,9 @@ impl Integrator {
         let rotation = contacts.is_some() || !field.body.is_empty();
         let b = &mut self.buf;
         b.extrapolate = matches!(self.scheme, Scheme::LeapfrogDkd | Scheme::LeapfrogKdk);
+        if b.dash_dt != h {
+            (b.dash_known, b.dash_dt) = (0, h);
+        }
         let domain = self.domain;
         // Whether the state after the step is finite and inside the domain, when the last pass found out.
         let mut healthy = None;
