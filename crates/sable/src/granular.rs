@@ -935,6 +935,14 @@ impl Contacts {
         let src = Sources::new(p, &self.history_prev);
         let src = if L::SECOND_ORDER { src.with_dash(&self.dash_vel, &self.dash_omega) } else { src };
         let (dash_vel, dash_omega, reach) = (&self.dash_vel, &self.dash_omega, self.dash_reach);
+        // A moving wall closes on a particle at its own speed too: its speed at the origin, which is the
+        // speed everywhere for the translating planes there are.
+        let wall_reach = if L::SECOND_ORDER {
+            let speed = self.walls.iter().map(|w| w.contact(DVec3::ZERO, t).velocity.length()).fold(0.0, f64::max);
+            reach + speed * dt.abs()
+        } else {
+            0.0
+        };
         let rolling_prev = &self.rolling_prev[..];
         let (bad_slot, bad_wall) = parts
             .into_par_iter()
@@ -1045,7 +1053,7 @@ impl Contacts {
                     let on = if L::HYSTERESIS {
                         law.touches(materials.pair(p.material[i], wall.material()), ri, delta, wtouch[lw])
                     } else if L::SECOND_ORDER {
-                        !(dist >= ri + reach)
+                        !(dist >= ri + wall_reach)
                     } else {
                         !(dist >= ri)
                     };

@@ -141,3 +141,37 @@ fn the_tangential_restitution_of_an_oblique_impact_converges_at_first_order() {
     }
     assert!(errs[1].abs() < 0.6 * errs[0].abs(), "{errs:?}");
 }
+
+/// A plane moving at 1 m/s onto a sphere at rest: the same impact in the wall's frame, so the same
+/// restitution, to 0.5% at 15 steps per contact (the reach includes the wall's speed: without it the
+/// contacts starting in the second half of a step were missed: +0.82% here).
+#[test]
+fn a_moving_plane_hits_a_resting_sphere_with_the_second_order_restitution() {
+    let (r, rho, young, v, e) = (0.005f64, 2500.0, 1e8, 1.0, 0.3);
+    let mat = Material::new("m", young, 0.3, rho, e, 0.5);
+    let m = sable::state::sphere_mass(rho, r);
+    let e_star = young / (2.0 * (1.0 - 0.09));
+    let delta = (15.0 * m * v * v / (16.0 * e_star * r.sqrt())).powf(0.4);
+    let t_contact = 2.9432 * delta / v;
+    let dt = t_contact / 15.0;
+    let mut sum = 0.0;
+    for k in 0..8 {
+        let gap = v * dt * (3.0 + (k as f64 + 0.5) / 8.0);
+        let mut p = Particles::new();
+        p.push(ParticleInit { pos: DVec3::Z * (r + gap), mass: m, radius: r, ..Default::default() });
+        let wall = Wall::plane(DVec3::ZERO, DVec3::Z, DVec3::Z * v, 0);
+        let table = MaterialTable::new(vec![mat.clone()], &[]).unwrap();
+        let model = ContactModel { dashpot: Dashpot::SecondOrder, ..Default::default() };
+        let contacts = Contacts::new(model, table, vec![wall], 1e-3).unwrap();
+        let mut sys = System::with_contacts(p, ForceField::default(), contacts).unwrap();
+        let mut it = Integrator::new(Scheme::LeapfrogDkd, dt).unwrap();
+        for _ in 0..(3.0 * t_contact / dt) as usize + 10 {
+            it.step(&mut sys);
+        }
+        // Rebound relative to the wall, over the approach speed.
+        sum += (sys.particles().vel[0].z - v) / v / e - 1.0;
+    }
+    let err = sum / 8.0;
+    eprintln!("moving plane: restitution error {err:+.3e} at 15 steps per contact");
+    assert!(err.abs() < 5e-3, "{err}");
+}
