@@ -392,3 +392,57 @@ pub fn sweep(
     }
     output::write_png(path, pixels, 1000, 700)
 }
+
+/// A log-log plot of named lines (x, y > 0), with markers: e.g. an error against the resolution.
+pub fn loglog(
+    path: &Path,
+    title: &str,
+    (x_desc, y_desc): (&str, &str),
+    lines: &[(String, Vec<(f64, f64)>)],
+) -> Result<(), CliError> {
+    register_font();
+    let mut pixels = vec![0u8; 900 * 700 * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut pixels, (900, 700)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
+        let (x0, x1) = log_range(lines.iter().flat_map(|l| l.1.iter().map(|p| p.0)));
+        let (y0, y1) = log_range(lines.iter().flat_map(|l| l.1.iter().map(|p| p.1)));
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 24))
+            .margin(15)
+            .x_label_area_size(50)
+            .y_label_area_size(90)
+            .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+            .map_err(|e| plot_err(path, e))?;
+        chart
+            .configure_mesh()
+            .x_desc(x_desc)
+            .y_desc(y_desc)
+            .x_label_formatter(&|v| format!("{v:.0}"))
+            .y_label_formatter(&|v| format!("{v:.0e}"))
+            .label_style(("sans-serif", 16))
+            .draw()
+            .map_err(|e| plot_err(path, e))?;
+        let colors = [RGBColor(214, 39, 40), RGBColor(31, 119, 180), RGBColor(44, 160, 44), RGBColor(148, 103, 189)];
+        for (k, (label, pts)) in lines.iter().enumerate() {
+            let c = colors[k % colors.len()];
+            let pts: Vec<(f64, f64)> = pts.iter().copied().filter(|(a, b)| *a > 0.0 && *b > 0.0).collect();
+            chart
+                .draw_series(LineSeries::new(pts.clone(), c.stroke_width(2)))
+                .map_err(|e| plot_err(path, e))?
+                .label(label.as_str())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+            chart.draw_series(pts.into_iter().map(|p| Circle::new(p, 4, c.filled()))).map_err(|e| plot_err(path, e))?;
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 16))
+            .draw()
+            .map_err(|e| plot_err(path, e))?;
+        root.present().map_err(|e| plot_err(path, e))?;
+    }
+    output::write_png(path, pixels, 900, 700)
+}

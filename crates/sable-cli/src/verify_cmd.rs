@@ -7,6 +7,7 @@ use clap::Args;
 use serde_json::json;
 
 use sable::Scheme;
+use sable::contact::Dashpot;
 use sable::convergence::{Problem, study};
 
 use crate::{CliError, output, plot};
@@ -17,7 +18,7 @@ pub struct VerifyArgs {
     /// Print `{"cases":[...],"passed","failed"}` on stdout.
     #[arg(long)]
     json: bool,
-    /// Write a report (report.md, and a PNG of each convergence study) into this directory.
+    /// Write a report (report.md, a PNG of each convergence study, restitution.png) into this directory.
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
 }
@@ -52,6 +53,18 @@ pub fn run(a: VerifyArgs) -> Result<(), CliError> {
             plot::convergence(&dir.join(&file), &st)?;
             let _ = writeln!(md, "![{}]({file})", p.id());
         }
+        let lines: Vec<(String, Vec<(f64, f64)>)> = [Dashpot::Lagged, Dashpot::SecondOrder]
+            .into_iter()
+            .map(|d| (format!("{} dashpots", d.id()), sable::verify::restitution_curve(d)))
+            .collect();
+        plot::loglog(
+            &dir.join("restitution.png"),
+            "restitution error, Hertz-Mindlin pair, e = 0.3, leapfrog-dkd",
+            ("steps per contact", "|e_measured / e - 1| (mean of 8 phases)"),
+            &lines,
+        )?;
+        md.push_str("\nRestitution error against the steps per contact (lagged: first order; second-order):\n\n");
+        md.push_str("![restitution](restitution.png)\n");
         output::write_atomic(&dir.join("report.md"), md.as_bytes())?;
     }
     if a.json {
@@ -71,7 +84,7 @@ pub fn run(a: VerifyArgs) -> Result<(), CliError> {
         }
         println!("{passed} passed, {failed} failed");
         if let Some(dir) = &a.out {
-            println!("wrote {}/report.md and the convergence plots", dir.display());
+            println!("wrote {}/report.md, the convergence plots and restitution.png", dir.display());
         }
     }
     if failed > 0 {

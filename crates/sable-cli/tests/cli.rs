@@ -280,4 +280,5 @@ fn verify_passes_every_case_with_the_fixed_json_shape_and_writes_a_report() {
     let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
     assert!(report.contains("cases pass, 0 fail"), "{report}");
     assert_eq!(&std::fs::read(dir.join("convergence_dipole.png")).unwrap()[..4], b"\x89PNG");
+    assert_eq!(&std::fs::read(dir.join("restitution.png")).unwrap()[..4], b"\x89PNG");
 }

@@ -404,6 +404,15 @@ fn restitution_error(dashpot: Dashpot, per_contact: f64) -> Option<f64> {
     Some(sum / 8.0)
 }
 
+/// The restitution error (mean over 8 contact phases, e = 0.3, Hertz–Mindlin pair, leapfrog-dkd) against
+/// the steps per contact, for `dashpot`: (steps, |error|) at 15, 30, 60, 120, 240 steps.
+pub fn restitution_curve(dashpot: Dashpot) -> Vec<(f64, f64)> {
+    [15.0, 30.0, 60.0, 120.0, 240.0]
+        .iter()
+        .filter_map(|&k| restitution_error(dashpot, k).map(|e| (k, e.abs())))
+        .collect()
+}
+
 fn second_order_restitution(cases: &mut Vec<Case>) {
     let source = "the input restitution (issue 15: below 0.5% at ~15 steps per contact, second order)";
     let errs: Option<Vec<f64>> =
