@@ -101,8 +101,9 @@ pub struct RestitutionCheck {
 
 /// Runs two of the smallest particles head-on at the advice's impact speed with the scenario's contact
 /// model, scheme and time step (and with leapfrog-dkd and second-order dashpots), averaged over four
-/// positions of the contact's start within a step; `None` without contacts, without an impact speed, or
-/// when the step does not resolve the contact at all (fewer than 3 steps per contact).
+/// positions of the contact's start within a step; `None` without contacts, without an impact speed, when
+/// the step does not resolve the contact at all (fewer than 3 steps per contact) or resolves it so finely
+/// (more than 2000) that every scheme is right to a fraction of a percent.
 pub fn restitution_check(s: &Scenario) -> Option<RestitutionCheck> {
     use sable::contact::Dashpot;
     use sable::granular::Contacts;
@@ -117,7 +118,8 @@ pub fn restitution_check(s: &Scenario) -> Option<RestitutionCheck> {
         return None;
     }
     let steps = adv.hertz_time / s.dt;
-    if steps < 3.0 {
+    // Beyond 2000 steps per contact every scheme is within a fraction of a percent: not worth the run.
+    if !(3.0..=2000.0).contains(&steps) {
         return None;
     }
     let run = |scheme: sable::Scheme, dashpot: Dashpot, phase: f64| -> Option<f64> {
