@@ -289,16 +289,33 @@ impl Buffers {
         // recent), the older slot taking the newest values.
         let [v1, v2] = &mut self.dash_vel;
         let [w1, w2] = &mut self.dash_omega;
-        let mut vmax2 = 0.0f64;
-        for i in 0..n {
+        let (v1r, w1r) = (&*v1, &*w1);
+        // Each particle on its own: in parallel for large systems (the maximum does not depend on the
+        // order, so neither does the result).
+        let one = |i: usize, (d, e, a, b): (&mut DVec3, &mut DVec3, &mut DVec3, &mut DVec3)| -> f64 {
             let (v, w) = (p.vel[i], p.omega[i]);
-            let d = c0 * v + c1 * v1[i] + c2 * v2[i];
-            dv[i] = d;
-            dw[i] = c0 * w + c1 * w1[i] + c2 * w2[i];
-            vmax2 = vmax2.max(d.length_squared());
-            v2[i] = v;
-            w2[i] = w;
-        }
+            *d = c0 * v + c1 * v1r[i] + c2 * *a;
+            *e = c0 * w + c1 * w1r[i] + c2 * *b;
+            *a = v;
+            *b = w;
+            d.length_squared()
+        };
+        let vmax2 = if parallel(n) {
+            dv.par_iter_mut()
+                .zip(dw.par_iter_mut())
+                .zip(v2.par_iter_mut().zip(w2.par_iter_mut()))
+                .enumerate()
+                .with_min_len(1024)
+                .map(|(i, ((d, e), (a, b)))| one(i, (d, e, a, b)))
+                .reduce(|| 0.0, f64::max)
+        } else {
+            dv.iter_mut()
+                .zip(dw.iter_mut())
+                .zip(v2.iter_mut().zip(w2.iter_mut()))
+                .enumerate()
+                .map(|(i, ((d, e), (a, b)))| one(i, (d, e, a, b)))
+                .fold(0.0, f64::max)
+        };
         std::mem::swap(v1, v2);
         std::mem::swap(w1, w2);
         *reach = self.since_eval.abs() * vmax2.sqrt();
