@@ -106,7 +106,6 @@ pub struct RestitutionCheck {
 /// (more than 2000) that every scheme is right to a fraction of a percent.
 pub fn restitution_check(s: &Scenario) -> Option<RestitutionCheck> {
     use sable::contact::Dashpot;
-    use sable::granular::Contacts;
     let g = s.granular.as_ref()?;
     let adv = advise(s)?;
     let p = &s.particles;
@@ -122,41 +121,19 @@ pub fn restitution_check(s: &Scenario) -> Option<RestitutionCheck> {
     if !(3.0..=2000.0).contains(&steps) {
         return None;
     }
-    let run = |scheme: sable::Scheme, dashpot: Dashpot, phase: f64| -> Option<f64> {
-        let mut q = sable::Particles::new();
-        let gap = v * s.dt * (2.0 + phase);
-        for (x, u) in [(-r - 0.5 * gap, 0.5 * v), (r + 0.5 * gap, -0.5 * v)] {
-            q.push(sable::ParticleInit {
-                pos: glam::DVec3::X * x,
-                vel: glam::DVec3::X * u,
-                mass: m,
-                radius: r,
-                material: mat,
-                ..Default::default()
-            });
-        }
-        let model = sable::contact::ContactModel { dashpot, ..g.model };
-        let contacts = Contacts::new(model, g.materials.clone(), Vec::new(), 0.1 * r).ok()?;
-        let mut sys = sable::System::with_contacts(q, sable::ForceField::default(), contacts).ok()?;
-        let mut it = sable::Integrator::new(scheme, s.dt).ok()?;
-        for _ in 0..(3.0 * steps) as usize + 10 {
-            it.step(&mut sys);
-        }
-        let w = sys.particles().vel.clone();
-        let e = (w[1].x - w[0].x) / v;
-        e.is_finite().then_some(e)
-    };
-    let mean = |scheme, dashpot| -> Option<f64> {
-        let mut sum = 0.0;
-        for k in 0..4 {
-            sum += run(scheme, dashpot, (k as f64 + 0.5) / 4.0)?;
-        }
-        Some(sum / 4.0)
+    let head_on = |dashpot| sable::verify::HeadOn {
+        model: sable::contact::ContactModel { dashpot, ..g.model },
+        materials: g.materials.clone(),
+        material: mat,
+        radius: r,
+        mass: m,
+        speed: v,
+        wall: false,
     };
     Some(RestitutionCheck {
         input: pair.restitution,
         steps_per_contact: steps,
-        measured: mean(s.scheme, g.model.dashpot)?,
-        best: mean(sable::Scheme::LeapfrogDkd, Dashpot::SecondOrder)?,
+        measured: head_on(g.model.dashpot).mean_restitution(s.scheme, s.dt, 4)?,
+        best: head_on(Dashpot::SecondOrder).mean_restitution(sable::Scheme::LeapfrogDkd, s.dt, 4)?,
     })
 }

@@ -377,31 +377,95 @@ fn liggghts_contact_check(cases: &mut Vec<Case>) {
     }
 }
 
+/// A head-on impact that measures a coefficient of restitution: two equal spheres approaching each other
+/// along x at the relative `speed`, or, with `wall`, one sphere at `speed` onto a plane wall normal to x
+/// (the wall of the spheres' material). Used by the suite, the tests and `sable check`'s advice.
+#[derive(Debug, Clone)]
+pub struct HeadOn {
+    /// Contact law and options.
+    pub model: ContactModel,
+    /// The materials.
+    pub materials: MaterialTable,
+    /// The material of the spheres (and of the wall), an index into `materials`.
+    pub material: u32,
+    /// Sphere radius, m.
+    pub radius: f64,
+    /// Sphere mass, kg.
+    pub mass: f64,
+    /// Approach speed (relative, for two spheres), m/s.
+    pub speed: f64,
+    /// Onto a wall instead of another sphere.
+    pub wall: bool,
+}
+
+impl HeadOn {
+    /// The Hertz contact duration at the approach speed, s.
+    pub fn contact_time(&self) -> f64 {
+        let pair = self.materials.pair(self.material, self.material);
+        let (r_eff, m_eff) = if self.wall { (self.radius, self.mass) } else { (self.radius / 2.0, self.mass / 2.0) };
+        hertz(pair.e_star, r_eff, m_eff, self.speed).2
+    }
+
+    /// The measured restitution, rebound speed over approach speed, with `scheme` at step `dt` (s), the
+    /// contact starting at fraction `phase` of a step; run for three contact durations. `None` when the
+    /// system cannot be built or the result is not finite.
+    pub fn restitution(&self, scheme: Scheme, dt: f64, phase: f64) -> Option<f64> {
+        let (r, m, v) = (self.radius, self.mass, self.speed);
+        let gap = v * dt * (3.0 + phase);
+        let ball = |x: f64, u: f64| ParticleInit {
+            pos: DVec3::X * x,
+            vel: DVec3::X * u,
+            mass: m,
+            radius: r,
+            material: self.material,
+            ..Default::default()
+        };
+        let (balls, walls) = if self.wall {
+            (vec![ball(r + gap, -v)], vec![Wall::plane(DVec3::ZERO, DVec3::X, DVec3::ZERO, self.material)])
+        } else {
+            (vec![ball(-r - 0.5 * gap, 0.5 * v), ball(r + 0.5 * gap, -0.5 * v)], Vec::new())
+        };
+        let mut p = Particles::new();
+        for b in balls {
+            p.push(b);
+        }
+        let contacts = Contacts::new(self.model, self.materials.clone(), walls, 0.2 * r).ok()?;
+        let mut sys = System::with_contacts(p, ForceField::default(), contacts).ok()?;
+        let mut it = Integrator::new(scheme, dt).ok()?;
+        for _ in 0..(3.0 * self.contact_time() / dt) as usize + 10 {
+            it.step(&mut sys);
+        }
+        let q = sys.particles();
+        let e = if self.wall { q.vel[0].x / v } else { (q.vel[1].x - q.vel[0].x) / v };
+        e.is_finite().then_some(e)
+    }
+
+    /// [`HeadOn::restitution`] averaged over `phases` evenly spaced positions of the contact's start
+    /// within a step.
+    pub fn mean_restitution(&self, scheme: Scheme, dt: f64, phases: usize) -> Option<f64> {
+        let mut sum = 0.0;
+        for k in 0..phases {
+            sum += self.restitution(scheme, dt, (k as f64 + 0.5) / phases as f64)?;
+        }
+        Some(sum / phases as f64)
+    }
+}
+
 /// The restitution error of a head-on Hertz–Mindlin impact of two spheres (e = 0.3), mean of 8 positions
 /// of the contact's start within a step, with `per_contact` steps per contact duration.
 fn restitution_error(dashpot: Dashpot, per_contact: f64) -> Option<f64> {
-    let (r, rho, young, v, e) = (0.005f64, 2500.0, 1e8, 1.0, 0.3);
-    let mat = Material::new("m", young, 0.3, rho, e, 0.5);
-    let m = crate::state::sphere_mass(rho, r);
-    let (_, _, t) = hertz(young / (2.0 * (1.0 - 0.09)), r / 2.0, m / 2.0, 2.0 * v);
-    let dt = t / per_contact;
-    let mut sum = 0.0;
-    for k in 0..8 {
-        let gap = 2.0 * v * dt * (3.0 + (k as f64 + 0.5) / 8.0);
-        let balls = [
-            sphere(DVec3::X * (-r - gap / 2.0), DVec3::X * v, r, rho),
-            sphere(DVec3::X * (r + gap / 2.0), DVec3::X * -v, r, rho),
-        ];
-        let model = ContactModel { law: ContactLaw::HertzMindlin, dashpot, ..Default::default() };
-        let mut sys = system(&balls, vec![mat.clone()], vec![], model, DVec3::ZERO)?;
-        let mut it = Integrator::new(Scheme::LeapfrogDkd, dt).ok()?;
-        for _ in 0..(3.0 * t / dt) as usize + 10 {
-            it.step(&mut sys);
-        }
-        let p = sys.particles();
-        sum += (p.vel[1].x - p.vel[0].x) / (2.0 * v) / e - 1.0;
-    }
-    Some(sum / 8.0)
+    let (r, rho, e) = (0.005f64, 2500.0, 0.3);
+    let head_on = HeadOn {
+        model: ContactModel { law: ContactLaw::HertzMindlin, dashpot, ..Default::default() },
+        materials: MaterialTable::new(vec![Material::new("m", 1e8, 0.3, rho, e, 0.5)], &[]).ok()?,
+        material: 0,
+        radius: r,
+        mass: crate::state::sphere_mass(rho, r),
+        speed: 2.0,
+        wall: false,
+    };
+    let dt = head_on.contact_time() / per_contact;
+    Some(head_on.mean_restitution(Scheme::LeapfrogDkd, dt, 8)? / e - 1.0)
 }
 
 /// The restitution error (mean over 8 contact phases, e = 0.3, Hertz–Mindlin pair, leapfrog-dkd) against

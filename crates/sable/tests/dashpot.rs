@@ -16,51 +16,22 @@ struct Case {
     scheme: Scheme,
 }
 
-/// The measured restitution over the input, minus 1, of a head-on impact at 1 m/s (sphere–sphere or
-/// sphere–wall, R = 5 mm, E = 100 MPa) with `per_contact` steps per Hertz contact duration, the contact
-/// starting at fraction `phase` of a step.
-fn restitution_error(c: Case, e: f64, per_contact: f64, phase: f64) -> f64 {
-    let (r, rho, young, v) = (0.005f64, 2500.0, 1e8, 1.0);
-    let mat = Material::new("m", young, 0.3, rho, e, 0.5);
-    let m = sable::state::sphere_mass(rho, r);
-    let e_star = young / (2.0 * (1.0 - 0.09));
-    let (r_eff, m_eff, vr) = if c.wall { (r, m, v) } else { (r / 2.0, m / 2.0, 2.0 * v) };
-    let delta = (15.0 * m_eff * vr * vr / (16.0 * e_star * r_eff.sqrt())).powf(0.4);
-    let t_contact = 2.9432 * delta / vr;
-    let dt = t_contact / per_contact;
-    let gap = vr * dt * (3.0 + phase);
-    let mut p = Particles::new();
-    let walls = if c.wall {
-        p.push(ParticleInit {
-            pos: DVec3::X * (r + gap),
-            vel: DVec3::X * -v,
-            mass: m,
-            radius: r,
-            ..Default::default()
-        });
-        vec![Wall::plane(DVec3::ZERO, DVec3::X, DVec3::ZERO, 0)]
-    } else {
-        for (x, u) in [(-r - gap / 2.0, v), (r + gap / 2.0, -v)] {
-            p.push(ParticleInit { pos: DVec3::X * x, vel: DVec3::X * u, mass: m, radius: r, ..Default::default() });
-        }
-        vec![]
-    };
-    let table = MaterialTable::new(vec![mat], &[]).unwrap();
-    let model = ContactModel { law: c.law, dashpot: c.dashpot, ..Default::default() };
-    let contacts = Contacts::new(model, table, walls, 1e-3).unwrap();
-    let mut sys = System::with_contacts(p, ForceField::default(), contacts).unwrap();
-    let mut it = Integrator::new(c.scheme, dt).unwrap();
-    for _ in 0..(3.0 * t_contact / dt) as usize + 10 {
-        it.step(&mut sys);
-    }
-    let q = sys.particles();
-    let measured = if c.wall { q.vel[0].x / v } else { (q.vel[1].x - q.vel[0].x) / vr };
-    measured / e - 1.0
-}
-
-/// The error averaged over 8 phases of the contact's start within a step.
+/// The error of the measured restitution over the input, averaged over 8 positions of the contact's start
+/// within a step, of a head-on impact at 1 m/s (sphere–sphere or sphere–wall, R = 5 mm, E = 100 MPa) with
+/// `per_contact` steps per Hertz contact duration.
 fn mean_error(c: Case, e: f64, per_contact: f64) -> f64 {
-    (0..8).map(|k| restitution_error(c, e, per_contact, (k as f64 + 0.5) / 8.0)).sum::<f64>() / 8.0
+    let (r, rho) = (0.005f64, 2500.0);
+    let head_on = sable::verify::HeadOn {
+        model: ContactModel { law: c.law, dashpot: c.dashpot, ..Default::default() },
+        materials: MaterialTable::new(vec![Material::new("m", 1e8, 0.3, rho, e, 0.5)], &[]).unwrap(),
+        material: 0,
+        radius: r,
+        mass: sable::state::sphere_mass(rho, r),
+        speed: if c.wall { 1.0 } else { 2.0 },
+        wall: c.wall,
+    };
+    let dt = head_on.contact_time() / per_contact;
+    head_on.mean_restitution(c.scheme, dt, 8).unwrap() / e - 1.0
 }
 
 const HOOKE: ContactLaw = ContactLaw::Hooke { kn: None, kt: None, characteristic_velocity: 1.0 };
