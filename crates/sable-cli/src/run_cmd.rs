@@ -159,6 +159,11 @@ fn film_advice(s: &Scenario, print: bool) {
 /// when the scheme is not suited to contacts (euler, trapezoid: first order and energy-gaining; yoshida4:
 /// its order does not survive non-smooth forces), saying by how much.
 fn restitution_advice(s: &Scenario, print: bool) {
+    let unsuited = matches!(s.scheme, sable::Scheme::Euler | sable::Scheme::Trapezoid | sable::Scheme::Yoshida4);
+    // `run` only warns: nothing to measure for the leapfrogs.
+    if !print && !unsuited {
+        return;
+    }
     let Some(c) = restitution_check(s) else { return };
     let off = |e: f64| 100.0 * (e / c.input - 1.0);
     if print {
