@@ -151,8 +151,11 @@ fn orders(cases: &mut Vec<Case>) {
             let name = format!("convergence {}: {} observed order", problem.id(), r.scheme);
             let source = "the scheme's order (observed between dt/4 and dt/8)";
             match (r.exact, r.observed_order) {
+                // Exact for this problem: every error at round-off (the largest of them is the value).
                 (true, _) => {
-                    cases.push(absolute(format!("{name} (exact: errors at round-off)"), 0.0, 0.0, 0.0, source))
+                    let worst = r.errors.iter().copied().fold(0.0, f64::max);
+                    let name = format!("convergence {}: {} exact, largest error", problem.id(), r.scheme);
+                    cases.push(absolute(name, worst, 0.0, 1e-9, "exact to round-off"))
                 }
                 (false, Some(o)) => cases.push(absolute(name, o, expected_order(r.scheme), 0.15, source)),
                 (false, None) => cases.push(failed(name, source)),
