@@ -286,7 +286,8 @@ fn oblique_sliding(cases: &mut Vec<Case>) {
     let floor = Wall::plane(DVec3::ZERO, DVec3::Z, DVec3::ZERO, 0);
     // The normal force kept ≥ 0 (limit_force), so that its impulse is m (1 + e) v_n (a dashpot that may
     // pull lets the friction bound μ|F_n| act while F_n < 0 too), and no tangential dashpot (LIGGGHTS adds
-    // it to the spring below the Coulomb limit, so that their sum may exceed μ F_n): +9% and +5% without.
+    // it to the spring below the Coulomb limit, so that their sum may exceed μ F_n): without them the
+    // tangential change and the spin come out larger than the Coulomb formula.
     let model = ContactModel { limit_force: true, tangential_damping: false, ..Default::default() };
     let run = system(&[ball], vec![mat], vec![floor], model, DVec3::ZERO)
         .and_then(|sys| impact(sys, t / 2000.0, |s| r - s.particles().pos[0].z));

@@ -115,7 +115,7 @@ fn the_tangential_restitution_of_an_oblique_impact_converges_at_first_order() {
 
 /// A plane moving at 1 m/s onto a sphere at rest: the same impact in the wall's frame, so the same
 /// restitution, to 0.5% at 15 steps per contact (the reach includes the wall's speed: without it the
-/// contacts starting in the second half of a step were missed: +0.82% here).
+/// contacts starting in the second half of a step were missed, outside the 0.5%).
 #[test]
 fn a_moving_plane_hits_a_resting_sphere_with_the_second_order_restitution() {
     let (r, rho, young, v, e) = (0.005f64, 2500.0, 1e8, 1.0, 0.3);
