@@ -399,10 +399,7 @@ fn magnetocapillary(a: MagnetocapillaryArgs) -> Result<(), CliError> {
             outcomes.push(o);
         }
     }
-    let results: Vec<Value> = outcomes
-        .iter()
-        .map(|o| serde_json::to_value(&o.result).map_err(|e| CliError::Output(e.to_string())))
-        .collect::<Result<_, _>>()?;
+    let results = to_values(outcomes.iter().map(|o| &o.result))?;
     let name = "magnetocapillary";
     if let Some(dir) = &a.common.out {
         output::ensure_dir(dir)?;
@@ -452,7 +449,7 @@ fn magnetocapillary(a: MagnetocapillaryArgs) -> Result<(), CliError> {
     doc.insert("assembly_time".into(), json!(base.assembly_time));
     doc.insert("results".into(), Value::Array(results.clone()));
     if a.common.json {
-        println!("{}", serde_json::to_string_pretty(&Value::Object(doc)).map_err(|e| CliError::Output(e.to_string()))?);
+        print_json(doc)?;
     } else {
         println!(
             "exercise {name}: dt = {:e} s, t_end = {:e} s, assembly_time = {:e} s",
@@ -482,10 +479,7 @@ fn report<R: Serialize>(
             eprintln!("warning: {w}");
         }
     }
-    let results: Vec<Value> = outcomes
-        .iter()
-        .map(|(_, o)| serde_json::to_value(&o.result).map_err(|e| CliError::Output(e.to_string())))
-        .collect::<Result<_, _>>()?;
+    let results = to_values(outcomes.iter().map(|(_, o)| &o.result))?;
     if let Some(dir) = &common.out {
         output::ensure_dir(dir)?;
         for (scheme, o) in &outcomes {
@@ -501,7 +495,7 @@ fn report<R: Serialize>(
     doc.extend(top.clone());
     doc.insert("results".into(), Value::Array(results.clone()));
     if common.json {
-        println!("{}", serde_json::to_string_pretty(&Value::Object(doc)).map_err(|e| CliError::Output(e.to_string()))?);
+        print_json(doc)?;
     } else {
         println!("exercise {name}: dt = {dt:e} s, t_end = {t_end:e} s");
         for (k, v) in &top {
@@ -553,10 +547,7 @@ fn wet_impact(a: WetImpactArgs) -> Result<(), CliError> {
         critical.push(json!({"scheme": scheme, "stokes_critical": st_c}));
         outcomes.extend(mine);
     }
-    let results: Vec<Value> = outcomes
-        .iter()
-        .map(|o| serde_json::to_value(&o.result).map_err(|e| CliError::Output(e.to_string())))
-        .collect::<Result<_, _>>()?;
+    let results = to_values(outcomes.iter().map(|o| &o.result))?;
     let name = "wet-impact";
     if let Some(dir) = &a.common.out {
         output::ensure_dir(dir)?;
@@ -600,7 +591,7 @@ fn wet_impact(a: WetImpactArgs) -> Result<(), CliError> {
     doc.insert("stokes_critical".into(), Value::Array(critical.clone()));
     doc.insert("results".into(), Value::Array(results.clone()));
     if a.common.json {
-        println!("{}", serde_json::to_string_pretty(&Value::Object(doc)).map_err(|e| CliError::Output(e.to_string()))?);
+        print_json(doc)?;
     } else {
         println!("exercise {name}: dt per impact (50 per Hertz contact, 2000 across the film) unless --dt");
         output::print_table(&results);
@@ -612,5 +603,17 @@ fn wet_impact(a: WetImpactArgs) -> Result<(), CliError> {
             );
         }
     }
+    Ok(())
+}
+
+/// The results as JSON values.
+fn to_values<'a, R: Serialize + 'a>(results: impl Iterator<Item = &'a R>) -> Result<Vec<Value>, CliError> {
+    results.map(|r| serde_json::to_value(r).map_err(|e| CliError::Output(e.to_string()))).collect()
+}
+
+/// Prints a JSON document on stdout.
+fn print_json(doc: Map<String, Value>) -> Result<(), CliError> {
+    let text = serde_json::to_string_pretty(&Value::Object(doc)).map_err(|e| CliError::Output(e.to_string()))?;
+    println!("{text}");
     Ok(())
 }
