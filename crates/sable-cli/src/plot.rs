@@ -212,8 +212,9 @@ pub fn convergence(path: &Path, study: &Study) -> Result<(), CliError> {
     output::write_png(path, pixels, 900, 700)
 }
 
-/// Draws the time series of a run: energies (top), contacts and largest overlap ratio (bottom).
-pub fn series(path: &Path, name: &str, columns: &[&str; 6], rows: &[[f64; 6]]) -> Result<(), CliError> {
+/// Draws the time series of a run: energies (top: kinetic, potential, elastic, dissipated), contacts and largest
+/// overlap ratio (bottom).
+pub fn series(path: &Path, name: &str, columns: &[&str; 8], rows: &[[f64; 8]]) -> Result<(), CliError> {
     register_font();
     let mut pixels = vec![0u8; 1000 * 900 * 3];
     {
@@ -222,8 +223,14 @@ pub fn series(path: &Path, name: &str, columns: &[&str; 6], rows: &[[f64; 6]]) -
         let panels = root.split_evenly((3, 1));
         let (t0, t1) = range(rows.iter().map(|r| r[0]));
         let groups: [(&str, &[usize]); 3] =
-            [("energy (J)", &[1, 2, 3]), ("contacts", &[4]), ("max overlap / radius", &[5])];
-        let colors = [RGBColor(31, 119, 180), RGBColor(255, 127, 14), RGBColor(44, 160, 44)];
+            [("energy (J)", &[1, 2, 3, 6, 7]), ("contacts", &[4]), ("max overlap / radius", &[5])];
+        let colors = [
+            RGBColor(31, 119, 180),
+            RGBColor(255, 127, 14),
+            RGBColor(44, 160, 44),
+            RGBColor(214, 39, 40),
+            RGBColor(148, 103, 189),
+        ];
         for (k, (panel, (label, cols))) in panels.iter().zip(groups).enumerate() {
             let (y0, y1) = range(rows.iter().flat_map(|r| cols.iter().map(move |&c| r[c])));
             let mut chart = ChartBuilder::on(panel)

@@ -77,11 +77,14 @@ pub struct RunSummary {
 
 struct Series {
     out: BufWriter<File>,
-    rows: Vec<[f64; 6]>,
+    rows: Vec<SeriesRow>,
 }
 
+/// One row of the time series (the columns of [`SERIES_COLUMNS`]).
+pub type SeriesRow = [f64; 8];
+
 /// Writes one row of the time series.
-fn series_row(sys: &System) -> [f64; 6] {
+fn series_row(sys: &System, it: &Integrator) -> SeriesRow {
     let p = sys.particles();
     let stats = sys.contact_stats();
     [
@@ -91,12 +94,23 @@ fn series_row(sys: &System) -> [f64; 6] {
         sys.potential_energy(),
         (stats.pair_contacts + stats.wall_contacts) as f64,
         stats.max_overlap_ratio,
+        sys.elastic_energy(it.since_evaluation()),
+        it.dissipated_energy(sys),
     ]
 }
 
-/// Column names of the time series.
-pub const SERIES_COLUMNS: [&str; 6] =
-    ["time_s", "kinetic_translational_J", "kinetic_rotational_J", "potential_J", "contacts", "max_overlap_ratio"];
+/// Column names of the time series (the energy balance's two columns last, so that the first six keep
+/// their places).
+pub const SERIES_COLUMNS: [&str; 8] = [
+    "time_s",
+    "kinetic_translational_J",
+    "kinetic_rotational_J",
+    "potential_J",
+    "contacts",
+    "max_overlap_ratio",
+    "elastic_J",
+    "dissipated_J",
+];
 
 /// Runs `scenario` to its end time (from its checkpoint when `opts.resume`).
 pub fn run(scenario: &Scenario, opts: &RunOptions) -> Result<(RunSummary, System), CliError> {
@@ -148,7 +162,7 @@ type PvdEntries = Vec<(f64, String)>;
 /// (as bad input) outputs that cannot be continued: a missing or damaged `series.csv` (a row up to the
 /// checkpoint's step torn or missing), a missing `particles.pvd`. Lines starting with `#` in the series
 /// (the record of accepted changes, see `--allow-change`) are kept and not counted as rows.
-fn truncate_outputs(dir: &Path, step: u64, scenario: &Scenario) -> Result<(PvdEntries, Vec<[f64; 6]>), CliError> {
+fn truncate_outputs(dir: &Path, step: u64, scenario: &Scenario) -> Result<(PvdEntries, Vec<SeriesRow>), CliError> {
     let refuse = |p: &Path, why: String| {
         CliError::Input(format!("cannot resume the outputs in {}: {}: {why}", dir.display(), p.display()))
     };
@@ -181,12 +195,16 @@ fn truncate_outputs(dir: &Path, step: u64, scenario: &Scenario) -> Result<(PvdEn
                 continue;
             }
             let row: Vec<f64> = line.trim_end().split(',').filter_map(|x| x.parse().ok()).collect();
-            match (<[f64; 6]>::try_from(row), line.ends_with('\n')) {
+            match (SeriesRow::try_from(row), line.ends_with('\n')) {
                 (Ok(r), true) => rows.push(r),
                 _ => {
                     return Err(refuse(
                         &path,
-                        format!("line {line_no} is torn or not a row of 6 numbers: '{}'", line.trim_end()),
+                        format!(
+                            "line {line_no} is torn or not a row of {} numbers: '{}'",
+                            SERIES_COLUMNS.len(),
+                            line.trim_end()
+                        ),
                     ));
                 }
             }
@@ -417,9 +435,9 @@ struct SeriesOutput {
 }
 
 impl Output for SeriesOutput {
-    fn record(&mut self, step: u64, sys: &System, _: &Integrator) -> Result<(), OutputError> {
+    fn record(&mut self, step: u64, sys: &System, it: &Integrator) -> Result<(), OutputError> {
         if step.is_multiple_of(self.every) {
-            let row = series_row(sys);
+            let row = series_row(sys, it);
             let line: Vec<String> = row.iter().map(|x| format!("{x:e}")).collect();
             writeln!(self.series.out, "{}", line.join(","))
                 .map_err(|e| OutputError(format!("cannot write series.csv: {e}")))?;

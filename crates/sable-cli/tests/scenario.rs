@@ -77,7 +77,8 @@ fn run_writes_vtp_pvd_series_plot_and_snapshot() {
     let mut lines = series.lines();
     assert_eq!(
         lines.next().unwrap(),
-        "time_s,kinetic_translational_J,kinetic_rotational_J,potential_J,contacts,max_overlap_ratio"
+        "time_s,kinetic_translational_J,kinetic_rotational_J,potential_J,contacts,max_overlap_ratio,elastic_J,\
+         dissipated_J"
     );
     let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
     assert_eq!(rows.len(), 51);
@@ -86,6 +87,13 @@ fn run_writes_vtp_pvd_series_plot_and_snapshot() {
     assert!(last[2] > 0.0, "rotational energy after the impact");
     assert!(last[1] + last[2] < rows[0][1]);
     assert!(rows.iter().any(|r| r[4] >= 1.0), "a contact was recorded");
+    // The energy balance: kinetic + potential + elastic + dissipated stays what it was (to round-off with
+    // leapfrog-dkd, whose kick accounts for the work it gives), with energy dissipated by the end.
+    let total = |r: &[f64]| r[1] + r[2] + r[3] + r[6] + r[7];
+    for r in &rows {
+        assert!((total(r) - total(&rows[0])).abs() < 1e-9 * rows[0][1], "{r:?}");
+    }
+    assert!(last[7] > 1e-3 * rows[0][1] && rows[0][7] == 0.0, "dissipated {}", last[7]);
     for png in ["series.png", "snapshot.png"] {
         assert_eq!(&std::fs::read(out.join(png)).unwrap()[..4], b"\x89PNG", "{png}");
     }

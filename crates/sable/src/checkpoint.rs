@@ -22,10 +22,12 @@ use crate::system::System;
 /// File magic.
 pub const MAGIC: &[u8; 8] = b"SABLECKP";
 /// Version of the format written by this build. Version 4 added the contacts' rolling histories (EPSD2),
-/// version 5 the velocities the hydrodynamic interactions remember; this build also reads versions 3
-/// (no rolling histories) and 4 (no remembered velocities: the first evaluation after the restart then
-/// takes no inertial force, as at a start).
-pub const VERSION: u32 = 5;
+/// version 5 the velocities the hydrodynamic interactions and the second-order dashpots remember, version 6
+/// the work the contacts did on each particle ([`Integrator::contact_work`]); this build also reads
+/// versions 3 (no rolling histories), 4 (no remembered velocities: the first evaluation after the restart
+/// then takes no inertial force, as at a start) and 5 (no contact work: the dissipated energy counts from
+/// the restart).
+pub const VERSION: u32 = 6;
 /// The oldest version this build reads.
 pub const OLDEST_VERSION: u32 = 3;
 const HEADER: usize = 8 + 4 + 8 + 4;
@@ -419,7 +421,7 @@ pub fn decode_allowing(
         None => None,
     };
     let mut it_new = it.clone();
-    it_new.load(&mut r, n, version >= 5)?;
+    it_new.load(&mut r, n, version >= 5, version >= 6)?;
     if r.pos != payload.len() {
         return Err(err("trailing bytes"));
     }

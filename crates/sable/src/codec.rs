@@ -44,6 +44,12 @@ impl Writer {
             self.buf.extend_from_slice(&x.to_le_bytes());
         }
     }
+    pub(crate) fn f64s(&mut self, v: &[f64]) {
+        self.u64(v.len() as u64);
+        for x in v {
+            self.f64(*x);
+        }
+    }
     pub(crate) fn u64s(&mut self, v: &[u64]) {
         self.u64(v.len() as u64);
         for x in v {
@@ -102,6 +108,10 @@ impl<'a> Reader<'a> {
     pub(crate) fn u32s(&mut self) -> Result<Vec<u32>, CheckpointError> {
         let n = self.len(4)?;
         (0..n).map(|_| Ok(u32::from_le_bytes(self.take(4)?.try_into().map_err(|_| err("truncated"))?))).collect()
+    }
+    pub(crate) fn f64s(&mut self) -> Result<Vec<f64>, CheckpointError> {
+        let n = self.len(8)?;
+        (0..n).map(|_| self.f64()).collect()
     }
     pub(crate) fn u64s(&mut self) -> Result<Vec<u64>, CheckpointError> {
         let n = self.len(8)?;

@@ -120,6 +120,11 @@ impl ForceLaw for Jkr {
         (f_n + 2.0 * pull_off_force(c.r_eff, pair.work_of_adhesion)).abs()
     }
 
+    /// The Hertz-equivalent 2/5 k_n δ² at the JKR contact radius (the surface energy is not counted).
+    fn stored_energy(&self, pair: &PairParams, r_eff: f64, m_eff: f64, delta: f64) -> f64 {
+        0.4 * self.coefficients(pair, r_eff, m_eff, delta.max(0.0)).0 * delta.max(0.0).powi(2)
+    }
+
     #[inline(always)]
     fn reach(&self, pair: &PairParams, r_eff: f64) -> f64 {
         pull_off_distance(r_eff, pair.e_star, pair.work_of_adhesion)
@@ -147,6 +152,10 @@ impl<L: ForceLaw> ForceLaw for Sjkr<L> {
     #[inline(always)]
     fn coefficients(&self, pair: &PairParams, r_eff: f64, m_eff: f64, delta: f64) -> (f64, f64, f64, f64) {
         self.0.coefficients(pair, r_eff, m_eff, delta)
+    }
+
+    fn stored_energy(&self, pair: &PairParams, r_eff: f64, m_eff: f64, delta: f64) -> f64 {
+        self.0.stored_energy(pair, r_eff, m_eff, delta)
     }
 
     #[inline(always)]

@@ -228,6 +228,13 @@ pub trait ForceLaw: Copy + Send + Sync {
         }
     }
 
+    /// The elastic energy of the normal force at overlap `delta` (m), J: ∫₀^δ of the repulsive force, by
+    /// default ½ k_n δ² (a linear spring; Hertz–Mindlin overrides it with 2/5 k_n δ² = 8/15 E* √R* δ^(5/2)).
+    #[inline(always)]
+    fn stored_energy(&self, pair: &PairParams, r_eff: f64, m_eff: f64, delta: f64) -> f64 {
+        0.5 * self.coefficients(pair, r_eff, m_eff, delta).0 * delta * delta
+    }
+
     /// The load whose μ-multiple bounds the tangential force, N, for the normal force `f_n` (|f_n| unless
     /// the law says otherwise; read only when [`ForceLaw::ADHESIVE`]).
     #[inline(always)]
@@ -284,6 +291,11 @@ impl<L: ForceLaw, const LIMIT_FORCE: bool, const TANGENTIAL_DAMPING: bool, const
     }
 
     #[inline(always)]
+    fn stored_energy(&self, pair: &PairParams, r_eff: f64, m_eff: f64, delta: f64) -> f64 {
+        self.0.stored_energy(pair, r_eff, m_eff, delta)
+    }
+
+    #[inline(always)]
     fn friction_load(&self, pair: &PairParams, c: &ContactInput, f_n: f64) -> f64 {
         self.0.friction_load(pair, c, f_n)
     }
@@ -315,6 +327,11 @@ impl ForceLaw for Hertz {
         // γ_t = γ_n √(S_t/S_n): one square root per contact instead of two.
         let gn = -HERTZ_DAMPING * pair.beta * (sn * m_eff).sqrt();
         (2.0 / 3.0 * sn, gn, st, gn * pair.damping_ratio_tn)
+    }
+
+    /// 2/5 k_n δ²: the integral of k_n δ = 4/3 E* √R* δ^(3/2).
+    fn stored_energy(&self, pair: &PairParams, r_eff: f64, m_eff: f64, delta: f64) -> f64 {
+        0.4 * self.coefficients(pair, r_eff, m_eff, delta).0 * delta * delta
     }
 
     /// k_n δ = K δ^(3/2) and γ_n = G δ^(1/4) averaged over δ ∈ [δ − w/2, δ + w/2] (clipped at 0),

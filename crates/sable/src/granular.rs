@@ -531,6 +531,104 @@ impl Contacts {
         st
     }
 
+    /// The elastic energy stored in the contacts of the last evaluation, with the particles at `p` and
+    /// the walls at time `t` (s), J: for each contact still overlapping, the normal force's energy
+    /// ([`ForceLaw::stored_energy`]: Hertz 8/15 E* √R* δ^(5/2), Hooke ½ k_n δ²) and ½ k_t |ξ|² of its
+    /// tangential spring, the history ξ carried on from the last evaluation over `since` (s) with the
+    /// current velocities and held to the Coulomb limit, as the next evaluation would (after a
+    /// leapfrog-dkd step the evaluation is half a step behind the positions). Before the first evaluation,
+    /// every overlap of `p` with no tangential history. Cohesion's surface energy is not counted.
+    pub fn elastic_energy(&self, p: &Particles, t: f64, since: f64) -> f64 {
+        with_law!(self.model, law => self.elastic_energy_with(law, p, t, since))
+    }
+
+    fn elastic_energy_with<L: ForceLaw>(&self, law: L, p: &Particles, t: f64, since: f64) -> f64 {
+        // The one energy of a contact, from its input and history.
+        let energy = |pair: &crate::material::PairParams, c: &ContactInput, mut hist: DVec3| {
+            resolve(law, pair, c, false, &mut hist, since);
+            let kt = law.normal(pair, c).kt;
+            law.stored_energy(pair, c.r_eff, c.m_eff, c.delta) + 0.5 * kt * hist.length_squared()
+        };
+        let mut e = 0.0;
+        // Before the first evaluation there is no list of contacts yet: every overlap, without history.
+        let fresh = self.list.row_start.len() != p.len() + 1 || self.contact_of.len() != self.list.cols.len();
+        let mut own = NeighborList::new(0.0);
+        if fresh {
+            self.build_list(&mut own, p);
+        }
+        let list = if fresh { &own } else { &self.list };
+        for (s, i, j) in list.pairs() {
+            let hist = match self.contact_of.get(s) {
+                _ if fresh => DVec3::ZERO,
+                Some(&c) if c != NO_CONTACT => DVec3::from_array(self.history[c as usize]),
+                _ => continue,
+            };
+            let d = self.separation(p.pos[i], p.pos[j]);
+            let (ri, rj) = (p.radius[i], p.radius[j]);
+            let dist = d.length();
+            let delta = ri + rj - dist;
+            if delta.is_nan() || delta <= 0.0 {
+                continue;
+            }
+            let input = ContactInput {
+                n: d / dist,
+                delta,
+                ri: ri - 0.5 * delta,
+                rj: rj - 0.5 * delta,
+                r_eff: ri * rj / (ri + rj),
+                m_eff: p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j]),
+                v_rel: p.vel[i] - p.vel[j],
+                w_i: p.omega[i],
+                w_j: p.omega[j],
+                v_dash: p.vel[i] - p.vel[j],
+                w_dash_i: p.omega[i],
+                w_dash_j: p.omega[j],
+                dt: since,
+                edge: true,
+                wall: false,
+            };
+            let pair = self.materials.pair(p.material[i], p.material[j]);
+            e += energy(pair, &input, hist);
+        }
+        let fresh_walls = self.wall_start.len() != p.len() + 1 || self.wall_touching.len() != self.wall_ids.len();
+        let every = (0..p.len()).flat_map(|i| (0..self.walls.len()).map(move |w| (usize::MAX, i, w)));
+        let slots: Box<dyn Iterator<Item = (usize, usize, usize)>> =
+            if fresh_walls { Box::new(every) } else { Box::new(self.wall_slots()) };
+        for (s, i, w) in slots {
+            if i >= p.len() || !(fresh_walls || self.wall_touching[s]) {
+                continue;
+            }
+            let wall = &self.walls[w];
+            let wc = wall.contact(p.pos[i], t);
+            let ri = p.radius[i];
+            let delta = ri - wc.distance;
+            if delta.is_nan() || delta <= 0.0 {
+                continue;
+            }
+            let v = p.vel[i] - wc.velocity;
+            let input = ContactInput {
+                n: wc.normal,
+                delta,
+                ri: ri - 0.5 * delta,
+                rj: 0.0,
+                r_eff: ri,
+                m_eff: p.mass[i],
+                v_rel: v,
+                w_i: p.omega[i],
+                w_j: DVec3::ZERO,
+                v_dash: v,
+                w_dash_i: p.omega[i],
+                w_dash_j: DVec3::ZERO,
+                dt: since,
+                edge: true,
+                wall: true,
+            };
+            let pair = self.materials.pair(p.material[i], wall.material());
+            e += energy(pair, &input, if fresh_walls { DVec3::ZERO } else { self.wall_history[s] });
+        }
+        e
+    }
+
     /// Writes the contact state (for a checkpoint).
     pub(crate) fn save(&self, w: &mut crate::codec::Writer) {
         self.list.save(w);

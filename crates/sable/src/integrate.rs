@@ -186,6 +186,13 @@ struct Buffers {
     dash_known: u8,
     dash_dt: f64,
     extrapolate: bool,
+    /// Per particle: the work the contact forces and torques (with body torques, which share their
+    /// buffer) did on it since the start, J, as each kick adds it: F · (v + v')/2 Δt + T · (ω + ω')/2 Δt,
+    /// the share of the kinetic energy change the kick gives them (see [`Integrator::contact_work`]).
+    work: Vec<f64>,
+    /// Whether the work is counted (from the first step), and the contacts' elastic energy then, J.
+    work_started: bool,
+    elastic_origin: f64,
 }
 
 impl Buffers {
@@ -493,8 +500,9 @@ impl Buffers {
                 self.ahead.resize(p.len(), DVec3::ZERO);
             }
             let ahead = if look_ahead { &mut self.ahead[..] } else { &mut [][..] };
+            self.work.resize(p.len(), 0.0);
             let a = (&mut p.pos[..], &mut p.vel[..], &mut p.omega[..], &mut self.force[..], &mut self.torque[..]);
-            let has = &mut self.has_force[..];
+            let has = (&mut self.has_force[..], &mut self.work[..]);
             let (ok, far) = match (shares, drift_h != 0.0, look_ahead) {
                 (Some(sh), _, true) => blocks(a, has, ahead, |i0, b| k.pass::<true, true>(i0, b, Some(sh))),
                 (None, _, true) => blocks(a, has, ahead, |i0, b| k.pass::<true, true>(i0, b, None)),
@@ -564,6 +572,9 @@ struct Kick<'a> {
 /// forces and torques.
 type Block5<'a> = (&'a mut [DVec3], &'a mut [DVec3], &'a mut [DVec3], &'a mut [DVec3], &'a mut [DVec3]);
 
+/// The same blocks of the per-particle flags "has a contact force" and of the contact work (J).
+type Flags<'a> = (&'a mut [bool], &'a mut [f64]);
+
 impl Kick<'_> {
     /// `v + h a` or its implicit-midpoint form when the particle feels drag or a magnetic field.
     #[inline(always)]
@@ -592,7 +603,7 @@ impl Kick<'_> {
     fn pass<const DRIFT: bool, const AHEAD: bool>(
         &self,
         i0: usize,
-        b: (Block5<'_>, &mut [bool], &mut [DVec3]),
+        b: (Block5<'_>, Flags<'_>, &mut [DVec3]),
         shares: Option<Shares<'_>>,
     ) -> (bool, bool) {
         if self.film.is_empty() {
@@ -610,10 +621,11 @@ impl Kick<'_> {
     fn granular<const DRIFT: bool, const AHEAD: bool, const FILM: bool>(
         &self,
         i0: usize,
-        ((x, v, w, f, q), has, ahead): (Block5<'_>, &mut [bool], &mut [DVec3]),
+        ((x, v, w, f, q), (has, work), ahead): (Block5<'_>, Flags<'_>, &mut [DVec3]),
         shares: Option<Shares<'_>>,
     ) -> (bool, bool) {
         let n = x.len();
+        let work = &mut work[..n];
         let (inv_mass, inv_inertia) = (&self.coef.inv_mass[i0..i0 + n], &self.coef.inv_inertia[i0..i0 + n]);
         let (v, w, f, q, has) = (&mut v[..n], &mut w[..n], &mut f[..n], &mut q[..n], &mut has[..n]);
         let (lo, hi) = (self.lo, self.hi);
@@ -637,6 +649,7 @@ impl Kick<'_> {
             let (vk, wk) = if touched {
                 let vk = self.kick_with::<FILM>(i0 + k, v[k], self.base.at(i0 + k) + fk * inv_mass[k]);
                 let wk = w[k] + qk * inv_inertia[k] * self.kick_h;
+                work[k] += 0.5 * self.kick_h * (fk.dot(v[k] + vk) + qk.dot(w[k] + wk));
                 w[k] = wk;
                 (vk, wk)
             } else {
@@ -668,9 +681,9 @@ impl Kick<'_> {
 /// Runs `body(first index, blocks)` over blocks of the arrays, in parallel for large systems, and
 /// returns whether every block returned true (first) and whether any did (second). `ahead` is empty or
 /// as long as the others.
-fn blocks<F>((x, v, w, f, q): Block5<'_>, has: &mut [bool], ahead: &mut [DVec3], body: F) -> (bool, bool)
+fn blocks<F>((x, v, w, f, q): Block5<'_>, (has, work): Flags<'_>, ahead: &mut [DVec3], body: F) -> (bool, bool)
 where
-    F: Fn(usize, (Block5<'_>, &mut [bool], &mut [DVec3])) -> (bool, bool) + Sync + Send,
+    F: Fn(usize, (Block5<'_>, Flags<'_>, &mut [DVec3])) -> (bool, bool) + Sync + Send,
 {
     const BLOCK: usize = 1024;
     let reduce = |a: (bool, bool), b: (bool, bool)| (a.0 & b.0, a.1 | b.1);
@@ -684,13 +697,13 @@ where
             .zip(w.par_chunks_mut(BLOCK))
             .zip(f.par_chunks_mut(BLOCK))
             .zip(q.par_chunks_mut(BLOCK))
-            .zip(has.par_chunks_mut(BLOCK))
+            .zip(has.par_chunks_mut(BLOCK).zip(work.par_chunks_mut(BLOCK)))
             .zip(ahead_blocks.into_par_iter())
             .enumerate()
-            .map(|(b, ((((((x, v), w), f), q), has), ahead))| body(b * BLOCK, ((x, v, w, f, q), has, ahead)))
+            .map(|(b, ((((((x, v), w), f), q), flags), ahead))| body(b * BLOCK, ((x, v, w, f, q), flags, ahead)))
             .reduce(|| (true, false), reduce)
     } else {
-        body(0, ((x, v, w, f, q), has, ahead))
+        body(0, ((x, v, w, f, q), (has, work), ahead))
     }
 }
 
@@ -737,6 +750,8 @@ impl Integrator {
         for v in [&mut b.acc, &mut b.force, &mut b.torque, &mut b.hydro_vel] {
             take(v, order, n_old);
         }
+        // A removed particle takes the work done on it along.
+        take(&mut b.work, order, n_old);
         for v in b.dash_vel.iter_mut().chain(b.dash_omega.iter_mut()) {
             take(v, order, n_old);
         }
@@ -780,15 +795,21 @@ impl Integrator {
         }
         w.u8(self.buf.dash_known);
         w.f64(self.buf.dash_dt);
+        // Format 6.
+        w.f64s(&self.buf.work);
+        w.u8(u8::from(self.buf.work_started));
+        w.f64(self.buf.elastic_origin);
     }
 
     /// Reads the state written by `save` for `n` particles; `hydro` when the checkpoint holds the
-    /// hydrodynamic interactions' velocity memory (format 5 on).
+    /// hydrodynamic interactions' velocity memory (format 5 on), `work` when it holds the contact work
+    /// (format 6 on; before, the work counts from zero).
     pub(crate) fn load(
         &mut self,
         r: &mut crate::codec::Reader<'_>,
         n: usize,
         hydro: bool,
+        work: bool,
     ) -> Result<(), crate::codec::CheckpointError> {
         self.buf.since_eval = r.f64()?;
         if !self.buf.since_eval.is_finite() {
@@ -840,7 +861,44 @@ impl Integrator {
         {
             return Err(crate::codec::CheckpointError("integrator buffers: bad hydrodynamic velocities".into()));
         }
+        (self.buf.work, self.buf.work_started, self.buf.elastic_origin) =
+            if work { (r.f64s()?, r.u8()? == 1, r.f64()?) } else { (Vec::new(), false, 0.0) };
+        if !(self.buf.work.is_empty() || self.buf.work.len() == n)
+            || !self.buf.work.iter().all(|w| w.is_finite())
+            || !self.buf.elastic_origin.is_finite()
+        {
+            return Err(crate::codec::CheckpointError("integrator buffers: bad contact work".into()));
+        }
         Ok(())
+    }
+
+    /// The work the contact forces and torques did on the particles since the start of the run, J (body
+    /// torques included, which share the contact torques' buffer): each kick adds, per particle,
+    /// F · (v + v′)/2 Δt + T · (ω + ω′)/2 Δt, the part of that kick's kinetic energy change (exactly, for
+    /// an explicit kick) the contacts gave. Summed in particle order, so the same bits for any thread
+    /// count. A removed particle takes its share along. With walls at rest and no cohesion, minus this
+    /// less the elastic energy stored in the contacts ([`crate::System::elastic_energy`]) is the energy
+    /// the dashpots and friction dissipated; a moving wall's work enters it too.
+    pub fn contact_work(&self) -> f64 {
+        self.buf.work.iter().sum()
+    }
+
+    /// The energy the dashpots and friction dissipated since the first step (J): the contacts' elastic
+    /// energy then, less their elastic energy now ([`System::elastic_energy`]), less the work they did
+    /// ([`Integrator::contact_work`]). With it the energy balance K + U + E_el + D is constant to the
+    /// scheme's order (walls at rest, no cohesion, no drag; docs/GRANULAR.md, "Energy balance"). Zero before
+    /// the first step; after a resume from a checkpoint older than format 6, counted from the restart.
+    pub fn dissipated_energy(&self, sys: &System) -> f64 {
+        if !self.buf.work_started {
+            return 0.0;
+        }
+        self.buf.elastic_origin - sys.elastic_energy(self.buf.since_eval) - self.contact_work()
+    }
+
+    /// The time since the last force evaluation, s: after a step, half a step with leapfrog-dkd (its
+    /// evaluation is at the midpoint), none with leapfrog-kdk.
+    pub fn since_evaluation(&self) -> f64 {
+        self.buf.since_eval
     }
 
     /// Contact force on each particle at the last force evaluation, in N (empty without contacts).
@@ -855,6 +913,10 @@ impl Integrator {
 
     /// Advances `sys` by one time step.
     pub fn step(&mut self, sys: &mut System) {
+        if !self.buf.work_started {
+            self.buf.elastic_origin = sys.elastic_energy(self.buf.since_eval);
+            self.buf.work_started = true;
+        }
         let h = self.dt;
         let (step_index, t) = (sys.steps, sys.time);
         let (p, field, coef, mut contacts) = sys.parts_mut();
@@ -890,19 +952,31 @@ impl Integrator {
                     total[f.i] -= force * coef.inv_mass[f.i];
                     total[f.j] += force * coef.inv_mass[f.j];
                 }
+                // The contacts' share of the kick's kinetic energy change, as the leapfrogs' pass adds it.
+                let contact_force = if b.force.is_empty() { Vec::new() } else { b.masked(&b.force) };
+                let mut work = std::mem::take(&mut b.work);
+                work.resize(p.len(), 0.0);
+                let mut add_work = |i: usize, v: DVec3, v_new: DVec3| {
+                    if let Some(f) = contact_force.get(i) {
+                        work[i] += 0.5 * h * f.dot(v + v_new);
+                    }
+                };
                 if self.scheme == Scheme::Euler {
                     b.drift(p, None, h);
                     rotate(p, h);
-                    for (v, a) in p.vel.iter_mut().zip(&total) {
-                        *v += *a * h;
+                    for (i, (v, a)) in p.vel.iter_mut().zip(&total).enumerate() {
+                        let v_new = *v + *a * h;
+                        add_work(i, *v, v_new);
+                        *v = v_new;
                     }
                     b.kicked += h;
                 } else {
                     // The orientation turns by the mean spin, as the position moves by the mean velocity
                     // (half a step with each, the same to second order).
                     rotate(p, 0.5 * h);
-                    for ((x, v), a) in p.pos.iter_mut().zip(p.vel.iter_mut()).zip(&total) {
+                    for (i, ((x, v), a)) in p.pos.iter_mut().zip(p.vel.iter_mut()).zip(&total).enumerate() {
                         let v_new = *v + *a * h;
+                        add_work(i, *v, v_new);
                         *x += 0.5 * (*v + v_new) * h;
                         *v = v_new;
                     }
@@ -910,10 +984,14 @@ impl Integrator {
                     b.kicked += h;
                 }
                 if rotation {
-                    for ((w, q), ii) in p.omega.iter_mut().zip(&b.masked(&b.torque)).zip(&coef.inv_inertia) {
-                        *w += *q * *ii * h;
+                    let torque = b.masked(&b.torque);
+                    for (i, ((w, q), ii)) in p.omega.iter_mut().zip(&torque).zip(&coef.inv_inertia).enumerate() {
+                        let w_new = *w + *q * *ii * h;
+                        work[i] += 0.5 * h * q.dot(*w + w_new);
+                        *w = w_new;
                     }
                 }
+                b.work = work;
                 if self.scheme == Scheme::Trapezoid {
                     rotate(p, 0.5 * h);
                 }

@@ -357,6 +357,13 @@ impl System {
             .then(|| self.particles.kinetic_energy() + self.particles.rotational_energy() + self.potential_energy())
     }
 
+    /// The elastic energy stored in the contacts, J ([`Contacts::elastic_energy`], the tangential
+    /// histories carried on over `since`, the time since the last evaluation, s:
+    /// [`crate::Integrator::since_evaluation`]); zero without contacts.
+    pub fn elastic_energy(&self, since: f64) -> f64 {
+        self.contacts.as_ref().map_or(0.0, |c| c.elastic_energy(&self.particles, self.time, since))
+    }
+
     /// Potential energy of the conservative fields (gravity, E, Coulomb, trap, conservative body forces), in J.
     pub fn potential_energy(&self) -> f64 {
         potential_energy(&self.particles, &self.field)
