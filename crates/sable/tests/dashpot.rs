@@ -70,40 +70,50 @@ fn lagged_dashpots_give_the_restitution_to_first_order() {
     assert!((order - 1.0).abs() < 0.2, "order {order}");
 }
 
-/// The tangential restitution of an oblique impact on a wall (1 m/s normal, 0.3 m/s tangential, e = 0.6,
-/// μ = 0.5: the contact slides, then sticks), against a run at 4000 steps per contact: both dashpots
-/// converge at first order, the slip–stick transition inside a step bounding it; the second-order one
-/// has half the error.
+/// The tangential restitution (the contact point's tangential velocity after over before) of an oblique
+/// impact on a wall, 1 m/s normal and 0.3 m/s tangential, μ = 0.5, restitution `e`, with `per_contact`
+/// steps per Hertz contact duration, the contact starting at fraction `phase` of a step.
+fn oblique(per_contact: f64, phase: f64, dashpot: Dashpot, e: f64, limit_force: bool, tangential_damping: bool) -> f64 {
+    let (r, rho, young, vn, vt) = (0.005f64, 2500.0, 1e8, 1.0, 0.3);
+    let mat = Material::new("m", young, 0.3, rho, e, 0.5);
+    let m = sable::state::sphere_mass(rho, r);
+    let e_star = young / (2.0 * (1.0 - 0.09));
+    let delta = (15.0 * m * vn * vn / (16.0 * e_star * r.sqrt())).powf(0.4);
+    let t_contact = 2.9432 * delta / vn;
+    let dt = t_contact / per_contact;
+    let mut p = Particles::new();
+    let pos = DVec3::Z * (r + vn * dt * (3.0 + phase));
+    p.push(ParticleInit { pos, vel: DVec3::new(vt, 0.0, -vn), mass: m, radius: r, ..Default::default() });
+    let table = MaterialTable::new(vec![mat], &[]).unwrap();
+    let walls = vec![Wall::plane(DVec3::ZERO, DVec3::Z, DVec3::ZERO, 0)];
+    let model = ContactModel { dashpot, limit_force, tangential_damping, ..Default::default() };
+    let contacts = Contacts::new(model, table, walls, 1e-3).unwrap();
+    let mut sys = System::with_contacts(p, ForceField::default(), contacts).unwrap();
+    let mut it = Integrator::new(Scheme::LeapfrogDkd, dt).unwrap();
+    for _ in 0..(3.0 * t_contact / dt) as usize + 10 {
+        it.step(&mut sys);
+    }
+    let q = sys.particles();
+    (q.vel[0].x - r * q.omega[0].y) / vt
+}
+
+/// [`oblique`] averaged over 8 positions of the contact's start within a step.
+fn oblique_mean(per_contact: f64, dashpot: Dashpot, e: f64, limit_force: bool, tangential_damping: bool) -> f64 {
+    (0..8)
+        .map(|i| oblique(per_contact, (i as f64 + 0.5) / 8.0, dashpot, e, limit_force, tangential_damping))
+        .sum::<f64>()
+        / 8.0
+}
+
+/// With the default model (e = 0.6; the contact slides, then sticks), against a run at 4000 steps per
+/// contact: both dashpots converge at first order; the second-order one has half the error. What bounds
+/// the order is the end of the contact, where the dashpot pulls (below).
 #[test]
 fn the_tangential_restitution_of_an_oblique_impact_converges_at_first_order() {
-    let run = |per_contact: f64, phase: f64, dashpot: Dashpot| {
-        let (r, rho, young, vn, vt) = (0.005f64, 2500.0, 1e8, 1.0, 0.3);
-        let mat = Material::new("m", young, 0.3, rho, 0.6, 0.5);
-        let m = sable::state::sphere_mass(rho, r);
-        let e_star = young / (2.0 * (1.0 - 0.09));
-        let delta = (15.0 * m * vn * vn / (16.0 * e_star * r.sqrt())).powf(0.4);
-        let t_contact = 2.9432 * delta / vn;
-        let dt = t_contact / per_contact;
-        let mut p = Particles::new();
-        let pos = DVec3::Z * (r + vn * dt * (3.0 + phase));
-        p.push(ParticleInit { pos, vel: DVec3::new(vt, 0.0, -vn), mass: m, radius: r, ..Default::default() });
-        let table = MaterialTable::new(vec![mat], &[]).unwrap();
-        let walls = vec![Wall::plane(DVec3::ZERO, DVec3::Z, DVec3::ZERO, 0)];
-        let contacts = Contacts::new(ContactModel { dashpot, ..Default::default() }, table, walls, 1e-3).unwrap();
-        let mut sys = System::with_contacts(p, ForceField::default(), contacts).unwrap();
-        let mut it = Integrator::new(Scheme::LeapfrogDkd, dt).unwrap();
-        for _ in 0..(3.0 * t_contact / dt) as usize + 10 {
-            it.step(&mut sys);
-        }
-        let q = sys.particles();
-        // The contact point's tangential velocity after over before.
-        (q.vel[0].x - r * q.omega[0].y) / vt
-    };
-    let mean = |k: f64, d: Dashpot| (0..8).map(|i| run(k, (i as f64 + 0.5) / 8.0, d)).sum::<f64>() / 8.0;
     let mut errs = vec![];
     for d in [Dashpot::Lagged, Dashpot::SecondOrder] {
-        let reference = run(4000.0, 0.5, d);
-        let e = [30.0, 120.0].map(|k| mean(k, d) - reference);
+        let reference = oblique(4000.0, 0.5, d, 0.6, false, true);
+        let e = [30.0, 120.0].map(|k| oblique_mean(k, d, 0.6, false, true) - reference);
         let order = (e[0] / e[1]).abs().log2() / 2.0;
         eprintln!("{d:?}: e_t {reference:.5}, errors {e:?} at 30 and 120 steps per contact, order {order:.3}");
         assert!(reference > 0.05 && reference < 0.2, "{reference}");
@@ -111,6 +121,29 @@ fn the_tangential_restitution_of_an_oblique_impact_converges_at_first_order() {
         errs.push(e[1]);
     }
     assert!(errs[1].abs() < 0.6 * errs[0].abs(), "{errs:?}");
+}
+
+/// Without an attractive normal force (`limit_force`) and without the tangential dashpot, the second-order
+/// dashpots give the tangential restitution to second order (measured, 15→30→60→120 steps per contact:
+/// e = 0.3: 2.33, 2.19, 2.15; e = 0.6: 2.12, 2.05, 1.99; e = 0.9: 1.98, 1.91, 1.81), the lagged ones to
+/// first order. (With the attractive end of the contact, or with the tangential dashpot, whose force jumps
+/// where the contact starts to slide, the order falls to 1: the test above.)
+#[test]
+fn the_tangential_restitution_is_second_order_without_attraction_or_tangential_dashpot() {
+    for e in [0.3, 0.6] {
+        for d in [Dashpot::Lagged, Dashpot::SecondOrder] {
+            let reference = oblique(8000.0, 0.5, d, e, true, false);
+            let errs = [15.0, 30.0, 60.0, 120.0].map(|k| oblique_mean(k, d, e, true, false) - reference);
+            let orders: Vec<f64> = errs.windows(2).map(|w| (w[0] / w[1]).abs().log2()).collect();
+            eprintln!("{d:?} e {e}: e_t {reference:.5}, errors {errs:?}, orders {orders:?}");
+            for o in orders {
+                match d {
+                    Dashpot::SecondOrder => assert!(o > 1.9, "e {e}: orders {errs:?}"),
+                    Dashpot::Lagged => assert!((0.8..1.4).contains(&o), "e {e} lagged: {errs:?}"),
+                }
+            }
+        }
+    }
 }
 
 /// A plane moving at 1 m/s onto a sphere at rest: the same impact in the wall's frame, so the same
