@@ -6,7 +6,8 @@
 //! impact in its gross-sliding range); slip
 //! cessation of a sphere sliding on a plane (it rolls at 5/7 of its speed); LIGGGHTS 3.8.0's contact check
 //! (`../shared/peers/liggghts/in.collide`, reproduced to round-off with leapfrog-kdk and lagged
-//! dashpots); the restitution of second-order dashpots (issue 15). The test suite runs the same
+//! dashpots); the restitution of second-order dashpots, normal and tangential, and the energy balance
+//! (issue 15). The test suite runs the same
 //! [`run`], so a case cannot pass in one and fail in the other.
 
 use glam::DVec3;
@@ -64,6 +65,8 @@ pub fn run() -> Vec<Case> {
     slip_cessation(&mut cases);
     liggghts_contact_check(&mut cases);
     second_order_restitution(&mut cases);
+    tangential_restitution(&mut cases);
+    energy_balance(&mut cases);
     cases
 }
 
@@ -498,4 +501,118 @@ fn second_order_restitution(cases: &mut Vec<Case>) {
     ));
     let order = (errs[1] / errs[2]).abs().log2() / 2.0;
     cases.push(absolute("second-order dashpots, e = 0.3: observed order (60 to 240 steps)", order, 2.0, 0.25, source));
+}
+
+/// The tangential restitution (the contact point's tangential velocity after over before) of an oblique
+/// impact on a wall, 1 m/s normal and 0.3 m/s tangential, R = 5 mm, E = 100 MPa, μ = 0.5, restitution `e`,
+/// leapfrog-dkd with `per_contact` steps per Hertz contact duration, the contact starting at fraction
+/// `phase` of a step. `None` when the system cannot be built.
+pub fn oblique_restitution(per_contact: f64, phase: f64, model: ContactModel, e: f64) -> Option<f64> {
+    let (r, rho, young, vn, vt) = (0.005f64, 2500.0, 1e8, 1.0, 0.3);
+    let mat = Material::new("m", young, 0.3, rho, e, 0.5);
+    let m = crate::state::sphere_mass(rho, r);
+    let e_star = young / (2.0 * (1.0 - 0.09));
+    let t_contact = hertz(e_star, r, m, vn).2;
+    let dt = t_contact / per_contact;
+    let ball = sphere(DVec3::Z * (r + vn * dt * (3.0 + phase)), DVec3::new(vt, 0.0, -vn), r, rho);
+    let floor = Wall::plane(DVec3::ZERO, DVec3::Z, DVec3::ZERO, 0);
+    let mut sys = system(&[ball], vec![mat], vec![floor], model, DVec3::ZERO)?;
+    let mut it = Integrator::new(Scheme::LeapfrogDkd, dt).ok()?;
+    for _ in 0..(3.0 * t_contact / dt) as usize + 10 {
+        it.step(&mut sys);
+    }
+    let q = sys.particles();
+    let e_t = (q.vel[0].x - r * q.omega[0].y) / vt;
+    e_t.is_finite().then_some(e_t)
+}
+
+/// [`oblique_restitution`] averaged over 8 positions of the contact's start within a step.
+pub fn oblique_mean_restitution(per_contact: f64, model: ContactModel, e: f64) -> Option<f64> {
+    let mut sum = 0.0;
+    for k in 0..8 {
+        sum += oblique_restitution(per_contact, (k as f64 + 0.5) / 8.0, model, e)?;
+    }
+    Some(sum / 8.0)
+}
+
+fn tangential_restitution(cases: &mut Vec<Case>) {
+    let source = "a run at 8000 steps per contact (issue 15: second order where the tangential force is smooth: \
+                  no attractive normal force, no tangential dashpot; docs/GRANULAR.md)";
+    let model = ContactModel {
+        dashpot: Dashpot::SecondOrder,
+        limit_force: true,
+        tangential_damping: false,
+        ..Default::default()
+    };
+    let name = "second-order dashpots, oblique impact (e = 0.6, limit_force, no tangential dashpot): observed order of \
+                the tangential restitution (30 to 120 steps)";
+    let errs = oblique_restitution(8000.0, 0.5, model, 0.6).and_then(|reference| {
+        [30.0, 120.0]
+            .iter()
+            .map(|&k| Some(oblique_mean_restitution(k, model, 0.6)? - reference))
+            .collect::<Option<Vec<f64>>>()
+    });
+    match errs {
+        Some(e) => cases.push(absolute(name, (e[0] / e[1]).abs().log2() / 2.0, 2.0, 0.2, source)),
+        None => cases.push(failed(name, source)),
+    }
+}
+
+/// The energy balance of four spheres dropped obliquely and spinning onto a plane and onto each other under
+/// gravity (Hertz–Mindlin, R = 5 mm, E = 100 MPa, restitution `e`, friction `mu`), run for 0.1 s at `dt`
+/// with `scheme`: the largest drift of K + U + E_el + D over the run, the largest |D| and the largest fall
+/// of D below its running maximum, each relative to the initial kinetic and potential energy. `None` when
+/// the system cannot be built.
+pub fn energy_drift(model: ContactModel, scheme: Scheme, e: f64, mu: f64, dt: f64) -> Option<(f64, f64, f64)> {
+    let (r, rho) = (0.005f64, 2500.0);
+    let balls: Vec<ParticleInit> = (0..4)
+        .map(|k| ParticleInit {
+            pos: DVec3::new(0.6 * r * k as f64, 0.3 * r * (k % 2) as f64, r * (1.5 + 2.2 * k as f64)),
+            vel: DVec3::new(0.3 - 0.2 * k as f64, 0.1, -0.5),
+            omega: DVec3::new(0.0, 20.0 * k as f64, 5.0),
+            ..sphere(DVec3::ZERO, DVec3::ZERO, r, rho)
+        })
+        .collect();
+    let mat = Material::new("m", 1e8, 0.3, rho, e, mu);
+    let floor = Wall::plane(DVec3::ZERO, DVec3::Z, DVec3::ZERO, 0);
+    let mut sys = system(&balls, vec![mat], vec![floor], model, DVec3::new(0.0, 0.0, -9.81))?;
+    let mut it = Integrator::new(scheme, dt).ok()?;
+    let total = |sys: &System, it: &Integrator| {
+        let q = sys.particles();
+        q.kinetic_energy()
+            + q.rotational_energy()
+            + sys.potential_energy()
+            + sys.elastic_energy(it.since_evaluation())
+            + it.dissipated_energy(sys)
+    };
+    let e0 = total(&sys, &it);
+    let scale = sys.particles().kinetic_energy() + sys.potential_energy().abs();
+    let (mut drift, mut d_abs, mut fall, mut d_max) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    for _ in 0..(0.1 / dt).round() as usize {
+        it.step(&mut sys);
+        drift = drift.max((total(&sys, &it) - e0).abs() / scale);
+        let d = it.dissipated_energy(&sys);
+        d_abs = d_abs.max(d.abs() / scale);
+        fall = fall.max((d_max - d) / scale);
+        d_max = d_max.max(d);
+    }
+    (drift.is_finite() && d_abs.is_finite()).then_some((drift, d_abs, fall))
+}
+
+fn energy_balance(cases: &mut Vec<Case>) {
+    let source = "energy conservation: K + U + E_el + D constant, D = 0 without dashpots and friction (issue 15; \
+                  docs/GRANULAR.md, \"Energy balance\")";
+    let model = ContactModel::default();
+    let elastic: Option<Vec<_>> =
+        [4e-6, 2e-6].iter().map(|&dt| energy_drift(model, Scheme::LeapfrogDkd, 1.0, 0.0, dt)).collect();
+    let name = "energy balance, e = 1, μ = 0: observed order of the largest |D| (dt = 4 and 2 µs)";
+    match elastic {
+        Some(r) => cases.push(absolute(name, (r[0].1 / r[1].1).log2(), 2.0, 0.25, source)),
+        None => cases.push(failed(name, source)),
+    }
+    let name = "energy balance, e = 0.3, μ = 0.5, leapfrog-kdk: largest drift of K + U + E_el + D over the energy";
+    match energy_drift(model, Scheme::LeapfrogKdk, 0.3, 0.5, 2e-6) {
+        Some(r) => cases.push(absolute(name, r.0, 0.0, 3e-8, source)),
+        None => cases.push(failed(name, source)),
+    }
 }

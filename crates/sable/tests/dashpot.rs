@@ -70,39 +70,17 @@ fn lagged_dashpots_give_the_restitution_to_first_order() {
     assert!((order - 1.0).abs() < 0.2, "order {order}");
 }
 
-/// The tangential restitution (the contact point's tangential velocity after over before) of an oblique
-/// impact on a wall, 1 m/s normal and 0.3 m/s tangential, μ = 0.5, restitution `e`, with `per_contact`
-/// steps per Hertz contact duration, the contact starting at fraction `phase` of a step.
+/// `sable::verify::oblique_restitution`: an oblique impact on a wall (1 m/s normal, 0.3 m/s tangential,
+/// μ = 0.5, restitution `e`).
 fn oblique(per_contact: f64, phase: f64, dashpot: Dashpot, e: f64, limit_force: bool, tangential_damping: bool) -> f64 {
-    let (r, rho, young, vn, vt) = (0.005f64, 2500.0, 1e8, 1.0, 0.3);
-    let mat = Material::new("m", young, 0.3, rho, e, 0.5);
-    let m = sable::state::sphere_mass(rho, r);
-    let e_star = young / (2.0 * (1.0 - 0.09));
-    let delta = (15.0 * m * vn * vn / (16.0 * e_star * r.sqrt())).powf(0.4);
-    let t_contact = 2.9432 * delta / vn;
-    let dt = t_contact / per_contact;
-    let mut p = Particles::new();
-    let pos = DVec3::Z * (r + vn * dt * (3.0 + phase));
-    p.push(ParticleInit { pos, vel: DVec3::new(vt, 0.0, -vn), mass: m, radius: r, ..Default::default() });
-    let table = MaterialTable::new(vec![mat], &[]).unwrap();
-    let walls = vec![Wall::plane(DVec3::ZERO, DVec3::Z, DVec3::ZERO, 0)];
     let model = ContactModel { dashpot, limit_force, tangential_damping, ..Default::default() };
-    let contacts = Contacts::new(model, table, walls, 1e-3).unwrap();
-    let mut sys = System::with_contacts(p, ForceField::default(), contacts).unwrap();
-    let mut it = Integrator::new(Scheme::LeapfrogDkd, dt).unwrap();
-    for _ in 0..(3.0 * t_contact / dt) as usize + 10 {
-        it.step(&mut sys);
-    }
-    let q = sys.particles();
-    (q.vel[0].x - r * q.omega[0].y) / vt
+    sable::verify::oblique_restitution(per_contact, phase, model, e).unwrap()
 }
 
-/// [`oblique`] averaged over 8 positions of the contact's start within a step.
+/// The same, averaged over 8 positions of the contact's start within a step.
 fn oblique_mean(per_contact: f64, dashpot: Dashpot, e: f64, limit_force: bool, tangential_damping: bool) -> f64 {
-    (0..8)
-        .map(|i| oblique(per_contact, (i as f64 + 0.5) / 8.0, dashpot, e, limit_force, tangential_damping))
-        .sum::<f64>()
-        / 8.0
+    let model = ContactModel { dashpot, limit_force, tangential_damping, ..Default::default() };
+    sable::verify::oblique_mean_restitution(per_contact, model, e).unwrap()
 }
 
 /// With the default model (e = 0.6; the contact slides, then sticks), against a run at 4000 steps per

@@ -2,56 +2,13 @@
 //! dissipated (by dashpots and friction, from the work the contacts did) is constant to the scheme's
 //! order (`Integrator::dissipated_energy`, `System::elastic_energy`).
 
-use glam::DVec3;
-use sable::contact::{ContactLaw, ContactModel, Dashpot, Wall};
-use sable::granular::Contacts;
-use sable::material::{Material, MaterialTable};
-use sable::{ForceField, Integrator, ParticleInit, Particles, Scheme, System};
+use sable::Scheme;
+use sable::contact::{ContactLaw, ContactModel, Dashpot};
 
-/// A few spheres dropped obliquely, spinning, onto a plane and onto each other under gravity (Hertz–Mindlin,
-/// restitution `e`, friction 0.5), run for 0.1 s at `dt`: the largest drift of K + U + E_el + D over the
-/// run, the largest |D| and the largest fall of D below its running maximum, each relative to the initial
-/// kinetic and potential energy.
+/// `sable::verify::energy_drift`: four spheres dropped obliquely and spinning onto a plane and onto each
+/// other, 0.1 s: (largest drift of K + U + E_el + D, largest |D|, largest fall of D), over the energy.
 fn balance(model: ContactModel, scheme: Scheme, e: f64, mu: f64, dt: f64) -> (f64, f64, f64) {
-    let (r, rho) = (0.005f64, 2500.0);
-    let materials = MaterialTable::new(vec![Material::new("m", 1e8, 0.3, rho, e, mu)], &[]).unwrap();
-    let mut p = Particles::new();
-    for k in 0..4 {
-        let x = 0.6 * r * k as f64;
-        p.push(ParticleInit {
-            pos: DVec3::new(x, 0.3 * r * (k % 2) as f64, r * (1.5 + 2.2 * k as f64)),
-            vel: DVec3::new(0.3 - 0.2 * k as f64, 0.1, -0.5),
-            omega: DVec3::new(0.0, 20.0 * k as f64, 5.0),
-            mass: sable::state::sphere_mass(rho, r),
-            radius: r,
-            ..Default::default()
-        });
-    }
-    let walls = vec![Wall::plane(DVec3::ZERO, DVec3::Z, DVec3::ZERO, 0)];
-    let contacts = Contacts::new(model, materials, walls, 0.2 * r).unwrap();
-    let field = ForceField { gravity: DVec3::new(0.0, 0.0, -9.81), ..Default::default() };
-    let mut sys = System::with_contacts(p, field, contacts).unwrap();
-    let mut it = Integrator::new(scheme, dt).unwrap();
-    let total = |sys: &System, it: &Integrator| {
-        let q = sys.particles();
-        q.kinetic_energy()
-            + q.rotational_energy()
-            + sys.potential_energy()
-            + sys.elastic_energy(it.since_evaluation())
-            + it.dissipated_energy(sys)
-    };
-    let e0 = total(&sys, &it);
-    let scale = sys.particles().kinetic_energy() + sys.potential_energy().abs();
-    let (mut worst, mut d_max, mut d_abs, mut fall) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
-    for _ in 0..(0.1 / dt).round() as usize {
-        it.step(&mut sys);
-        worst = worst.max((total(&sys, &it) - e0).abs() / scale);
-        let d = it.dissipated_energy(&sys);
-        d_abs = d_abs.max(d.abs() / scale);
-        fall = fall.max((d_max - d) / scale);
-        d_max = d_max.max(d);
-    }
-    (worst, d_abs, fall)
+    sable::verify::energy_drift(model, scheme, e, mu, dt).unwrap()
 }
 
 const MODELS: [Dashpot; 2] = [Dashpot::Lagged, Dashpot::SecondOrder];
