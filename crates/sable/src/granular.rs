@@ -543,13 +543,42 @@ impl Contacts {
     }
 
     fn elastic_energy_with<L: ForceLaw>(&self, law: L, p: &Particles, t: f64, since: f64) -> f64 {
-        // The one energy of a contact, from its input and history.
-        let energy = |pair: &crate::material::PairParams, c: &ContactInput, mut hist: DVec3| {
+        let mut e = 0.0;
+        self.each_contact(p, t, since, |pair, c, mut hist| {
             resolve(law, pair, c, false, &mut hist, since);
             let kt = law.normal(pair, c).kt;
-            law.stored_energy(pair, c.r_eff, c.m_eff, c.delta) + 0.5 * kt * hist.length_squared()
-        };
-        let mut e = 0.0;
+            e += law.stored_energy(pair, c.r_eff, c.m_eff, c.delta) + 0.5 * kt * hist.length_squared();
+        });
+        e
+    }
+
+    /// The power the normal dashpots dissipate in the contacts of the last evaluation, with the particles
+    /// at `p` and the walls at time `t` (s), W: Σ γ_n(δ) v_n² at the current overlaps and velocities. Not
+    /// used by the step: integrated over time it is an account of the normal dashpots' dissipation
+    /// independent of [`crate::Integrator::dissipated_energy`] (which it equals, to the scheme's order,
+    /// without friction: `sable verify`, "energy balance").
+    pub fn normal_dashpot_power(&self, p: &Particles, t: f64) -> f64 {
+        with_law!(self.model, law => {
+            let mut power = 0.0;
+            self.each_contact(p, t, 0.0, |pair, c, _| {
+                let vn = c.v_rel.dot(c.n);
+                power += law.normal(pair, c).gn * vn * vn;
+            });
+            power
+        })
+    }
+
+    /// Calls `f(pair, contact, history)` for every contact of the last evaluation that still overlaps with
+    /// the particles at `p` and the walls at `t` (s), in slot order, pairs then walls, the current
+    /// velocities in the contact input (`dt` = `since`). Before the first evaluation, every overlap of `p`
+    /// with no history.
+    fn each_contact(
+        &self,
+        p: &Particles,
+        t: f64,
+        since: f64,
+        mut f: impl FnMut(&crate::material::PairParams, &ContactInput, DVec3),
+    ) {
         // Before the first evaluation there is no list of contacts yet: every overlap, without history.
         let fresh = self.list.row_start.len() != p.len() + 1 || self.contact_of.len() != self.list.cols.len();
         let mut own = NeighborList::new(0.0);
@@ -587,8 +616,7 @@ impl Contacts {
                 edge: true,
                 wall: false,
             };
-            let pair = self.materials.pair(p.material[i], p.material[j]);
-            e += energy(pair, &input, hist);
+            f(self.materials.pair(p.material[i], p.material[j]), &input, hist);
         }
         let fresh_walls = self.wall_start.len() != p.len() + 1 || self.wall_touching.len() != self.wall_ids.len();
         let every = (0..p.len()).flat_map(|i| (0..self.walls.len()).map(move |w| (usize::MAX, i, w)));
@@ -623,10 +651,9 @@ impl Contacts {
                 edge: true,
                 wall: true,
             };
-            let pair = self.materials.pair(p.material[i], wall.material());
-            e += energy(pair, &input, if fresh_walls { DVec3::ZERO } else { self.wall_history[s] });
+            let hist = if fresh_walls { DVec3::ZERO } else { self.wall_history[s] };
+            f(self.materials.pair(p.material[i], wall.material()), &input, hist);
         }
-        e
     }
 
     /// Writes the contact state (for a checkpoint).

@@ -560,10 +560,11 @@ fn tangential_restitution(cases: &mut Vec<Case>) {
 
 /// The energy balance of four spheres dropped obliquely and spinning onto a plane and onto each other under
 /// gravity (Hertz–Mindlin, R = 5 mm, E = 100 MPa, restitution `e`, friction `mu`), run for 0.1 s at `dt`
-/// with `scheme`: the largest drift of K + U + E_el + D over the run, the largest |D| and the largest fall
-/// of D below its running maximum, each relative to the initial kinetic and potential energy. `None` when
-/// the system cannot be built.
-pub fn energy_drift(model: ContactModel, scheme: Scheme, e: f64, mu: f64, dt: f64) -> Option<(f64, f64, f64)> {
+/// with `scheme`: the largest drift of K + U + E_el + D over the run, the largest |D|, the largest fall
+/// of D below its running maximum, and the largest difference between D and the time integral
+/// (trapezoids, one per step) of the normal dashpots' power ([`Contacts::normal_dashpot_power`]), each
+/// relative to the initial kinetic and potential energy. `None` when the system cannot be built.
+pub fn energy_drift(model: ContactModel, scheme: Scheme, e: f64, mu: f64, dt: f64) -> Option<[f64; 4]> {
     let (r, rho) = (0.005f64, 2500.0);
     let balls: Vec<ParticleInit> = (0..4)
         .map(|k| ParticleInit {
@@ -587,7 +588,9 @@ pub fn energy_drift(model: ContactModel, scheme: Scheme, e: f64, mu: f64, dt: f6
     };
     let e0 = total(&sys, &it);
     let scale = sys.particles().kinetic_energy() + sys.potential_energy().abs();
+    let power = |sys: &System| sys.contacts().map_or(0.0, |c| c.normal_dashpot_power(sys.particles(), sys.time));
     let (mut drift, mut d_abs, mut fall, mut d_max) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    let (mut dashpots, mut p_prev, mut apart) = (0.0, power(&sys), 0.0f64);
     for _ in 0..(0.1 / dt).round() as usize {
         it.step(&mut sys);
         drift = drift.max((total(&sys, &it) - e0).abs() / scale);
@@ -595,8 +598,12 @@ pub fn energy_drift(model: ContactModel, scheme: Scheme, e: f64, mu: f64, dt: f6
         d_abs = d_abs.max(d.abs() / scale);
         fall = fall.max((d_max - d) / scale);
         d_max = d_max.max(d);
+        let p_now = power(&sys);
+        dashpots += 0.5 * (p_prev + p_now) * dt;
+        p_prev = p_now;
+        apart = apart.max((d - dashpots).abs() / scale);
     }
-    (drift.is_finite() && d_abs.is_finite()).then_some((drift, d_abs, fall))
+    (drift.is_finite() && d_abs.is_finite()).then_some([drift, d_abs, fall, apart])
 }
 
 fn energy_balance(cases: &mut Vec<Case>) {
@@ -607,12 +614,12 @@ fn energy_balance(cases: &mut Vec<Case>) {
         [4e-6, 2e-6].iter().map(|&dt| energy_drift(model, Scheme::LeapfrogDkd, 1.0, 0.0, dt)).collect();
     let name = "energy balance, e = 1, μ = 0: observed order of the largest |D| (dt = 4 and 2 µs)";
     match elastic {
-        Some(r) => cases.push(absolute(name, (r[0].1 / r[1].1).log2(), 2.0, 0.25, source)),
+        Some(r) => cases.push(absolute(name, (r[0][1] / r[1][1]).log2(), 2.0, 0.25, source)),
         None => cases.push(failed(name, source)),
     }
     let name = "energy balance, e = 0.3, μ = 0.5, leapfrog-kdk: largest drift of K + U + E_el + D over the energy";
     match energy_drift(model, Scheme::LeapfrogKdk, 0.3, 0.5, 2e-6) {
-        Some(r) => cases.push(absolute(name, r.0, 0.0, 3e-8, source)),
+        Some(r) => cases.push(absolute(name, r[0], 0.0, 3e-8, source)),
         None => cases.push(failed(name, source)),
     }
 }

@@ -8,7 +8,8 @@ use sable::contact::{ContactLaw, ContactModel, Dashpot};
 /// `sable::verify::energy_drift`: four spheres dropped obliquely and spinning onto a plane and onto each
 /// other, 0.1 s: (largest drift of K + U + E_el + D, largest |D|, largest fall of D), over the energy.
 fn balance(model: ContactModel, scheme: Scheme, e: f64, mu: f64, dt: f64) -> (f64, f64, f64) {
-    sable::verify::energy_drift(model, scheme, e, mu, dt).unwrap()
+    let [drift, d, fall, _] = sable::verify::energy_drift(model, scheme, e, mu, dt).unwrap();
+    (drift, d, fall)
 }
 
 const MODELS: [Dashpot; 2] = [Dashpot::Lagged, Dashpot::SecondOrder];
@@ -53,6 +54,25 @@ fn dissipation_grows_and_the_balance_closes_to_the_schemes_order() {
                 let order = (a.0 / b.0).log2();
                 assert!(a.0 < 1e-7 && order > 1.9, "{dashpot:?}: drift {a:?} {b:?}");
             }
+        }
+    }
+}
+
+/// An account of the dissipation independent of the contacts' work: the normal dashpots' power γ_n(δ) v_n²
+/// at the positions' time, integrated over the steps (trapezoids), without friction (μ = 0), at 1 µs
+/// (about 96 steps per contact). With second-order dashpots it agrees with D to 3e-4 of the energy
+/// (measured 2.3e-5 to 2.7e-4 for e = 0.9 to 0.3), less than 0.6 times the lagged dashpots' difference
+/// (measured 0.12 to 0.45 times: the lagged dashpot's force is not γ_n v_n² at the state's velocity, a
+/// first-order difference; the trapezoids across each contact's start are what limit the agreement of
+/// the second-order one).
+#[test]
+fn the_dissipation_is_what_the_normal_dashpots_dissipate() {
+    for scheme in SCHEMES {
+        for e in [0.3, 0.6, 0.9] {
+            let [lagged, second] =
+                MODELS.map(|d| sable::verify::energy_drift(model(d), scheme, e, 0.0, 1e-6).unwrap()[3]);
+            eprintln!("{scheme} e {e}: |D − ∫ γ v²| / energy: lagged {lagged:.3e}, second-order {second:.3e}");
+            assert!(second < 3e-4 && second < 0.6 * lagged, "{scheme} e {e}: {lagged:e} {second:e}");
         }
     }
 }
