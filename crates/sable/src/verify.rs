@@ -417,6 +417,18 @@ impl HeadOn {
     /// contact starting at fraction `phase` of a step; run for three contact durations. `None` when the
     /// system cannot be built or the result is not finite.
     pub fn restitution(&self, scheme: Scheme, dt: f64, phase: f64) -> Option<f64> {
+        self.impact(scheme, dt, phase, None)
+    }
+
+    /// [`HeadOn::restitution`] with the contact's onset resolved: steps of `dt`/400 from the start until
+    /// `steps` steps of `dt` after the contact began, then steps of `dt` (a fresh integrator: the
+    /// second-order dashpots' velocity memory starts again). A measurement device, to show what the onset
+    /// costs the order.
+    pub fn restitution_with_fine_onset(&self, scheme: Scheme, dt: f64, phase: f64, steps: f64) -> Option<f64> {
+        self.impact(scheme, dt, phase, Some(steps))
+    }
+
+    fn impact(&self, scheme: Scheme, dt: f64, phase: f64, fine_onset: Option<f64>) -> Option<f64> {
         let (r, m, v) = (self.radius, self.mass, self.speed);
         let gap = v * dt * (3.0 + phase);
         let ball = |x: f64, u: f64| ParticleInit {
@@ -438,8 +450,18 @@ impl HeadOn {
         }
         let contacts = Contacts::new(self.model, self.materials.clone(), walls, 0.2 * r).ok()?;
         let mut sys = System::with_contacts(p, ForceField::default(), contacts).ok()?;
+        let mut end = (3.0 * self.contact_time() / dt) as usize + 10;
+        if let Some(k) = fine_onset {
+            let mut it = Integrator::new(scheme, dt / 400.0).ok()?;
+            // The contact starts after `gap / v`.
+            let fine_steps = (400.0 * (3.0 + phase + k)).ceil() as usize;
+            for _ in 0..fine_steps {
+                it.step(&mut sys);
+            }
+            end -= fine_steps / 400;
+        }
         let mut it = Integrator::new(scheme, dt).ok()?;
-        for _ in 0..(3.0 * self.contact_time() / dt) as usize + 10 {
+        for _ in 0..end {
             it.step(&mut sys);
         }
         let q = sys.particles();

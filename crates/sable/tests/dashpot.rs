@@ -20,6 +20,12 @@ struct Case {
 /// within a step, of a head-on impact at 1 m/s (sphere–sphere or sphere–wall, R = 5 mm, E = 100 MPa) with
 /// `per_contact` steps per Hertz contact duration.
 fn mean_error(c: Case, e: f64, per_contact: f64) -> f64 {
+    mean_error_onset(c, e, per_contact, None)
+}
+
+/// [`mean_error`], with the onset resolved in fine steps up to `fine_onset` steps into the contact
+/// (`HeadOn::restitution_with_fine_onset`).
+fn mean_error_onset(c: Case, e: f64, per_contact: f64, fine_onset: Option<f64>) -> f64 {
     let (r, rho) = (0.005f64, 2500.0);
     let head_on = sable::verify::HeadOn {
         model: ContactModel { law: c.law, dashpot: c.dashpot, ..Default::default() },
@@ -31,7 +37,33 @@ fn mean_error(c: Case, e: f64, per_contact: f64) -> f64 {
         wall: c.wall,
     };
     let dt = head_on.contact_time() / per_contact;
-    head_on.mean_restitution(c.scheme, dt, 8).unwrap() / e - 1.0
+    match fine_onset {
+        None => head_on.mean_restitution(c.scheme, dt, 8).unwrap() / e - 1.0,
+        Some(k) => {
+            let phases = (0..8).map(|i| (i as f64 + 0.5) / 8.0);
+            let sum: f64 = phases.map(|ph| head_on.restitution_with_fine_onset(c.scheme, dt, ph, k).unwrap()).sum();
+            sum / 8.0 / e - 1.0
+        }
+    }
+}
+
+/// What bounds the observed order for e = 0.3 is the contact's onset: measured from 15 to 240 steps per
+/// contact it is 1.38 (the onset leaves a Δt^(5/2) term of the other sign, docs/GRANULAR.md); with the
+/// first three steps of the contact resolved in steps 400 times finer (a measurement device) it is 1.90
+/// for e = 0.3 and 2.02 for e = 0.6 (2.0 without).
+#[test]
+fn with_the_onset_resolved_the_restitution_is_second_order_from_15_steps() {
+    let c =
+        Case { law: ContactLaw::HertzMindlin, wall: false, dashpot: Dashpot::SecondOrder, scheme: Scheme::LeapfrogDkd };
+    let order = |e: f64, onset: Option<f64>| {
+        let errs = [15.0, 240.0].map(|k| mean_error_onset(c, e, k, onset));
+        let o = (errs[0] / errs[1]).abs().log2() / 4.0;
+        eprintln!("e {e}, onset {onset:?}: errors {errs:?} at 15 and 240 steps, order {o:.3}");
+        o
+    };
+    assert!(order(0.3, None) < 1.5);
+    assert!(order(0.3, Some(3.0)) > 1.85);
+    assert!(order(0.6, Some(3.0)) > 1.9);
 }
 
 const HOOKE: ContactLaw = ContactLaw::Hooke { kn: None, kt: None, characteristic_velocity: 1.0 };
