@@ -60,6 +60,16 @@ pub struct RunSummary {
     pub kinetic_energy: f64,
     /// Rotational kinetic energy, J.
     pub rotational_energy: f64,
+    /// Potential energy of the fields, J.
+    pub potential_energy: f64,
+    /// Elastic energy stored in the contacts, J (docs/GRANULAR.md, "Energy balance").
+    pub elastic_energy: f64,
+    /// Energy the dashpots and friction dissipated since the first step, J.
+    pub dissipated_energy: f64,
+    /// Kinetic + potential + elastic + dissipated at the end less the same at the start of this
+    /// invocation (the resume point for `--resume`), J: zero to the scheme's order for dry granular
+    /// systems with walls at rest.
+    pub energy_balance_drift: f64,
     /// Particle–particle contacts per particle (each contact counted for both particles).
     pub contacts_per_particle: f64,
     /// Particle–wall contacts.
@@ -317,6 +327,15 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
     let mut store = dir.as_ref().map(|d| DirStore { dir: d.clone() });
     sim.checkpoint_every = checkpoint_every;
     let stop = stop_flag();
+    let balance = |sys: &System, it: &sable::Integrator| {
+        let p = sys.particles();
+        p.kinetic_energy()
+            + p.rotational_energy()
+            + sys.potential_energy()
+            + sys.elastic_energy(it.since_evaluation())
+            + it.dissipated_energy(sys)
+    };
+    let balance_start = balance(&sim.system, &sim.integrator);
     let start = Instant::now();
     let end = {
         let mut list: Vec<&mut dyn Output> = outputs.iter_mut().map(|o| o.as_mut() as &mut dyn Output).collect();
@@ -330,7 +349,7 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
     if let Some(b) = progress.bar.take() {
         b.finish_and_clear();
     }
-    let Simulation { system: sys, .. } = sim;
+    let Simulation { system: sys, integrator: it, .. } = sim;
     match end {
         RunEnd::Done => {}
         RunEnd::BlowUp { step, cause, last_good, .. } => {
@@ -389,6 +408,10 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
         mean_z: if n > 0 { p.pos.iter().map(|x| x.z).sum::<f64>() / n as f64 } else { f64::NAN },
         kinetic_energy: p.kinetic_energy(),
         rotational_energy: p.rotational_energy(),
+        potential_energy: sys.potential_energy(),
+        elastic_energy: sys.elastic_energy(it.since_evaluation()),
+        dissipated_energy: it.dissipated_energy(&sys),
+        energy_balance_drift: balance(&sys, &it) - balance_start,
         contacts_per_particle: if n > 0 { 2.0 * stats.pair_contacts as f64 / n as f64 } else { 0.0 },
         wall_contacts: stats.wall_contacts,
         max_overlap_ratio: stats.max_overlap_ratio,
