@@ -430,3 +430,67 @@ pub fn decode_allowing(
     *it = it_new;
     Ok(accepted)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contact::ContactModel;
+    use crate::granular::Contacts;
+    use crate::material::{Material, MaterialTable};
+    use crate::wall::Wall;
+    use crate::{ForceField, ParticleInit, Particles, Scheme};
+    use glam::DVec3;
+
+    /// Two spheres falling onto a plane and onto each other, after `steps` steps of 1 µs.
+    fn fallen(steps: usize) -> (System, Integrator) {
+        let mut p = Particles::new();
+        for k in 0..2 {
+            let pos = DVec3::new(0.3e-3 * k as f64, 0.0, 1.05e-3 + 2.1e-3 * k as f64);
+            let mass = crate::state::sphere_mass(2500.0, 1e-3);
+            p.push(ParticleInit { pos, vel: DVec3::new(0.1, 0.0, -0.5), mass, radius: 1e-3, ..Default::default() });
+        }
+        let table = MaterialTable::new(vec![Material::new("m", 1e8, 0.3, 2500.0, 0.5, 0.5)], &[]).unwrap();
+        let walls = vec![Wall::plane(DVec3::ZERO, DVec3::Z, DVec3::ZERO, 0)];
+        let contacts = Contacts::new(ContactModel::default(), table, walls, 2e-4).unwrap();
+        let field = ForceField { gravity: DVec3::new(0.0, 0.0, -9.81), ..Default::default() };
+        let mut sys = System::with_contacts(p, field, contacts).unwrap();
+        let mut it = Integrator::new(Scheme::LeapfrogDkd, 1e-6).unwrap();
+        for _ in 0..steps {
+            it.step(&mut sys);
+        }
+        (sys, it)
+    }
+
+    /// Format 6 carries the contact work, so a resumed run reports the same dissipated energy; a format-5
+    /// checkpoint (the same bytes without it) is read, and the dissipated energy counts from the restart.
+    #[test]
+    fn the_contact_work_is_resumed_and_a_format_5_checkpoint_starts_it_again() {
+        let (sys, it) = fallen(3000);
+        let d = it.dissipated_energy(&sys);
+        assert!(d > 1e-9, "something was dissipated: {d}");
+        let bytes = encode(&sys, &it);
+        let (mut sys6, mut it6) = fallen(0);
+        decode_into(&bytes, &mut sys6, &mut it6).unwrap();
+        assert_eq!(it6.dissipated_energy(&sys6).to_bits(), d.to_bits());
+        // Format 5: without the work (its length, two values, the flag and the origin), version 5.
+        let n = sys.particles().len();
+        let payload = &bytes[HEADER..bytes.len() - (8 + 8 * n + 1 + 8)];
+        let mut old = Vec::new();
+        old.extend_from_slice(MAGIC);
+        old.extend_from_slice(&5u32.to_le_bytes());
+        old.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+        old.extend_from_slice(&crc32fast::hash(payload).to_le_bytes());
+        old.extend_from_slice(payload);
+        let (mut sys5, mut it5) = fallen(0);
+        decode_into(&old, &mut sys5, &mut it5).unwrap();
+        assert_eq!(sys5.particles().pos, sys.particles().pos);
+        assert_eq!((it5.contact_work(), it5.dissipated_energy(&sys5)), (0.0, 0.0));
+        // The balance holds from the restart on: one more step of both, the same state, D restarted.
+        let (mut a, mut b) = ((sys, it), (sys5, it5));
+        a.1.step(&mut a.0);
+        b.1.step(&mut b.0);
+        assert_eq!(a.0.particles().vel, b.0.particles().vel);
+        let (da, db) = (a.1.dissipated_energy(&a.0) - d, b.1.dissipated_energy(&b.0));
+        assert!((da - db).abs() <= 1e-6 * d, "{da:e} {db:e}");
+    }
+}
