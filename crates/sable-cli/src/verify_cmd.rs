@@ -18,7 +18,8 @@ pub struct VerifyArgs {
     /// Print `{"cases":[...],"passed","failed"}` on stdout.
     #[arg(long)]
     json: bool,
-    /// Write a report (report.md, a PNG of each convergence study, restitution.png) into this directory.
+    /// Write a report (report.md, a PNG of each convergence study, restitution.png, tangential.png,
+    /// energy.png) into this directory.
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
 }
@@ -65,6 +66,28 @@ pub fn run(a: VerifyArgs) -> Result<(), CliError> {
         )?;
         md.push_str("\nRestitution error against the steps per contact (lagged: first order; second-order):\n\n");
         md.push_str("![restitution](restitution.png)\n");
+        let curves = |f: fn(Dashpot) -> Vec<(f64, f64)>| -> Vec<(String, Vec<(f64, f64)>)> {
+            [Dashpot::Lagged, Dashpot::SecondOrder]
+                .into_iter()
+                .map(|d| (format!("{} dashpots", d.id()), f(d)))
+                .collect()
+        };
+        plot::loglog(
+            &dir.join("tangential.png"),
+            "tangential restitution error, oblique impact, e = 0.6, limit_force, no tangential dashpot",
+            ("steps per contact", "|e_t - e_t(8000 steps)| (mean of 8 phases)"),
+            &curves(sable::verify::tangential_curve),
+        )?;
+        md.push_str("\nTangential restitution error against the steps per contact (lagged: first order; second-order: second order where the tangential force is smooth, docs/GRANULAR.md):\n\n");
+        md.push_str("![tangential](tangential.png)\n");
+        plot::loglog(
+            &dir.join("energy.png"),
+            "energy balance: dissipated energy of an elastic frictionless drop (e = 1, mu = 0)",
+            ("dt (us)", "largest |D| / energy"),
+            &curves(sable::verify::energy_curve),
+        )?;
+        md.push_str("\nDissipated energy where nothing dissipates (the scheme's error, second order), against dt:\n\n");
+        md.push_str("![energy](energy.png)\n");
         output::write_atomic(&dir.join("report.md"), md.as_bytes())?;
     }
     if a.json {
@@ -84,7 +107,10 @@ pub fn run(a: VerifyArgs) -> Result<(), CliError> {
         }
         println!("{passed} passed, {failed} failed");
         if let Some(dir) = &a.out {
-            println!("wrote {}/report.md, the convergence plots and restitution.png", dir.display());
+            println!(
+                "wrote {}/report.md, the convergence plots, restitution.png, tangential.png and energy.png",
+                dir.display()
+            );
         }
     }
     if failed > 0 {

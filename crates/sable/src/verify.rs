@@ -557,6 +557,28 @@ pub fn oblique_mean_restitution(per_contact: f64, model: ContactModel, e: f64) -
     Some(sum / 8.0)
 }
 
+/// The tangential restitution's error of the oblique impact (e = 0.6, `limit_force`, no tangential dashpot)
+/// against a run at 8000 steps per contact, mean of 8 phases, at 15 to 240 steps per contact: (steps,
+/// |error|), for the `sable verify --out` report.
+pub fn tangential_curve(dashpot: Dashpot) -> Vec<(f64, f64)> {
+    let model = ContactModel { dashpot, limit_force: true, tangential_damping: false, ..Default::default() };
+    let Some(reference) = oblique_restitution(8000.0, 0.5, model, 0.6) else { return Vec::new() };
+    [15.0, 30.0, 60.0, 120.0, 240.0]
+        .iter()
+        .filter_map(|&k| oblique_mean_restitution(k, model, 0.6).map(|e| (k, (e - reference).abs())))
+        .collect()
+}
+
+/// The largest |D| over the energy of the elastic frictionless drop ([`energy_drift`], e = 1, μ = 0,
+/// leapfrog-dkd) at dt = 8, 4, 2, 1 µs: (dt in µs, |D| / energy), for the `sable verify --out` report.
+pub fn energy_curve(dashpot: Dashpot) -> Vec<(f64, f64)> {
+    let model = ContactModel { dashpot, ..Default::default() };
+    [8.0, 4.0, 2.0, 1.0]
+        .iter()
+        .filter_map(|&us| energy_drift(model, Scheme::LeapfrogDkd, 1.0, 0.0, us * 1e-6).map(|r| (us, r[1])))
+        .collect()
+}
+
 fn tangential_restitution(cases: &mut Vec<Case>) {
     let source = "a run at 8000 steps per contact (issue 15: second order where the tangential force is smooth: \
                   no attractive normal force, no tangential dashpot; docs/GRANULAR.md)";
