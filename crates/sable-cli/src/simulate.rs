@@ -95,17 +95,17 @@ pub type SeriesRow = [f64; 8];
 
 /// Writes one row of the time series.
 fn series_row(sys: &System, it: &Integrator) -> SeriesRow {
-    let p = sys.particles();
     let stats = sys.contact_stats();
+    let e = it.energy(sys);
     [
         sys.time,
-        p.kinetic_energy(),
-        p.rotational_energy(),
-        sys.potential_energy(),
+        e.kinetic,
+        e.rotational,
+        e.potential,
         (stats.pair_contacts + stats.wall_contacts) as f64,
         stats.max_overlap_ratio,
-        sys.elastic_energy(it.since_evaluation()),
-        it.dissipated_energy(sys),
+        e.elastic,
+        e.dissipated,
     ]
 }
 
@@ -327,15 +327,7 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
     let mut store = dir.as_ref().map(|d| DirStore { dir: d.clone() });
     sim.checkpoint_every = checkpoint_every;
     let stop = stop_flag();
-    let balance = |sys: &System, it: &sable::Integrator| {
-        let p = sys.particles();
-        p.kinetic_energy()
-            + p.rotational_energy()
-            + sys.potential_energy()
-            + sys.elastic_energy(it.since_evaluation())
-            + it.dissipated_energy(sys)
-    };
-    let balance_start = balance(&sim.system, &sim.integrator);
+    let balance_start = sim.integrator.energy(&sim.system).total();
     let start = Instant::now();
     let end = {
         let mut list: Vec<&mut dyn Output> = outputs.iter_mut().map(|o| o.as_mut() as &mut dyn Output).collect();
@@ -395,6 +387,7 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
     let p = sys.particles();
     let n = p.len();
     let stats = sys.contact_stats();
+    let energy = it.energy(&sys);
     let done = steps.saturating_sub(first_step - 1);
     let summary = RunSummary {
         scenario: scenario.name.clone(),
@@ -406,12 +399,12 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
         particle_steps_per_s: if done > 0 { n as f64 * done as f64 / seconds } else { 0.0 },
         time: sys.time,
         mean_z: if n > 0 { p.pos.iter().map(|x| x.z).sum::<f64>() / n as f64 } else { f64::NAN },
-        kinetic_energy: p.kinetic_energy(),
-        rotational_energy: p.rotational_energy(),
-        potential_energy: sys.potential_energy(),
-        elastic_energy: sys.elastic_energy(it.since_evaluation()),
-        dissipated_energy: it.dissipated_energy(&sys),
-        energy_balance_drift: balance(&sys, &it) - balance_start,
+        kinetic_energy: energy.kinetic,
+        rotational_energy: energy.rotational,
+        potential_energy: energy.potential,
+        elastic_energy: energy.elastic,
+        dissipated_energy: energy.dissipated,
+        energy_balance_drift: energy.total() - balance_start,
         contacts_per_particle: if n > 0 { 2.0 * stats.pair_contacts as f64 / n as f64 } else { 0.0 },
         wall_contacts: stats.wall_contacts,
         max_overlap_ratio: stats.max_overlap_ratio,

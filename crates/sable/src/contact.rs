@@ -168,6 +168,40 @@ pub struct ContactInput {
     pub wall: bool,
 }
 
+impl ContactInput {
+    /// A sphere of radius `r` (m) and mass `m` (kg) on a wall: the wall's `normal`, the overlap `delta`
+    /// (m), the velocity relative to the wall's at the contact point and the spin (m/s, rad/s), those the
+    /// dashpots read (the same, except with [`Dashpot::SecondOrder`]), and the step `dt` (s).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub fn on_wall(
+        normal: DVec3,
+        delta: f64,
+        (r, m): (f64, f64),
+        (v_rel, w): (DVec3, DVec3),
+        (v_dash, w_dash): (DVec3, DVec3),
+        dt: f64,
+    ) -> Self {
+        ContactInput {
+            n: normal,
+            delta,
+            ri: r - 0.5 * delta,
+            rj: 0.0,
+            r_eff: r,
+            m_eff: m,
+            v_rel,
+            w_i: w,
+            w_j: DVec3::ZERO,
+            v_dash,
+            w_dash_i: w_dash,
+            w_dash_j: DVec3::ZERO,
+            dt,
+            edge: true,
+            wall: true,
+        }
+    }
+}
+
 /// Force and torques of one contact.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct ContactOutput {

@@ -633,24 +633,8 @@ impl Contacts {
             if delta.is_nan() || delta <= 0.0 {
                 continue;
             }
-            let v = p.vel[i] - wc.velocity;
-            let input = ContactInput {
-                n: wc.normal,
-                delta,
-                ri: ri - 0.5 * delta,
-                rj: 0.0,
-                r_eff: ri,
-                m_eff: p.mass[i],
-                v_rel: v,
-                w_i: p.omega[i],
-                w_j: DVec3::ZERO,
-                v_dash: v,
-                w_dash_i: p.omega[i],
-                w_dash_j: DVec3::ZERO,
-                dt: since,
-                edge: true,
-                wall: true,
-            };
+            let (v, w) = (p.vel[i] - wc.velocity, p.omega[i]);
+            let input = ContactInput::on_wall(wc.normal, delta, (ri, p.mass[i]), (v, w), (v, w), since);
             let hist = if fresh_walls { DVec3::ZERO } else { self.wall_history[s] };
             f(self.materials.pair(p.material[i], wall.material()), &input, hist);
         }
@@ -1192,23 +1176,9 @@ impl Contacts {
                             wroll[lw] = DVec3::ZERO;
                         }
                     }
-                    let c = ContactInput {
-                        n: wc.normal,
-                        delta,
-                        ri: ri - 0.5 * delta,
-                        rj: 0.0,
-                        r_eff: ri,
-                        m_eff: p.mass[i],
-                        v_rel: p.vel[i] - wc.velocity,
-                        w_i: p.omega[i],
-                        w_j: DVec3::ZERO,
-                        v_dash: if L::SECOND_ORDER { dash_vel[i] - wc.velocity } else { p.vel[i] - wc.velocity },
-                        w_dash_i: if L::SECOND_ORDER { dash_omega[i] } else { p.omega[i] },
-                        w_dash_j: DVec3::ZERO,
-                        dt,
-                        edge: true,
-                        wall: true,
-                    };
+                    let held = (p.vel[i] - wc.velocity, p.omega[i]);
+                    let dash = if L::SECOND_ORDER { (dash_vel[i] - wc.velocity, dash_omega[i]) } else { held };
+                    let c = ContactInput::on_wall(wc.normal, delta, (ri, p.mass[i]), held, dash, dt);
                     let pair = materials.pair(p.material[i], wall.material());
                     let res = if epsd2 {
                         resolve_epsd2(law, pair, &c, &mut whist[lw], &mut wroll[lw], dt)

@@ -889,10 +889,23 @@ impl Integrator {
     /// scheme's order (walls at rest, no cohesion, no drag; docs/GRANULAR.md, "Energy balance"). Zero before
     /// the first step; after a resume from a checkpoint older than format 6, counted from the restart.
     pub fn dissipated_energy(&self, sys: &System) -> f64 {
-        if !self.buf.work_started {
-            return 0.0;
+        self.energy(sys).dissipated
+    }
+
+    /// The energy balance of `sys` now (J): kinetic, potential, elastic and dissipated, the contacts
+    /// walked once.
+    pub fn energy(&self, sys: &System) -> Energy {
+        let p = sys.particles();
+        let elastic = sys.elastic_energy(self.buf.since_eval);
+        let dissipated =
+            if self.buf.work_started { self.buf.elastic_origin - elastic - self.contact_work() } else { 0.0 };
+        Energy {
+            kinetic: p.kinetic_energy(),
+            rotational: p.rotational_energy(),
+            potential: sys.potential_energy(),
+            elastic,
+            dissipated,
         }
-        self.buf.elastic_origin - sys.elastic_energy(self.buf.since_eval) - self.contact_work()
     }
 
     /// The time since the last force evaluation, s: after a step, half a step with leapfrog-dkd (its
@@ -1056,6 +1069,29 @@ impl Integrator {
         sys.time += h;
         self.acc_at_step = (self.scheme == Scheme::LeapfrogKdk).then_some(sys.steps);
         self.ahead_at_step = ahead.then_some(sys.steps);
+    }
+}
+
+/// The energy balance of a system (J; [`Integrator::energy`]): its [`Energy::total`] is constant to the
+/// scheme's order for dry granular systems with walls at rest (docs/GRANULAR.md, "Energy balance").
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Energy {
+    /// Translational kinetic energy.
+    pub kinetic: f64,
+    /// Rotational kinetic energy.
+    pub rotational: f64,
+    /// Potential energy of the fields ([`System::potential_energy`]).
+    pub potential: f64,
+    /// Elastic energy stored in the contacts ([`System::elastic_energy`]).
+    pub elastic: f64,
+    /// Energy the dashpots and friction dissipated ([`Integrator::dissipated_energy`]).
+    pub dissipated: f64,
+}
+
+impl Energy {
+    /// Kinetic + potential + elastic + dissipated, J.
+    pub fn total(&self) -> f64 {
+        self.kinetic + self.rotational + self.potential + self.elastic + self.dissipated
     }
 }
 

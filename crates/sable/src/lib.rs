@@ -51,7 +51,7 @@ pub mod wall;
 
 pub use error::ParamError;
 pub use field::{FixedCharge, Fluid, ForceField};
-pub use integrate::{Integrator, Scheme};
+pub use integrate::{Energy, Integrator, Scheme};
 pub use run::{Output, RunEnd, Simulation};
 pub use state::{ParticleInit, Particles};
 pub use system::{EnergyWatch, Failure, System};

@@ -622,23 +622,16 @@ pub fn energy_drift(model: ContactModel, scheme: Scheme, e: f64, mu: f64, dt: f6
     let floor = Wall::plane(DVec3::ZERO, DVec3::Z, DVec3::ZERO, 0);
     let mut sys = system(&balls, vec![mat], vec![floor], model, DVec3::new(0.0, 0.0, -9.81))?;
     let mut it = Integrator::new(scheme, dt).ok()?;
-    let total = |sys: &System, it: &Integrator| {
-        let q = sys.particles();
-        q.kinetic_energy()
-            + q.rotational_energy()
-            + sys.potential_energy()
-            + sys.elastic_energy(it.since_evaluation())
-            + it.dissipated_energy(sys)
-    };
-    let e0 = total(&sys, &it);
+    let e0 = it.energy(&sys).total();
     let scale = sys.particles().kinetic_energy() + sys.potential_energy().abs();
     let power = |sys: &System| sys.contacts().map_or(0.0, |c| c.normal_dashpot_power(sys.particles(), sys.time));
     let (mut drift, mut d_abs, mut fall, mut d_max) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
     let (mut dashpots, mut p_prev, mut apart) = (0.0, power(&sys), 0.0f64);
     for _ in 0..(0.1 / dt).round() as usize {
         it.step(&mut sys);
-        drift = drift.max((total(&sys, &it) - e0).abs() / scale);
-        let d = it.dissipated_energy(&sys);
+        let energy = it.energy(&sys);
+        drift = drift.max((energy.total() - e0).abs() / scale);
+        let d = energy.dissipated;
         d_abs = d_abs.max(d.abs() / scale);
         fall = fall.max((d_max - d) / scale);
         d_max = d_max.max(d);
