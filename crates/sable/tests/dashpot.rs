@@ -64,6 +64,13 @@ fn with_the_onset_resolved_the_restitution_is_second_order_from_15_steps() {
     assert!(order(0.3, None) < 1.5);
     assert!(order(0.3, Some(3.0)) > 1.85);
     assert!(order(0.6, Some(3.0)) > 1.9);
+    // Without the device the order is 2 asymptotically: error × steps² tends to a constant (measured
+    // −0.16 at 15 steps, −0.89 at 240, −1.00 at 960; order 1.93 from 480 to 960).
+    let steps = [15.0, 30.0, 60.0, 120.0, 240.0, 480.0, 960.0];
+    let errs = steps.map(|k| mean_error_onset(c, 0.3, k, None));
+    let scaled: Vec<f64> = errs.iter().zip(steps).map(|(e, k)| e * k * k).collect();
+    eprintln!("e 0.3: errors {errs:?} at {steps:?} steps, error × steps² {scaled:?}");
+    assert!((errs[5] / errs[6]).abs().log2() > 1.85, "{errs:?}");
 }
 
 const HOOKE: ContactLaw = ContactLaw::Hooke { kn: None, kt: None, characteristic_velocity: 1.0 };
@@ -116,10 +123,17 @@ fn oblique_mean(per_contact: f64, dashpot: Dashpot, e: f64, limit_force: bool, t
 }
 
 /// With the default model (e = 0.6; the contact slides, then sticks), against a run at 4000 steps per
-/// contact: both dashpots converge at first order; the second-order one has half the error. What bounds
-/// the order is the end of the contact, where the dashpot pulls (below).
+/// contact: both dashpots converge at first order; the second-order one has half the error. The end of the
+/// contact, where the dashpot pulls and friction acts under tension, bounds it alone: without the
+/// tangential dashpot the second-order dashpots still converge at first order (measured 1.14 from 30 to
+/// 120 steps) unless `limit_force` removes the attraction (the next test).
 #[test]
 fn the_tangential_restitution_of_an_oblique_impact_converges_at_first_order() {
+    let reference = oblique(4000.0, 0.5, Dashpot::SecondOrder, 0.6, false, false);
+    let e = [30.0, 120.0].map(|k| oblique_mean(k, Dashpot::SecondOrder, 0.6, false, false) - reference);
+    let order = (e[0] / e[1]).abs().log2() / 2.0;
+    eprintln!("second-order, attraction, no tangential dashpot: errors {e:?} at 30 and 120 steps, order {order:.3}");
+    assert!((order - 1.0).abs() < 0.2, "order {order}");
     let mut errs = vec![];
     for d in [Dashpot::Lagged, Dashpot::SecondOrder] {
         let reference = oblique(4000.0, 0.5, d, 0.6, false, true);
@@ -135,20 +149,23 @@ fn the_tangential_restitution_of_an_oblique_impact_converges_at_first_order() {
 
 /// Without an attractive normal force (`limit_force`) and without the tangential dashpot, the second-order
 /// dashpots give the tangential restitution to second order (measured, 15→30→60→120 steps per contact:
-/// e = 0.3: 2.33, 2.19, 2.15; e = 0.6: 2.12, 2.05, 1.99; e = 0.9: 1.98, 1.91, 1.81), the lagged ones to
-/// first order. (With the attractive end of the contact, or with the tangential dashpot, whose force jumps
+/// e = 0.3: 2.33, 2.19, 2.15; e = 0.6: 2.12, 2.05, 1.99; e = 0.9: 1.98, 1.91, 1.81, asserted above 1.9
+/// for e = 0.3 and 0.6, above 1.75 for e = 0.9), the lagged ones to first order. (With the attractive end of the contact, or with the tangential dashpot, whose force jumps
 /// where the contact starts to slide, the order falls to 1: the test above.)
 #[test]
 fn the_tangential_restitution_is_second_order_without_attraction_or_tangential_dashpot() {
-    for e in [0.3, 0.6] {
+    for e in [0.3, 0.6, 0.9] {
         for d in [Dashpot::Lagged, Dashpot::SecondOrder] {
+            if e == 0.9 && d == Dashpot::Lagged {
+                continue;
+            }
             let reference = oblique(8000.0, 0.5, d, e, true, false);
             let errs = [15.0, 30.0, 60.0, 120.0].map(|k| oblique_mean(k, d, e, true, false) - reference);
             let orders: Vec<f64> = errs.windows(2).map(|w| (w[0] / w[1]).abs().log2()).collect();
             eprintln!("{d:?} e {e}: e_t {reference:.5}, errors {errs:?}, orders {orders:?}");
             for o in orders {
                 match d {
-                    Dashpot::SecondOrder => assert!(o > 1.9, "e {e}: orders {errs:?}"),
+                    Dashpot::SecondOrder => assert!(o > if e < 0.8 { 1.9 } else { 1.75 }, "e {e}: orders {errs:?}"),
                     Dashpot::Lagged => assert!((0.8..1.4).contains(&o), "e {e} lagged: {errs:?}"),
                 }
             }

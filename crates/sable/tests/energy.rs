@@ -76,3 +76,16 @@ fn the_dissipation_is_what_the_normal_dashpots_dissipate() {
         }
     }
 }
+
+/// With friction and no dashpot (e = 1, μ = 0.5), D falls below its running maximum by about 0.56% of the
+/// energy at some instants, the same at every step (measured 0.556% and 0.560% at 4 and 2 µs): Mindlin's
+/// tangential stiffness grows with the overlap, so the incremental tangential spring is not conservative
+/// and D counts its non-conservative part (docs/GRANULAR.md). A property of the model, not of the scheme.
+#[test]
+fn the_incremental_tangential_spring_is_not_conservative() {
+    for dashpot in MODELS {
+        let [a, b] = [4e-6, 2e-6].map(|dt| balance(model(dashpot), Scheme::LeapfrogDkd, 1.0, 0.5, dt).2);
+        eprintln!("{dashpot:?}: largest fall of D {a:.4e}, {b:.4e}");
+        assert!((5e-3..6e-3).contains(&a) && (5e-3..6e-3).contains(&b) && (a - b).abs() < 2e-4, "{a} {b}");
+    }
+}
