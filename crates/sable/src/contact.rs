@@ -464,6 +464,14 @@ pub struct Resolved {
 /// force evaluation (the history increment is `v_t dt`). With `SELECT` it is branch-free (the Coulomb
 /// test is a select), so that the batched kernel ([`crate::kernel`]) compiles it, lane by lane, into
 /// vector instructions; the scalar [`resolve`] takes the branch instead, and gives the same bits.
+///
+/// With [`Dashpot::SecondOrder`] three events within the step are located as well (docs/GRANULAR.md,
+/// "Tangential restitution"): the lever arms of the history increment are taken at the held velocity's
+/// time; where the normal force changed sign since the last evaluation (friction under tension) the
+/// history restarts from zero at the crossing; and where the contact switched between sticking and
+/// sliding, the tangential dashpot acts over the part of the step spent sticking. For the last, the
+/// history's component along the normal (which the spring never reads: it is projected out) carries the
+/// distance of the spring from the Coulomb limit, (|k_t ξ| − μ F)/k_t in m, from one evaluation to the next.
 #[inline(always)]
 pub fn resolve_core<L: ForceLaw, const SELECT: bool>(
     law: L,
@@ -475,10 +483,22 @@ pub fn resolve_core<L: ForceLaw, const SELECT: bool>(
     let Normal { repulsive, adhesive, gn, kt, gt } = law.normal(pair, c);
     let n = c.n;
     let vn = c.v_rel.dot(n);
-    let vc = c.v_rel - (c.ri * c.w_i + c.rj * c.w_j).cross(n);
-    let vt = vc - vc.dot(n) * n;
-    // The history moves with the held velocity (the midpoint of the interval between two evaluations);
-    // second-order dashpots read the velocity at the positions' time.
+    // The history grows with the held velocity, the midpoint of the interval between two evaluations;
+    // second order takes the lever arms r' = R − δ/2 and a pair's normal at that midpoint too (δ was
+    // larger by v_n Δt/2, the centres were v Δt/2 back).
+    let (ai, aj, mid) = if L::SECOND_ORDER {
+        let shift = 0.25 * vn * dt;
+        if c.wall {
+            (c.ri - shift, 0.0, n)
+        } else {
+            (c.ri - shift, c.rj - shift, (n * (c.ri + c.rj) - c.v_rel * (0.5 * dt)).normalize_or_zero())
+        }
+    } else {
+        (c.ri, c.rj, n)
+    };
+    let vc = c.v_rel - (ai * c.w_i + aj * c.w_j).cross(mid);
+    let vt = vc - vc.dot(mid) * mid;
+    // Second-order dashpots read the velocity at the positions' time.
     let (vn_d, vt_d) = if L::SECOND_ORDER {
         let vc = c.v_dash - (c.ri * c.w_dash_i + c.rj * c.w_dash_j).cross(n);
         (c.v_dash.dot(n), vc - vc.dot(n) * n)
@@ -506,7 +526,34 @@ pub fn resolve_core<L: ForceLaw, const SELECT: bool>(
     } else {
         dt
     };
-    let xi = if L::SECOND_ORDER && c.delta <= 0.0 { DVec3::ZERO } else { hist - hist.dot(n) * n + vt * span };
+    // Second order: the history's component along the normal of the last evaluation is the distance
+    // from the Coulomb limit then (see above); the normal of a pair turned since (its centres drifted
+    // apart by the held velocity over `dt`), a plane's did not.
+    // The overlap and normal velocity then: δ + v_n Δt on a plane, and for a pair those along its normal
+    // then, with the velocity 2 v − v_d (the held one is half an interval later, the dashpots' a whole one).
+    let (hist, was, delta_before, vn_before) = if L::SECOND_ORDER {
+        let v_before = 2.0 * c.v_rel - c.v_dash;
+        if c.wall {
+            let was = hist.dot(n);
+            (hist - was * n, was, c.delta + vn * dt, v_before.dot(n))
+        } else {
+            let d = n * (c.ri + c.rj) - c.v_rel * dt;
+            let len = d.length();
+            let before = if len > 0.0 { d / len } else { n };
+            let was = hist.dot(before);
+            (hist - was * before, was, c.ri + c.rj + c.delta - len, v_before.dot(before))
+        }
+    } else {
+        (hist, 0.0, 0.0, 0.0)
+    };
+    let xi = hist - hist.dot(n) * n + vt * span;
+    // (A pair's increment lies in the midpoint's tangent plane.)
+    let xi = if L::SECOND_ORDER && !c.wall { xi - xi.dot(n) * n } else { xi };
+    let (xi, crossed) = if L::SECOND_ORDER && !L::ADHESIVE {
+        tension_onset(law, pair, c, xi, vt, (delta_before, vn_before), vn_d, dt)
+    } else {
+        (xi, -1.0)
+    };
     let ft = -kt * xi;
     let limit = pair.friction * load;
     let spring2 = ft.length_squared();
@@ -525,8 +572,74 @@ pub fn resolve_core<L: ForceLaw, const SELECT: bool>(
     } else {
         (xi, ft - gt * vt_d)
     };
+    let (xi, ft) = if L::SECOND_ORDER {
+        // The distance from the Coulomb limit now: < 0 sticking, > 0 the overshoot of a sliding trial.
+        let gap = if kt > 0.0 { (spring2.sqrt() - limit) / kt } else { 0.0 };
+        let w = dashpot_share(slip, gap, was, crossed);
+        let extra = w - if slip { 0.0 } else { 1.0 };
+        // A pair out of contact at the midpoint keeps no history (it is ending, or not yet begun).
+        let xi = if c.delta > 0.0 { xi + gap * n } else { DVec3::ZERO };
+        // The correction reads the held velocity: the extrapolated one amplifies a contact that switches at
+        // every step (the dense benchmark blew up with it), and the correction's impulse is O(Δt) already.
+        (xi, ft - extra * gt * vt)
+    } else {
+        (xi, ft)
+    };
     let arm = n.cross(ft);
     Resolved { force: f_n * n + ft, torque_i: -c.ri * arm, torque_j: -c.rj * arm, hist: xi, f_n }
+}
+
+/// Friction under tension, to second order: where the normal force (without cohesion) changed sign since
+/// the last evaluation, `dt` ago, the Coulomb limit went through zero and so did the history; it
+/// restarts there and grows with `vt` over the fraction of the interval since. `then` is the overlap (m)
+/// and normal velocity (m/s) at the last evaluation (reconstructed by the caller), `vn_d` the dashpots'
+/// normal velocity now. Returns the history and that fraction (−1 without a crossing).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn tension_onset<L: ForceLaw>(
+    law: L,
+    pair: &PairParams,
+    c: &ContactInput,
+    xi: DVec3,
+    vt: DVec3,
+    (before, vn_before): (f64, f64),
+    vn_d: f64,
+    dt: f64,
+) -> (DVec3, f64) {
+    if law.limit_force() {
+        // The limit stays at zero once reached: nothing restarts.
+        return (xi, -1.0);
+    }
+    let (kp, gp, _, _) = law.coefficients(pair, c.r_eff, c.m_eff, before.max(0.0));
+    let (kc, gc, _, _) = law.coefficients(pair, c.r_eff, c.m_eff, c.delta.max(0.0));
+    let f_before = kp * before - gp * vn_before;
+    let f_now = kc * c.delta - gc * vn_d;
+    let crossed = before > 0.0 && c.delta > 0.0 && f_before * f_now < 0.0;
+    let after = if crossed { f_now / (f_now - f_before) } else { -1.0 };
+    (if crossed { vt * (after * dt) } else { xi }, after)
+}
+
+/// The share of the step over which the tangential dashpot acts, from whether the contact slides now
+/// (`slip`), its distance from the Coulomb limit now and at the last evaluation (`gap`, `was`, m: < 0
+/// sticking, > 0 a sliding trial's overshoot, 0 unknown) and the fraction of the interval since a
+/// tension onset (`crossed`, < 0 without one). 1 while it sticks and 0 while it slides; at a switch, the
+/// part of this kick's step (centred on the evaluation) spent sticking, plus what the last kick missed
+/// or minus what it had too much, so that the dashpot's impulse starts or stops at the switch. Sticking
+/// to sliding: the distance went through zero at the fraction −was/(gap − was) of the interval.
+/// Sliding to sticking: the overshoots (each the mean rate of approach to the limit over its interval,
+/// times Δt) went through zero at was/(was − gap) of the interval between their midpoints. After a tension
+/// onset the contact slid up to the crossing.
+#[inline(always)]
+fn dashpot_share(slip: bool, gap: f64, was: f64, crossed: f64) -> f64 {
+    if crossed >= 0.0 {
+        if slip { 0.0 } else { 0.5 + crossed }
+    } else if slip {
+        if was < 0.0 { -was / (gap - was) - 0.5 } else { 0.0 }
+    } else if was > 0.0 {
+        2.0 - was / (was - gap)
+    } else {
+        1.0
+    }
 }
 
 /// Resolves one contact: [`resolve_core`], and the rolling resistance torque when `rolling`. `hist` is

@@ -547,7 +547,8 @@ impl Contacts {
         self.each_contact(p, t, since, |pair, c, mut hist| {
             resolve(law, pair, c, false, &mut hist, since);
             let kt = law.normal(pair, c).kt;
-            e += law.stored_energy(pair, c.r_eff, c.m_eff, c.delta) + 0.5 * kt * hist.length_squared();
+            e += law.stored_energy(pair, c.r_eff, c.m_eff, c.delta)
+                + 0.5 * kt * (hist - hist.dot(c.n) * c.n).length_squared();
         });
         e
     }

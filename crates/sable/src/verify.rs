@@ -548,20 +548,63 @@ pub fn oblique_restitution(per_contact: f64, phase: f64, model: ContactModel, e:
     e_t.is_finite().then_some(e_t)
 }
 
+/// The same impact between two equal spheres (radius 5 mm, relative velocity 1 m/s normal and 0.3 m/s
+/// tangential, each with half of it in the centre-of-mass frame): the ratio of the contact points'
+/// relative tangential velocity after and before, along the normal at the end. Here the normal turns
+/// during the contact and both spheres spin. `None` if the run fails or gives a non-finite value.
+pub fn oblique_pair_restitution(per_contact: f64, phase: f64, model: ContactModel, e: f64) -> Option<f64> {
+    let (r, rho, young, vn, vt) = (0.005f64, 2500.0, 1e8, 1.0, 0.3);
+    let mat = Material::new("m", young, 0.3, rho, e, 0.5);
+    let m = crate::state::sphere_mass(rho, r);
+    let e_star = young / (2.0 * (1.0 - 0.09));
+    let t_contact = hertz(e_star, 0.5 * r, 0.5 * m, vn).2;
+    let dt = t_contact / per_contact;
+    let gap = vn * dt * (3.0 + phase);
+    // Placed so that the centres line up along z when the surfaces meet (after `gap / vn`), whatever dt.
+    let lateral = DVec3::X * (0.5 * vt * gap / vn);
+    let a = sphere(DVec3::Z * (r + 0.5 * gap) - lateral, DVec3::new(0.5 * vt, 0.0, -0.5 * vn), r, rho);
+    let b = sphere(-DVec3::Z * (r + 0.5 * gap) + lateral, DVec3::new(-0.5 * vt, 0.0, 0.5 * vn), r, rho);
+    let mut sys = system(&[a, b], vec![mat], vec![], model, DVec3::ZERO)?;
+    let mut it = Integrator::new(Scheme::LeapfrogDkd, dt).ok()?;
+    for _ in 0..(3.0 * t_contact / dt) as usize + 10 {
+        it.step(&mut sys);
+    }
+    let q = sys.particles();
+    // The normal at separation: the centres move apart in a straight line since, so it is where that
+    // line was 2r long (s before now), independent of how long the flight lasted.
+    let (d, v) = (q.pos[0] - q.pos[1], q.vel[0] - q.vel[1]);
+    let (dv, v2) = (d.dot(v), v.length_squared());
+    let s = (dv - (dv * dv - v2 * (d.length_squared() - 4.0 * r * r)).sqrt()) / v2;
+    let n = (d - v * s).normalize();
+    let vc = v - (r * q.omega[0] + r * q.omega[1]).cross(n);
+    let t = DVec3::X - DVec3::X.dot(n) * n;
+    let e_t = (vc - vc.dot(n) * n).dot(t.normalize()) / vt;
+    e_t.is_finite().then_some(e_t)
+}
+
 /// [`oblique_restitution`] averaged over 8 positions of the contact's start within a step.
 pub fn oblique_mean_restitution(per_contact: f64, model: ContactModel, e: f64) -> Option<f64> {
+    mean_over_phases(|phase| oblique_restitution(per_contact, phase, model, e))
+}
+
+/// [`oblique_pair_restitution`] averaged over 8 positions of the contact's start within a step.
+pub fn oblique_pair_mean_restitution(per_contact: f64, model: ContactModel, e: f64) -> Option<f64> {
+    mean_over_phases(|phase| oblique_pair_restitution(per_contact, phase, model, e))
+}
+
+fn mean_over_phases(f: impl Fn(f64) -> Option<f64>) -> Option<f64> {
     let mut sum = 0.0;
     for k in 0..8 {
-        sum += oblique_restitution(per_contact, (k as f64 + 0.5) / 8.0, model, e)?;
+        sum += f((k as f64 + 0.5) / 8.0)?;
     }
     Some(sum / 8.0)
 }
 
-/// The tangential restitution's error of the oblique impact (e = 0.6, `limit_force`, no tangential dashpot)
+/// The tangential restitution's error of the oblique impact on a wall (e = 0.6, LIGGGHTS' default model)
 /// against a run at 8000 steps per contact, mean of 8 phases, at 15 to 240 steps per contact: (steps,
 /// |error|), for the `sable verify --out` report.
 pub fn tangential_curve(dashpot: Dashpot) -> Vec<(f64, f64)> {
-    let model = ContactModel { dashpot, limit_force: true, tangential_damping: false, ..Default::default() };
+    let model = ContactModel { dashpot, ..Default::default() };
     let Some(reference) = oblique_restitution(8000.0, 0.5, model, 0.6) else { return Vec::new() };
     [15.0, 30.0, 60.0, 120.0, 240.0]
         .iter()
@@ -579,26 +622,39 @@ pub fn energy_curve(dashpot: Dashpot) -> Vec<(f64, f64)> {
         .collect()
 }
 
-fn tangential_restitution(cases: &mut Vec<Case>) {
-    let source = "a run at 8000 steps per contact (issue 15: second order where the tangential force is smooth: \
-                  no attractive normal force, no tangential dashpot; docs/GRANULAR.md)";
-    let model = ContactModel {
-        dashpot: Dashpot::SecondOrder,
-        limit_force: true,
-        tangential_damping: false,
-        ..Default::default()
+/// The tangential restitution of the oblique impact on a wall ([`oblique_restitution`]) or between two
+/// spheres ([`oblique_pair_restitution`]) with `model` and restitution `e`, from a run at 8000 steps per
+/// contact, and the errors against it of the means over 8 phases at each of `steps` steps per contact.
+pub fn oblique_errors(pair: bool, model: ContactModel, e: f64, steps: &[f64]) -> Option<(f64, Vec<f64>)> {
+    let reference = if pair {
+        oblique_pair_restitution(8000.0, 0.5, model, e)?
+    } else {
+        oblique_restitution(8000.0, 0.5, model, e)?
     };
-    let name = "second-order dashpots, oblique impact (e = 0.6, limit_force, no tangential dashpot): observed order of \
-                the tangential restitution (30 to 120 steps)";
-    let errs = oblique_restitution(8000.0, 0.5, model, 0.6).and_then(|reference| {
-        [30.0, 120.0]
-            .iter()
-            .map(|&k| Some(oblique_mean_restitution(k, model, 0.6)? - reference))
-            .collect::<Option<Vec<f64>>>()
-    });
-    match errs {
-        Some(e) => cases.push(absolute(name, (e[0] / e[1]).abs().log2() / 2.0, 2.0, 0.2, source)),
-        None => cases.push(failed(name, source)),
+    let mean =
+        |k| if pair { oblique_pair_mean_restitution(k, model, e) } else { oblique_mean_restitution(k, model, e) };
+    let errs = steps.iter().map(|&k| Some(mean(k)? - reference)).collect::<Option<Vec<f64>>>()?;
+    Some((reference, errs))
+}
+
+fn tangential_restitution(cases: &mut Vec<Case>) {
+    let source = "a run at 8000 steps per contact (issue 15: the history's lever arms and a pair's normal at the held \
+                  velocity's time, the history restarted where F_n changes sign, the tangential dashpot over the part \
+                  of the step spent sticking; docs/GRANULAR.md, \"Tangential restitution\")";
+    let model = ContactModel { dashpot: Dashpot::SecondOrder, ..Default::default() };
+    for (pair, what) in [(false, "on a wall"), (true, "of two spheres")] {
+        for e in [0.6, 0.9] {
+            let name = format!(
+                "second-order dashpots, oblique impact {what} (e = {e}, LIGGGHTS' default model): observed order of \
+                 the tangential restitution (30 to 240 steps)"
+            );
+            match oblique_errors(pair, model, e, &[30.0, 240.0]) {
+                // 1.9 to 2.7: at least 1.9, as issue 15 asks (2.43 measured where the error at 240 steps is
+                // already below 5e-6).
+                Some((_, x)) => cases.push(absolute(name, (x[0] / x[1]).abs().log2() / 3.0, 2.3, 0.4, source)),
+                None => cases.push(failed(name, source)),
+            }
+        }
     }
 }
 

@@ -122,29 +122,44 @@ fn oblique_mean(per_contact: f64, dashpot: Dashpot, e: f64, limit_force: bool, t
     sable::verify::oblique_mean_restitution(per_contact, model, e).unwrap()
 }
 
-/// With the default model (e = 0.6; the contact slides, then sticks), against a run at 4000 steps per
-/// contact: both dashpots converge at first order; the second-order one has half the error. The end of the
-/// contact, where the dashpot pulls and friction acts under tension, bounds it alone: without the
-/// tangential dashpot the second-order dashpots still converge at first order (measured 1.14 from 30 to
-/// 120 steps) unless `limit_force` removes the attraction (the next test).
+/// The errors of the tangential restitution of the default model (attractive end, tangential dashpot)
+/// against a run at 8000 steps per contact, at 15, 30, 60, 120 and 240 steps per contact, for the impact on
+/// a wall or between two spheres (`sable::verify::oblique_pair_restitution`).
+fn default_model_errors(pair: bool, dashpot: Dashpot, e: f64) -> (f64, Vec<f64>) {
+    let model = ContactModel { dashpot, ..Default::default() };
+    sable::verify::oblique_errors(pair, model, e, &[15.0, 30.0, 60.0, 120.0, 240.0]).unwrap()
+}
+
+/// With LIGGGHTS' defaults (the normal dashpot pulls at the end of the contact and friction acts under
+/// that tension, μ|F_n|; the tangential dashpot acts while the contact sticks), the second-order dashpots
+/// give the tangential restitution of an oblique impact to second order, on a wall and between two
+/// spheres (measured, 30 → 240 steps per contact, e = 0.6: 2.40 wall, 2.05 pair; e = 0.9: 1.95, 1.99; for
+/// e = 0.3 the restitution is about 0 and the error below 2e-5 of the incoming tangential velocity from 30
+/// steps on); lagged dashpots converge at first order. What it takes (docs/GRANULAR.md, "Tangential
+/// restitution"): the history's lever arms and a pair's normal at the held velocity's time, the history
+/// restarted where the normal force changes sign, and the tangential dashpot over the part of the step
+/// spent sticking.
 #[test]
-fn the_tangential_restitution_of_an_oblique_impact_converges_at_first_order() {
-    let reference = oblique(4000.0, 0.5, Dashpot::SecondOrder, 0.6, false, false);
-    let e = [30.0, 120.0].map(|k| oblique_mean(k, Dashpot::SecondOrder, 0.6, false, false) - reference);
-    let order = (e[0] / e[1]).abs().log2() / 2.0;
-    eprintln!("second-order, attraction, no tangential dashpot: errors {e:?} at 30 and 120 steps, order {order:.3}");
-    assert!((order - 1.0).abs() < 0.2, "order {order}");
-    let mut errs = vec![];
-    for d in [Dashpot::Lagged, Dashpot::SecondOrder] {
-        let reference = oblique(4000.0, 0.5, d, 0.6, false, true);
-        let e = [30.0, 120.0].map(|k| oblique_mean(k, d, 0.6, false, true) - reference);
-        let order = (e[0] / e[1]).abs().log2() / 2.0;
-        eprintln!("{d:?}: e_t {reference:.5}, errors {e:?} at 30 and 120 steps per contact, order {order:.3}");
-        assert!(reference > 0.05 && reference < 0.2, "{reference}");
-        assert!((order - 1.0).abs() < 0.15, "{d:?}: order {order}");
-        errs.push(e[1]);
+fn the_tangential_restitution_of_the_default_model_is_second_order() {
+    for pair in [false, true] {
+        for e in [0.3, 0.6, 0.9] {
+            let (reference, errs) = default_model_errors(pair, Dashpot::SecondOrder, e);
+            let order = (errs[1] / errs[4]).abs().log2() / 3.0;
+            eprintln!("second-order, pair {pair}, e {e}: e_t {reference:.5}, errors {errs:?}, order 30→240 {order:.2}");
+            if e < 0.5 {
+                assert!(reference.abs() < 0.02, "{reference}");
+                assert!(errs[1..].iter().all(|x| x.abs() < 2e-5) && errs[0].abs() < 1e-3, "{errs:?}");
+            } else {
+                assert!(order > 1.9, "pair {pair} e {e}: {errs:?}");
+                // Each halving of the step divides the error by more than 3.
+                assert!(errs[1..].windows(2).all(|w| (w[0] / w[1]).abs() > 3.0), "pair {pair} e {e}: {errs:?}");
+            }
+        }
+        let (_, errs) = default_model_errors(pair, Dashpot::Lagged, 0.6);
+        let order = (errs[1] / errs[4]).abs().log2() / 3.0;
+        eprintln!("lagged, pair {pair}, e 0.6: errors {errs:?}, order 30→240 {order:.2}");
+        assert!((order - 1.0).abs() < 0.15, "lagged pair {pair}: {errs:?}");
     }
-    assert!(errs[1].abs() < 0.6 * errs[0].abs(), "{errs:?}");
 }
 
 /// Without an attractive normal force (`limit_force`) and without the tangential dashpot, the second-order
