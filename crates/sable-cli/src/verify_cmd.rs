@@ -74,11 +74,11 @@ pub fn run(a: VerifyArgs) -> Result<(), CliError> {
         };
         plot::loglog(
             &dir.join("tangential.png"),
-            "tangential restitution error, oblique impact, e = 0.6, limit_force, no tangential dashpot",
+            "tangential restitution error, oblique impact on a wall, e = 0.6, LIGGGHTS' default model",
             ("steps per contact", "|e_t - e_t(8000 steps)| (mean of 8 phases)"),
             &curves(sable::verify::tangential_curve),
         )?;
-        md.push_str("\nTangential restitution error against the steps per contact (lagged: first order; second-order: second order where the tangential force is smooth, docs/GRANULAR.md):\n\n");
+        md.push_str("\nTangential restitution error against the steps per contact (lagged: first order; second-order: second order, docs/GRANULAR.md, Tangential restitution):\n\n");
         md.push_str("![tangential](tangential.png)\n");
         plot::loglog(
             &dir.join("energy.png"),

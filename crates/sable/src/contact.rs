@@ -82,7 +82,10 @@ pub enum Dashpot {
     /// Second order with the leapfrogs: the dashpots read the velocity extrapolated to the positions' time
     /// from the last three evaluations, and the normal force of Hertz and Hooke is its exact average over
     /// the step for an overlap changing linearly at that velocity (which resolves the onset and the end of
-    /// each contact within the step; pairs closer than the step's approach are tested too).
+    /// each contact within the step; pairs closer than the step's approach are tested too). The tangential
+    /// history grows with lever arms and a pair's normal at the held velocity's time, restarts where the
+    /// normal force changes sign, and the tangential dashpot acts over the part of the step spent sticking
+    /// (see [`resolve_core`]).
     SecondOrder,
 }
 

@@ -109,6 +109,11 @@ fn lagged_dashpots_give_the_restitution_to_first_order() {
     assert!((order - 1.0).abs() < 0.2, "order {order}");
 }
 
+/// The numbers of `v` in scientific notation, for the printed measurements.
+fn sci(v: &[f64]) -> String {
+    v.iter().map(|x| format!("{x:.2e}")).collect::<Vec<_>>().join(", ")
+}
+
 /// `sable::verify::oblique_restitution`: an oblique impact on a wall (1 m/s normal, 0.3 m/s tangential,
 /// μ = 0.5, restitution `e`).
 fn oblique(per_contact: f64, phase: f64, dashpot: Dashpot, e: f64, limit_force: bool, tangential_damping: bool) -> f64 {
@@ -123,11 +128,11 @@ fn oblique_mean(per_contact: f64, dashpot: Dashpot, e: f64, limit_force: bool, t
 }
 
 /// The errors of the tangential restitution of the default model (attractive end, tangential dashpot)
-/// against a run at 8000 steps per contact, at 15, 30, 60, 120 and 240 steps per contact, for the impact on
+/// against a run at 8000 steps per contact, at 15, 17, 30, 60, 120 and 240 steps per contact, for the impact on
 /// a wall or between two spheres (`sable::verify::oblique_pair_restitution`).
 fn default_model_errors(pair: bool, dashpot: Dashpot, e: f64) -> (f64, Vec<f64>) {
     let model = ContactModel { dashpot, ..Default::default() };
-    sable::verify::oblique_errors(pair, model, e, &[15.0, 30.0, 60.0, 120.0, 240.0]).unwrap()
+    sable::verify::oblique_errors(pair, model, e, &[15.0, 17.0, 30.0, 60.0, 120.0, 240.0]).unwrap()
 }
 
 /// With LIGGGHTS' defaults (the normal dashpot pulls at the end of the contact and friction acts under
@@ -144,29 +149,35 @@ fn the_tangential_restitution_of_the_default_model_is_second_order() {
     for pair in [false, true] {
         for e in [0.3, 0.6, 0.9] {
             let (reference, errs) = default_model_errors(pair, Dashpot::SecondOrder, e);
-            let order = (errs[1] / errs[4]).abs().log2() / 3.0;
-            eprintln!("second-order, pair {pair}, e {e}: e_t {reference:.5}, errors {errs:?}, order 30→240 {order:.2}");
+            let order = (errs[2] / errs[5]).abs().log2() / 3.0;
+            let at17 = errs[1] / reference;
+            eprintln!(
+                "second-order, pair {pair}, e {e}: e_t {reference:.5}, errors {}, relative at 17 steps \
+                 {at17:.4}, order 30→240 {order:.2}",
+                sci(&errs)
+            );
             if e < 0.5 {
                 assert!(reference.abs() < 0.02, "{reference}");
-                assert!(errs[1..].iter().all(|x| x.abs() < 2e-5) && errs[0].abs() < 1e-3, "{errs:?}");
+                assert!(errs[2..].iter().all(|x| x.abs() < 2e-5) && errs[0].abs() < 1e-3, "{errs:?}");
             } else {
                 assert!(order > 1.9, "pair {pair} e {e}: {errs:?}");
                 // Each halving of the step divides the error by more than 3.
-                assert!(errs[1..].windows(2).all(|w| (w[0] / w[1]).abs() > 3.0), "pair {pair} e {e}: {errs:?}");
+                assert!(errs[2..].windows(2).all(|w| (w[0] / w[1]).abs() > 3.0), "pair {pair} e {e}: {errs:?}");
             }
         }
         let (_, errs) = default_model_errors(pair, Dashpot::Lagged, 0.6);
-        let order = (errs[1] / errs[4]).abs().log2() / 3.0;
-        eprintln!("lagged, pair {pair}, e 0.6: errors {errs:?}, order 30→240 {order:.2}");
+        let order = (errs[2] / errs[5]).abs().log2() / 3.0;
+        eprintln!("lagged, pair {pair}, e 0.6: errors {}, order 30→240 {order:.2}", sci(&errs));
         assert!((order - 1.0).abs() < 0.15, "lagged pair {pair}: {errs:?}");
     }
 }
 
 /// Without an attractive normal force (`limit_force`) and without the tangential dashpot, the second-order
 /// dashpots give the tangential restitution to second order (measured, 15→30→60→120 steps per contact:
-/// e = 0.3: 2.33, 2.19, 2.15; e = 0.6: 2.12, 2.05, 1.99; e = 0.9: 1.98, 1.91, 1.81, asserted above 1.9
-/// for e = 0.3 and 0.6, above 1.75 for e = 0.9), the lagged ones to first order. (With the attractive end of the contact, or with the tangential dashpot, whose force jumps
-/// where the contact starts to slide, the order falls to 1: the test above.)
+/// e = 0.3: 2.32, 2.16, 2.09; e = 0.6: 2.13, 2.07, 2.04; e = 0.9: 2.04, 2.02, 2.01; asserted above 1.9), the
+/// lagged ones to first order. With `limit_force` and the tangential dashpot the error is small but of no
+/// clean order (the switch to sticking where the clamped normal force reaches zero is not located):
+/// asserted below 1e-3 from 60 steps per contact.
 #[test]
 fn the_tangential_restitution_is_second_order_without_attraction_or_tangential_dashpot() {
     for e in [0.3, 0.6, 0.9] {
@@ -177,14 +188,21 @@ fn the_tangential_restitution_is_second_order_without_attraction_or_tangential_d
             let reference = oblique(8000.0, 0.5, d, e, true, false);
             let errs = [15.0, 30.0, 60.0, 120.0].map(|k| oblique_mean(k, d, e, true, false) - reference);
             let orders: Vec<f64> = errs.windows(2).map(|w| (w[0] / w[1]).abs().log2()).collect();
-            eprintln!("{d:?} e {e}: e_t {reference:.5}, errors {errs:?}, orders {orders:?}");
+            eprintln!("{d:?} e {e}: e_t {reference:.5}, errors {}, orders {orders:.2?}", sci(&errs));
             for o in orders {
                 match d {
-                    Dashpot::SecondOrder => assert!(o > if e < 0.8 { 1.9 } else { 1.75 }, "e {e}: orders {errs:?}"),
+                    Dashpot::SecondOrder => assert!(o > 1.9, "e {e}: orders {errs:?}"),
                     Dashpot::Lagged => assert!((0.8..1.4).contains(&o), "e {e} lagged: {errs:?}"),
                 }
             }
         }
+        let reference = oblique(8000.0, 0.5, Dashpot::SecondOrder, e, true, true);
+        let errs = [60.0, 120.0, 240.0].map(|k| oblique_mean(k, Dashpot::SecondOrder, e, true, true) - reference);
+        eprintln!(
+            "SecondOrder, limit_force and tangential dashpot, e {e}: errors {} at 60, 120, 240 steps",
+            sci(&errs)
+        );
+        assert!(errs.iter().all(|x| x.abs() < 1e-3), "e {e}: {errs:?}");
     }
 }
 
