@@ -157,6 +157,9 @@ pub struct Contacts {
     wall_history: Vec<DVec3>,
     /// Per wall slot, with EPSD2: the rolling torque on the particle, N·m (empty without EPSD2).
     wall_rolling: Vec<DVec3>,
+    /// Per wall slot, what the last evaluation's contact did to the wall: force (N) and torque about the
+    /// origin (N·m); meaningful only where `wall_touching` is true.
+    wall_load: Vec<[DVec3; 2]>,
     /// Overlap limit (fraction of the smaller radius) beyond which the state is flagged.
     max_overlap: f64,
     /// Smallest slot whose overlap exceeded the limit at the last evaluation (`usize::MAX`: none).
@@ -223,6 +226,7 @@ impl Contacts {
             wall_particle: Vec::new(),
             wall_touching: Vec::new(),
             wall_history: Vec::new(),
+            wall_load: Vec::new(),
             wall_rolling: Vec::new(),
             max_overlap: DEFAULT_MAX_OVERLAP,
             bad_slot: usize::MAX,
@@ -495,6 +499,31 @@ impl Contacts {
     /// Whether the particle of each wall slot touched the wall at the last evaluation.
     pub fn wall_touching(&self) -> &[bool] {
         &self.wall_touching
+    }
+
+    /// What the particles' contacts did to each wall at the last evaluation, one entry per wall (in the
+    /// order of [`Contacts::walls`]): the total force on it (N) and the torque about `about` (m), N·m.
+    /// Each contact gives the wall the opposite of the force on its particle and of the particle's
+    /// angular momentum change about the point (so that the two add to zero with the particles', rolling
+    /// resistance included). Summed in slot order: the same bits for any thread count. Zero before the
+    /// first evaluation (a resumed run's included).
+    pub fn wall_loads(&self, about: DVec3) -> Vec<WallLoad> {
+        let mut loads = vec![WallLoad::default(); self.walls.len()];
+        if self.wall_load.len() != self.wall_touching.len() {
+            return loads;
+        }
+        for (s, _, w) in self.wall_slots() {
+            if self.wall_touching[s] {
+                let [f, t] = self.wall_load[s];
+                loads[w].force += f;
+                loads[w].torque += t;
+            }
+        }
+        for l in &mut loads {
+            // Moving the reference point from the origin to `about`: τ_about = τ_O − about × F.
+            l.torque -= about.cross(l.force);
+        }
+        loads
     }
 
     /// Every (particle, candidate wall) slot as (slot, particle, wall), in slot order: the walls each
@@ -1012,12 +1041,14 @@ impl Contacts {
         // split at chunk boundaries (a vector of one entry per chunk, allocated per evaluation, as is each
         // chunk's staging buffer below).
         let mut parts = Vec::with_capacity(n_chunks);
+        self.wall_load.resize(self.wall_touching.len(), [DVec3::ZERO; 2]);
         {
             let mut c_rest = &mut self.contact_of[..];
             let (mut h_rest, mut o_rest) = (&mut self.history[..], &mut self.other[..]);
             let (mut f_rest, mut q_rest, mut has_rest) = (&mut force[..], &mut torque[..], &mut has[..]);
             let (mut wh_rest, mut wt_rest) = (&mut self.wall_history[..], &mut self.wall_touching[..]);
             let (mut r_rest, mut wr_rest) = (&mut self.rolling[..], &mut self.wall_rolling[..]);
+            let mut wl_rest = &mut self.wall_load[..];
             for c in 0..n_chunks {
                 let (i0, i1) = (c * chunk, ((c + 1) * chunk).min(n));
                 let slots = (list.row_start[i1] - list.row_start[i0]) as usize;
@@ -1031,13 +1062,15 @@ impl Contacts {
                 has_rest = hasr;
                 let (whc, whr) = std::mem::take(&mut wh_rest).split_at_mut(wall_slots);
                 let (wtc, wtr) = std::mem::take(&mut wt_rest).split_at_mut(wall_slots);
+                let (wlc, wlr) = std::mem::take(&mut wl_rest).split_at_mut(wall_slots);
+                wl_rest = wlr;
                 // The rolling torques exist only with EPSD2 (their slices are empty otherwise).
                 let (rc, rr) = std::mem::take(&mut r_rest).split_at_mut(if epsd2 { slots } else { 0 });
                 let (wrc, wrr) = std::mem::take(&mut wr_rest).split_at_mut(if epsd2 { wall_slots } else { 0 });
                 (c_rest, h_rest, o_rest, f_rest, q_rest, wh_rest, wt_rest) = (cr, hr, or, fr, qr, whr, wtr);
                 (r_rest, wr_rest) = (rr, wrr);
                 let out = Chunk { contact_of: cc, history: hc, rolling: rc, other: oc, f: fc, q: qc, has: hasc };
-                parts.push((i0, out, (whc, wtc, wrc)));
+                parts.push((i0, out, (whc, wtc, wrc, wlc)));
             }
         }
         let slot_row = list.rows();
@@ -1056,7 +1089,7 @@ impl Contacts {
         let rolling_prev = &self.rolling_prev[..];
         let (bad_slot, bad_wall) = parts
             .into_par_iter()
-            .map(|(i0, mut out, (whist, wtouch, wroll))| {
+            .map(|(i0, mut out, (whist, wtouch, wroll, wload))| {
                 let s0 = list.row_start[i0] as usize;
                 let (mut bad_slot, mut bad_wall) = (usize::MAX, usize::MAX);
                 // Force and torque are written (from zero) only for particles with a contact.
@@ -1190,6 +1223,9 @@ impl Contacts {
                     out.f[k] += res.force;
                     out.q[k] += res.torque_i;
                     wtouch[lw] = true;
+                    // The reaction: the opposite force, and the opposite of the particle's angular momentum
+                    // change about the origin (x × F plus the torque about its centre, rolling included).
+                    wload[lw] = [-res.force, -(xi.cross(res.force) + res.torque_i)];
                     if delta > limit * ri && bad_wall == usize::MAX {
                         bad_wall = ws;
                     }
@@ -1221,6 +1257,15 @@ impl Contacts {
             },
         );
     }
+}
+
+/// What the contacts did to one wall at an evaluation ([`Contacts::wall_loads`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct WallLoad {
+    /// Total force on the wall, N.
+    pub force: DVec3,
+    /// Total torque on the wall about the chosen point, N·m.
+    pub torque: DVec3,
 }
 
 /// The per-slot contact state of the pairs, as [`Contacts::save`] writes it: flag, tangential history and
