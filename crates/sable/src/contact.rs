@@ -468,11 +468,12 @@ pub struct Resolved {
 /// test is a select), so that the batched kernel ([`crate::kernel`]) compiles it, lane by lane, into
 /// vector instructions; the scalar [`resolve`] takes the branch instead, and gives the same bits.
 ///
-/// With [`Dashpot::SecondOrder`] three events within the step are located as well (docs/GRANULAR.md,
-/// "Tangential restitution"): the lever arms of the history increment are taken at the held velocity's
-/// time; where the normal force changed sign since the last evaluation (friction under tension) the
-/// history restarts from zero at the crossing; and where the contact switched between sticking and
-/// sliding, the tangential dashpot acts over the part of the step spent sticking. For the last, the
+/// With [`Dashpot::SecondOrder`] the tangential part follows what happens within the step too
+/// (docs/GRANULAR.md, "Tangential restitution"): the history increment takes the lever arms and a pair's
+/// normal at the held velocity's time; where the normal force changed sign since the last evaluation
+/// (friction under tension) the history restarts from zero at the crossing; and where the contact switched
+/// between sticking and sliding, the tangential dashpot acts over the part of the step spent sticking. For
+/// the last, the
 /// history's component along the normal (which the spring never reads: it is projected out) carries the
 /// distance of the spring from the Coulomb limit, (|k_t ξ| − μ F)/k_t in m, from one evaluation to the next.
 #[inline(always)]
@@ -529,11 +530,11 @@ pub fn resolve_core<L: ForceLaw, const SELECT: bool>(
     } else {
         dt
     };
-    // Second order: the history's component along the normal of the last evaluation is the distance
-    // from the Coulomb limit then (see above); the normal of a pair turned since (its centres drifted
-    // apart by the held velocity over `dt`), a plane's did not.
-    // The overlap and normal velocity then: δ + v_n Δt on a plane, and for a pair those along its normal
-    // then, with the velocity 2 v − v_d (the held one is half an interval later, the dashpots' a whole one).
+    // Second order, the state at the last evaluation, `dt` ago. The history's component along the normal
+    // then is the distance from the Coulomb limit then (see above); a pair's normal turned since (its
+    // centres drifted apart by exactly the held velocity times `dt`), a plane's did not. The overlap and
+    // normal velocity then: δ + v_n Δt on a plane, and for a pair those along its normal then, with the
+    // velocity 2 v − v_d (the held velocity is half an interval earlier than the dashpots' one).
     let (hist, was, delta_before, vn_before) = if L::SECOND_ORDER {
         let v_before = 2.0 * c.v_rel - c.v_dash;
         if c.wall {
@@ -594,9 +595,9 @@ pub fn resolve_core<L: ForceLaw, const SELECT: bool>(
 
 /// Friction under tension, to second order: where the normal force (without cohesion) changed sign since
 /// the last evaluation, `dt` ago, the Coulomb limit went through zero and so did the history; it
-/// restarts there and grows with `vt` over the fraction of the interval since. `then` is the overlap (m)
-/// and normal velocity (m/s) at the last evaluation (reconstructed by the caller), `vn_d` the dashpots'
-/// normal velocity now. Returns the history and that fraction (−1 without a crossing).
+/// restarts there and grows with `vt` over the fraction of the interval since. `(before, vn_before)` are
+/// the overlap (m) and normal velocity (m/s) at the last evaluation (reconstructed by the caller), `vn_d`
+/// the dashpots' normal velocity now. Returns the history and that fraction (−1 without a crossing).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn tension_onset<L: ForceLaw>(
