@@ -24,7 +24,11 @@ pub struct VerifyArgs {
     out: Option<PathBuf>,
 }
 
+/// One plot of the report: file stem, title, axis labels, the curve of each dashpot, the report's caption.
+struct Figure(&'static str, &'static str, (&'static str, &'static str), fn(Dashpot) -> Vec<(f64, f64)>, &'static str);
+
 /// Runs every case; exit status 4 when one fails.
+
 pub fn run(a: VerifyArgs) -> Result<(), CliError> {
     let cases = sable::verify::run();
     let passed = cases.iter().filter(|c| c.pass).count();
@@ -54,40 +58,39 @@ pub fn run(a: VerifyArgs) -> Result<(), CliError> {
             plot::convergence(&dir.join(&file), &st)?;
             let _ = writeln!(md, "![{}]({file})", p.id());
         }
-        let lines: Vec<(String, Vec<(f64, f64)>)> = [Dashpot::Lagged, Dashpot::SecondOrder]
-            .into_iter()
-            .map(|d| (format!("{} dashpots", d.id()), sable::verify::restitution_curve(d)))
-            .collect();
-        plot::loglog(
-            &dir.join("restitution.png"),
-            "restitution error, Hertz-Mindlin pair, e = 0.3, leapfrog-dkd",
-            ("steps per contact", "|e_measured / e - 1| (mean of 8 phases)"),
-            &lines,
-        )?;
-        md.push_str("\nRestitution error against the steps per contact (lagged: first order; second-order):\n\n");
-        md.push_str("![restitution](restitution.png)\n");
-        let curves = |f: fn(Dashpot) -> Vec<(f64, f64)>| -> Vec<(String, Vec<(f64, f64)>)> {
-            [Dashpot::Lagged, Dashpot::SecondOrder]
+        // Each curve, lagged against second-order dashpots: (file, title, axes, curve, what the report says).
+        let figures: [Figure; 3] = [
+            Figure(
+                "restitution",
+                "restitution error, Hertz-Mindlin pair, e = 0.3, leapfrog-dkd",
+                ("steps per contact", "|e_measured / e - 1| (mean of 8 phases)"),
+                sable::verify::restitution_curve,
+                "Restitution error against the steps per contact (lagged: first order; second-order)",
+            ),
+            Figure(
+                "tangential",
+                "tangential restitution error, oblique impact on a wall, e = 0.6, LIGGGHTS' default model",
+                ("steps per contact", "|e_t - e_t(8000 steps)| (mean of 8 phases)"),
+                sable::verify::tangential_curve,
+                "Tangential restitution error against the steps per contact (lagged: first order; second-order: \
+                 second order, docs/GRANULAR.md, Tangential restitution)",
+            ),
+            Figure(
+                "energy",
+                "energy balance: dissipated energy of an elastic frictionless drop (e = 1, mu = 0)",
+                ("dt (us)", "largest |D| / energy"),
+                sable::verify::energy_curve,
+                "Dissipated energy where nothing dissipates (the scheme's error, second order), against dt",
+            ),
+        ];
+        for Figure(name, title, axes, curve, caption) in figures {
+            let lines: Vec<(String, Vec<(f64, f64)>)> = [Dashpot::Lagged, Dashpot::SecondOrder]
                 .into_iter()
-                .map(|d| (format!("{} dashpots", d.id()), f(d)))
-                .collect()
-        };
-        plot::loglog(
-            &dir.join("tangential.png"),
-            "tangential restitution error, oblique impact on a wall, e = 0.6, LIGGGHTS' default model",
-            ("steps per contact", "|e_t - e_t(8000 steps)| (mean of 8 phases)"),
-            &curves(sable::verify::tangential_curve),
-        )?;
-        md.push_str("\nTangential restitution error against the steps per contact (lagged: first order; second-order: second order, docs/GRANULAR.md, Tangential restitution):\n\n");
-        md.push_str("![tangential](tangential.png)\n");
-        plot::loglog(
-            &dir.join("energy.png"),
-            "energy balance: dissipated energy of an elastic frictionless drop (e = 1, mu = 0)",
-            ("dt (us)", "largest |D| / energy"),
-            &curves(sable::verify::energy_curve),
-        )?;
-        md.push_str("\nDissipated energy where nothing dissipates (the scheme's error, second order), against dt:\n\n");
-        md.push_str("![energy](energy.png)\n");
+                .map(|d| (format!("{} dashpots", d.id()), curve(d)))
+                .collect();
+            plot::loglog(&dir.join(format!("{name}.png")), title, axes, &lines)?;
+            let _ = writeln!(md, "\n{caption}:\n\n![{name}]({name}.png)");
+        }
         output::write_atomic(&dir.join("report.md"), md.as_bytes())?;
     }
     if a.json {
