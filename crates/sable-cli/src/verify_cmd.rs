@@ -28,7 +28,6 @@ pub struct VerifyArgs {
 struct Figure(&'static str, &'static str, (&'static str, &'static str), fn(Dashpot) -> Vec<(f64, f64)>, &'static str);
 
 /// Runs every case; exit status 4 when one fails.
-
 pub fn run(a: VerifyArgs) -> Result<(), CliError> {
     let cases = sable::verify::run();
     let passed = cases.iter().filter(|c| c.pass).count();
