@@ -966,11 +966,12 @@ impl Integrator {
                     total[f.j] += force * coef.inv_mass[f.j];
                 }
                 // The contacts' share of the kick's kinetic energy change, as the leapfrogs' pass adds it.
-                let contact_force = if b.force.is_empty() { Vec::new() } else { b.masked(&b.force) };
                 let mut work = std::mem::take(&mut b.work);
                 work.resize(p.len(), 0.0);
+                // Taken out for the loops (the drift borrows the buffers), put back after.
+                let (force, has) = (std::mem::take(&mut b.force), std::mem::take(&mut b.has_force));
                 let mut add_work = |i: usize, v: DVec3, v_new: DVec3| {
-                    if let Some(f) = contact_force.get(i) {
+                    if let (Some(f), Some(true)) = (force.get(i), has.get(i)) {
                         work[i] += 0.5 * h * f.dot(v + v_new);
                     }
                 };
@@ -997,14 +998,15 @@ impl Integrator {
                     b.kicked += h;
                 }
                 if rotation {
-                    let torque = b.masked(&b.torque);
-                    for (i, ((w, q), ii)) in p.omega.iter_mut().zip(&torque).zip(&coef.inv_inertia).enumerate() {
-                        let w_new = *w + *q * *ii * h;
+                    // The torque where the last evaluation left one (no copy of the masked buffer).
+                    let torques = b.torque.iter().zip(&has).map(|(q, &on)| if on { *q } else { DVec3::ZERO });
+                    for (i, ((w, q), ii)) in p.omega.iter_mut().zip(torques).zip(&coef.inv_inertia).enumerate() {
+                        let w_new = *w + q * *ii * h;
                         work[i] += 0.5 * h * q.dot(*w + w_new);
                         *w = w_new;
                     }
                 }
-                b.work = work;
+                (b.work, b.force, b.has_force) = (work, force, has);
                 if self.scheme == Scheme::Trapezoid {
                     rotate(p, 0.5 * h);
                 }
