@@ -506,7 +506,8 @@ impl Contacts {
     /// Each contact gives the wall the opposite of the force on its particle and of the particle's
     /// angular momentum change about the point (so that the two add to zero with the particles', rolling
     /// resistance included). Summed in slot order: the same bits for any thread count. Zero before the
-    /// first evaluation (a resumed run's included).
+    /// first evaluation (a resumed run's included) and after particles are added, removed or reordered,
+    /// until the next one.
     pub fn wall_loads(&self, about: DVec3) -> Vec<WallLoad> {
         let mut loads = vec![WallLoad::default(); self.walls.len()];
         if self.wall_load.len() != self.wall_touching.len() {
@@ -776,6 +777,8 @@ impl Contacts {
             wall_touching: walls.touching,
             wall_history: walls.history,
             wall_rolling: walls.rolling,
+            // The slots changed: the loads are the next evaluation's.
+            wall_load: Vec::new(),
             ..self.clone()
         };
         contacts.index_crossing();
