@@ -605,11 +605,9 @@ fn mean_over_phases(f: impl Fn(f64) -> Option<f64>) -> Option<f64> {
 /// |error|), for the `sable verify --out` report.
 pub fn tangential_curve(dashpot: Dashpot) -> Vec<(f64, f64)> {
     let model = ContactModel { dashpot, ..Default::default() };
-    let Some(reference) = oblique_restitution(8000.0, 0.5, model, 0.6) else { return Vec::new() };
-    [15.0, 30.0, 60.0, 120.0, 240.0]
-        .iter()
-        .filter_map(|&k| oblique_mean_restitution(k, model, 0.6).map(|e| (k, (e - reference).abs())))
-        .collect()
+    let steps = [15.0, 30.0, 60.0, 120.0, 240.0];
+    oblique_errors(false, model, 0.6, &steps)
+        .map_or_else(Vec::new, |(_, errs)| steps.iter().zip(errs).map(|(&k, e)| (k, e.abs())).collect())
 }
 
 /// The largest |D| over the energy of the elastic frictionless drop ([`energy_drift`], e = 1, μ = 0,
@@ -649,8 +647,8 @@ fn tangential_restitution(cases: &mut Vec<Case>) {
                  the tangential restitution (30 to 240 steps)"
             );
             match oblique_errors(pair, model, e, &[30.0, 240.0]) {
-                // 1.9 to 2.7: at least 1.9, as issue 15 asks (2.43 measured where the error at 240 steps is
-                // already below 5e-6).
+                // 1.9 to 2.7: at least 1.9, as issue 15 asks (2.35 measured on the wall at e = 0.6, where the
+                // error at 240 steps is already near 5e-6).
                 Some((_, x)) => cases.push(absolute(name, (x[0] / x[1]).abs().log2() / 3.0, 2.3, 0.4, source)),
                 None => cases.push(failed(name, source)),
             }
