@@ -37,7 +37,7 @@ fn an_elastic_frictionless_bounce_dissipates_nothing_to_second_order() {
 /// With dashpots and friction (e = 0.3, μ = 0.5) the dissipated energy only grows (no fall beyond 1e-9 of
 /// the energy with lagged dashpots; 8e-11 measured. With second-order ones, where a contact starts to
 /// slide the tangential dashpot's share of the step may be negative, taking back what the last kick
-/// dissipated past the switch: a dip of 1.6e-7 measured once, kdk at 4 µs, bounded here by 1e-6), and
+/// dissipated past the switch: dips of 2.0e-7 (dkd) and 7.2e-8 (kdk) measured at 4 µs, bounded here by 1e-6), and
 /// it is the same for every step, scheme and dashpot to 3e-4 (0.789 of the initial energy). The balance K + U + E_el + D closes to round-off with leapfrog-dkd (its kicks and
 /// drifts give gravity's work exactly) and to second order with leapfrog-kdk.
 #[test]
