@@ -8,12 +8,14 @@ use std::sync::atomic::AtomicBool;
 use std::sync::{Arc, OnceLock};
 use std::time::{Duration, Instant};
 
+use glam::DVec3;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
 use sable::checkpoint;
+use sable::granular::Violation;
 use sable::run::{CheckpointStore, OutputError};
-use sable::{Integrator, Output, RunEnd, Simulation, System};
+use sable::{Failure, Integrator, Output, RunEnd, Simulation, System};
 use sable_scenario::Scenario;
 use sable_scenario::advice::advise;
 
@@ -83,11 +85,19 @@ pub struct RunSummary {
     /// Differences from the checkpoint's run accepted on resume (`--allow-change`), one line each, with
     /// the step they apply from; empty otherwise.
     pub changes: Vec<String>,
+    /// What the contacts of the last step did to each wall, in the scenario's order (empty without walls).
+    pub walls: Vec<WallSummary>,
 }
 
-struct Series {
-    out: BufWriter<File>,
-    rows: Vec<SeriesRow>,
+/// The force and torque on one wall at the end of a run (as the last row of `walls.csv`).
+#[derive(Debug, Clone, Serialize)]
+pub struct WallSummary {
+    /// The wall's name in the scenario.
+    pub name: String,
+    /// Force on the wall, N.
+    pub force: [f64; 3],
+    /// Torque on the wall about its `torque_about` point, N·m.
+    pub torque: [f64; 3],
 }
 
 /// One row of the time series (the columns of [`SERIES_COLUMNS`]).
@@ -165,62 +175,98 @@ fn resume_from(
         .map_err(|e| CliError::Input(format!("cannot resume from {}: {e}", path.display())))
 }
 
+/// The rows of a table (see [`tables`]).
+type Rows = Vec<Vec<f64>>;
+
 /// The (time, file name) entries of a `.pvd` collection.
 type PvdEntries = Vec<(f64, String)>;
 
-/// Cuts the outputs of an interrupted run back to what an uninterrupted run had written at `step`. Refuses
-/// (as bad input) outputs that cannot be continued: a missing or damaged `series.csv` (a row up to the
-/// checkpoint's step torn or missing), a missing `particles.pvd`. Lines starting with `#` in the series
-/// (the record of accepted changes, see `--allow-change`) are kept and not counted as rows.
-fn truncate_outputs(dir: &Path, step: u64, scenario: &Scenario) -> Result<(PvdEntries, Vec<SeriesRow>), CliError> {
+/// The header of `walls.csv`: the time, then each wall's force (N) and torque (N·m, about its
+/// `torque_about` point), six columns named after the wall.
+fn wall_columns(names: &[String]) -> Vec<String> {
+    let mut columns = vec!["time_s".to_string()];
+    for n in names {
+        columns.extend(["fx_N", "fy_N", "fz_N", "tx_Nm", "ty_Nm", "tz_Nm"].map(|q| format!("{n}_{q}")));
+    }
+    columns
+}
+
+/// One row of `walls.csv` (see [`wall_columns`]): what the contacts of the step's force evaluation did to
+/// each wall.
+fn wall_row(sys: &System, about: &[DVec3]) -> Vec<f64> {
+    let mut row = vec![sys.time];
+    let loads = sys.contacts().map(|c| c.wall_loads(DVec3::ZERO)).unwrap_or_default();
+    for (l, a) in loads.iter().zip(about) {
+        // From the origin to the wall's point: τ_a = τ_O − a × F.
+        let torque = l.torque - a.cross(l.force);
+        row.extend(l.force.to_array());
+        row.extend(torque.to_array());
+    }
+    row
+}
+
+/// The CSV time series a run writes, with the header each must start with: `series.csv` (energies,
+/// contacts) and, with walls, `walls.csv` (each wall's force and torque), at the same steps.
+fn tables(scenario: &Scenario) -> Vec<(&'static str, String)> {
+    let mut t = vec![("series.csv", SERIES_COLUMNS.join(","))];
+    if let Some(g) = scenario.granular.as_ref().filter(|g| !g.walls.is_empty()) {
+        t.push(("walls.csv", wall_columns(&g.wall_names).join(",")));
+    }
+    t
+}
+
+/// Cuts the outputs of an interrupted run back to what an uninterrupted run had written at `step`, and
+/// returns the kept rows of each table of [`tables`]. Refuses (as bad input) outputs that cannot be
+/// continued: a missing or damaged table (a row up to the checkpoint's step torn or missing), a missing
+/// `particles.pvd`. Lines starting with `#` in a table (the record of accepted changes, see
+/// `--allow-change`) are kept and not counted as rows.
+fn truncate_outputs(dir: &Path, step: u64, scenario: &Scenario) -> Result<(PvdEntries, Vec<Rows>), CliError> {
     let refuse = |p: &Path, why: String| {
         CliError::Input(format!("cannot resume the outputs in {}: {}: {why}", dir.display(), p.display()))
     };
-    let mut rows = Vec::new();
+    let mut kept = Vec::new();
     if let Some(k) = scenario.output.series_every.filter(|&k| k > 0) {
-        let path = dir.join("series.csv");
-        output::check_replaceable(&path)?;
-        let text = std::fs::read_to_string(&path).map_err(|e| refuse(&path, format!("{e}")))?;
-        let keep = (step / k + 1) as usize;
-        let mut lines = text.split_inclusive('\n');
-        let header = SERIES_COLUMNS.join(",");
-        if lines.next().map(str::trim_end) != Some(header.as_str()) {
-            return Err(refuse(&path, format!("its first line is not the header '{header}'")));
-        }
-        let mut out = format!("{header}\n");
-        let mut line_no = 1;
-        while rows.len() < keep {
-            line_no += 1;
-            let Some(line) = lines.next() else {
-                return Err(refuse(
-                    &path,
-                    format!(
-                        "it has {} rows, the checkpoint at step {step} needs {keep}: it was cut or edited",
-                        rows.len()
-                    ),
-                ));
-            };
-            if line.starts_with('#') {
-                out.push_str(line);
-                continue;
+        for (file, header) in tables(scenario) {
+            let path = dir.join(file);
+            output::check_replaceable(&path)?;
+            let text = std::fs::read_to_string(&path).map_err(|e| refuse(&path, format!("{e}")))?;
+            let keep = (step / k + 1) as usize;
+            let width = header.split(',').count();
+            let mut lines = text.split_inclusive('\n');
+            if lines.next().map(str::trim_end) != Some(header.as_str()) {
+                return Err(refuse(&path, format!("its first line is not the header '{header}'")));
             }
-            let row: Vec<f64> = line.trim_end().split(',').filter_map(|x| x.parse().ok()).collect();
-            match (SeriesRow::try_from(row), line.ends_with('\n')) {
-                (Ok(r), true) => rows.push(r),
-                _ => {
+            let mut out = format!("{header}\n");
+            let mut rows = Vec::new();
+            let mut line_no = 1;
+            while rows.len() < keep {
+                line_no += 1;
+                let Some(line) = lines.next() else {
                     return Err(refuse(
                         &path,
                         format!(
-                            "line {line_no} is torn or not a row of {} numbers: '{}'",
-                            SERIES_COLUMNS.len(),
-                            line.trim_end()
+                            "it has {} rows, the checkpoint at step {step} needs {keep}: it was cut or edited",
+                            rows.len()
                         ),
                     ));
+                };
+                if line.starts_with('#') {
+                    out.push_str(line);
+                    continue;
                 }
+                let row: Vec<f64> = line.trim_end().split(',').filter_map(|x| x.parse().ok()).collect();
+                if row.len() != width || !line.ends_with('\n') {
+                    return Err(refuse(
+                        &path,
+                        format!("line {line_no} is torn or not a row of {width} numbers: '{}'", line.trim_end()),
+                    ));
+                }
+                rows.push(row);
+                out.push_str(line);
             }
-            out.push_str(line);
+            output::write_atomic(&path, out.as_bytes())?;
+            kept.push(rows);
         }
-        output::write_atomic(&path, out.as_bytes())?;
     }
     let mut pvd = Vec::new();
     if scenario.output.vtk_every.unwrap_or(0) > 0 {
@@ -240,7 +286,7 @@ fn truncate_outputs(dir: &Path, step: u64, scenario: &Scenario) -> Result<(PvdEn
         }
         vtk::write_pvd(&path, &pvd)?;
     }
-    Ok((pvd, rows))
+    Ok((pvd, kept))
 }
 
 /// Set by SIGINT or SIGTERM; the loop finishes its step, writes a checkpoint and stops. The handlers are
@@ -268,13 +314,13 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
     let series_every = o.series_every.filter(|&k| k > 0 && dir.is_some());
     let checkpoint_every = o.checkpoint_every.filter(|&k| k > 0 && dir.is_some());
     let mut pvd: Vec<(f64, String)> = Vec::new();
-    let mut series = None;
+    let mut tables_out: Vec<CsvOutput> = Vec::new();
     let mut first_step = 1;
     if let Some(d) = &dir {
         if !opts.resume {
             output::ensure_dir(d)?;
         }
-        let mut rows = Vec::new();
+        let mut kept = Vec::new();
         if opts.resume {
             let accepted = resume_from(d, sys, it, &opts.allow)?;
             if accepted.iter().any(|(c, _)| *c == checkpoint::Change::Dt) {
@@ -291,25 +337,35 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
                 )));
             }
             first_step = sys.steps + 1;
-            (pvd, rows) = truncate_outputs(d, sys.steps, scenario)?;
+            (pvd, kept) = truncate_outputs(d, sys.steps, scenario)?;
         }
-        if series_every.is_some() {
-            let path = d.join("series.csv");
-            let err = |e: std::io::Error| CliError::Output(format!("cannot write {}: {e}", path.display()));
-            output::check_replaceable(&path)?;
-            let mut out = if opts.resume {
-                BufWriter::new(std::fs::OpenOptions::new().append(true).open(&path).map_err(err)?)
-            } else {
-                let mut out = BufWriter::new(File::create(&path).map_err(err)?);
-                writeln!(out, "{}", SERIES_COLUMNS.join(",")).map_err(err)?;
-                out
-            };
-            if !changes.is_empty() {
-                writeln!(out, "# step {} (t = {:e} s): resumed with {}", sys.steps, sys.time, changes.join("; "))
-                    .map_err(err)?;
+        if let Some(every) = series_every {
+            let mut kept = kept.into_iter();
+            for (file, header) in tables(scenario) {
+                let path = d.join(file);
+                let err = |e: std::io::Error| CliError::Output(format!("cannot write {}: {e}", path.display()));
+                output::check_replaceable(&path)?;
+                let mut out = if opts.resume {
+                    BufWriter::new(std::fs::OpenOptions::new().append(true).open(&path).map_err(err)?)
+                } else {
+                    let mut out = BufWriter::new(File::create(&path).map_err(err)?);
+                    writeln!(out, "{header}").map_err(err)?;
+                    out
+                };
+                if !changes.is_empty() {
+                    writeln!(out, "# step {} (t = {:e} s): resumed with {}", sys.steps, sys.time, changes.join("; "))
+                        .map_err(err)?;
+                }
+                out.flush().map_err(err)?;
+                let row: RowFn = match file {
+                    "series.csv" => Box::new(|sys, it| series_row(sys, it).to_vec()),
+                    _ => {
+                        let about = scenario.granular.as_ref().map(|g| g.torque_about.clone()).unwrap_or_default();
+                        Box::new(move |sys, _| wall_row(sys, &about))
+                    }
+                };
+                tables_out.push(CsvOutput { file, out, rows: kept.next().unwrap_or_default(), every, row });
             }
-            out.flush().map_err(err)?;
-            series = Some(Series { out, rows });
         }
     } else if opts.resume {
         return Err(CliError::Input("--resume needs an output directory".into()));
@@ -318,10 +374,6 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
     if let (Some(every), Some(d)) = (vtk_every, &dir) {
         outputs.push(Box::new(VtkOutput { dir: d.clone(), every, pvd }));
     }
-    let mut series_out = match (series_every, series) {
-        (Some(every), Some(series)) => Some(SeriesOutput { series, every }),
-        _ => None,
-    };
     let show_progress = !opts.quiet && std::io::stderr().is_terminal();
     let mut progress = Progress { bar: None, start: Instant::now(), total: steps, on: show_progress };
     let mut store = dir.as_ref().map(|d| DirStore { dir: d.clone() });
@@ -331,8 +383,8 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
     let start = Instant::now();
     let end = {
         let mut list: Vec<&mut dyn Output> = outputs.iter_mut().map(|o| o.as_mut() as &mut dyn Output).collect();
-        if let Some(s) = series_out.as_mut() {
-            list.push(s);
+        for t in tables_out.iter_mut() {
+            list.push(t);
         }
         list.push(&mut progress);
         sim.run(steps, &mut list, store.as_mut().map(|s| s as &mut dyn CheckpointStore), Some(&stop))
@@ -344,8 +396,13 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
     let Simulation { system: sys, integrator: it, .. } = sim;
     match end {
         RunEnd::Done => {}
-        RunEnd::BlowUp { step, cause, last_good, .. } => {
+        RunEnd::BlowUp { step, cause, failure, last_good } => {
             let mut msg = format!("blow-up at step {step} (t = {:.6e} s): {cause}", sys.time);
+            if let (Failure::Contact(Violation::WallOverlap { wall, .. }), Some(g)) = (failure, &scenario.granular)
+                && let Some(name) = g.wall_names.get(wall)
+            {
+                msg.push_str(&format!(" (wall {wall} is '{name}')"));
+            }
             if let Some(a) = advise(scenario) {
                 msg.push_str(&format!(
                     "; hint: dt = {:e} s is {:.1}% of the Rayleigh time {:.3e} s (recommended dt {:.3e} s)",
@@ -376,8 +433,9 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
         }
     }
     let seconds = start.elapsed().as_secs_f64();
-    if let (Some(s), true, Some(d)) = (&series_out, o.plot, &dir) {
-        plot::series(&d.join("series.png"), &scenario.name, &SERIES_COLUMNS, &s.series.rows)?;
+    if let (Some(s), true, Some(d)) = (tables_out.first(), o.plot, &dir) {
+        let rows: Vec<SeriesRow> = s.rows.iter().filter_map(|r| SeriesRow::try_from(r.as_slice()).ok()).collect();
+        plot::series(&d.join("series.png"), &scenario.name, &SERIES_COLUMNS, &rows)?;
     }
     if o.snapshot
         && let Some(d) = &dir
@@ -411,6 +469,21 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
         neighbor_builds: sys.contacts().map_or(0, |c| c.neighbor_list().builds()),
         neighbors_per_particle: sys.contacts().map_or(0.0, |c| c.neighbor_list().len() as f64 / n.max(1) as f64),
         changes: changes.iter().map(|c| format!("from step {}: {c}", first_step - 1)).collect(),
+        walls: match &scenario.granular {
+            Some(g) => {
+                let row = wall_row(&sys, &g.torque_about);
+                g.wall_names
+                    .iter()
+                    .zip(row[1..].chunks_exact(6))
+                    .map(|(name, c)| WallSummary {
+                        name: name.clone(),
+                        force: [c[0], c[1], c[2]],
+                        torque: [c[3], c[4], c[5]],
+                    })
+                    .collect()
+            }
+            None => Vec::new(),
+        },
     };
     Ok((summary, sys))
 }
@@ -444,31 +517,38 @@ impl Output for VtkOutput {
     }
 }
 
-/// The time series, `series.csv`, every `every` steps (its rows kept for the plot).
-struct SeriesOutput {
-    series: Series,
+/// Computes one row of a table from the state.
+type RowFn = Box<dyn Fn(&System, &Integrator) -> Vec<f64>>;
+
+/// A CSV time series in the output directory (`series.csv`, `walls.csv`), a row every `every` steps
+/// (the rows kept for the plots).
+struct CsvOutput {
+    file: &'static str,
+    out: BufWriter<File>,
+    rows: Rows,
     every: u64,
+    row: RowFn,
 }
 
-impl Output for SeriesOutput {
+impl Output for CsvOutput {
     fn record(&mut self, step: u64, sys: &System, it: &Integrator) -> Result<(), OutputError> {
         if step.is_multiple_of(self.every) {
-            let row = series_row(sys, it);
+            let row = (self.row)(sys, it);
             let line: Vec<String> = row.iter().map(|x| format!("{x:e}")).collect();
-            writeln!(self.series.out, "{}", line.join(","))
-                .map_err(|e| OutputError(format!("cannot write series.csv: {e}")))?;
-            self.series.rows.push(row);
+            writeln!(self.out, "{}", line.join(","))
+                .map_err(|e| OutputError(format!("cannot write {}: {e}", self.file)))?;
+            self.rows.push(row);
         }
         Ok(())
     }
 
-    /// The series reaches the disk before every checkpoint, so that a power loss keeps everything up to
+    /// The table reaches the disk before every checkpoint, so that a power loss keeps everything up to
     /// the last checkpoint (the `.vtp`, `.pvd` and checkpoint files are synced as they are written).
     fn flush(&mut self) -> Result<(), OutputError> {
-        let out = &mut self.series.out;
+        let out = &mut self.out;
         out.flush()
             .and_then(|_| out.get_ref().sync_data())
-            .map_err(|e| OutputError(format!("cannot write series.csv: {e}")))
+            .map_err(|e| OutputError(format!("cannot write {}: {e}", self.file)))
     }
 }
 

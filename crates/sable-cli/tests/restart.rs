@@ -108,7 +108,7 @@ fn sigterm_then_resume_equals_the_uninterrupted_run() {
     let o = resume(&file, &dir.join("cut"));
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     // Final state (positions, velocities, spins, contact history) and every output, bit for bit.
-    for f in ["checkpoint.bin", "series.csv", "particles.pvd", "particles_000020000.vtp"] {
+    for f in ["checkpoint.bin", "series.csv", "walls.csv", "particles.pvd", "particles_000020000.vtp"] {
         same_file(&dir.join("full").join(f), &dir.join("cut").join(f));
     }
 }
@@ -122,7 +122,7 @@ fn sigkill_leaves_a_checkpoint_that_resumes_to_the_same_result() {
     assert_eq!(status.code(), None, "killed by a signal");
     let o = resume(&file, &dir.join("cut"));
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    for f in ["checkpoint.bin", "series.csv", "particles_000020000.vtp"] {
+    for f in ["checkpoint.bin", "series.csv", "walls.csv", "particles_000020000.vtp"] {
         same_file(&dir.join("full").join(f), &dir.join("cut").join(f));
     }
 }

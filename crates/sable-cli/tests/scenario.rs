@@ -295,3 +295,96 @@ fn check_measures_the_restitution_and_warns_about_schemes_unsuited_to_contacts()
         );
     }
 }
+
+/// A sphere resting on a named floor, beside a second wall it never touches.
+const RESTING: &str = r#"
+[simulation]
+dt = 1e-6
+t_end = 0.05
+
+[fields]
+gravity = [0.0, 0.0, -9.81]
+
+[[material]]
+name = "steel"
+young = 2e8
+poisson = 0.3
+density = 7800.0
+restitution = 0.3
+friction = 0.5
+
+[[wall]]
+name = "floor"
+point = [0.0, 0.0, 0.0]
+normal = [0.0, 0.0, 1.0]
+torque_about = [1.0, 0.0, 0.0]
+
+[[wall]]
+point = [0.5, 0.0, 0.0]
+normal = [-1.0, 0.0, 0.0]
+
+[[particles]]
+kind = "list"
+material = "steel"
+positions = [[0.0, 0.0, 0.001]]
+radius = 0.001
+
+[output]
+series_every = 1000
+"#;
+
+#[test]
+fn walls_csv_gives_each_named_wall_its_force_and_torque_about_its_point() {
+    let dir = tmp("walls_csv");
+    let file = write(&dir, "resting.toml", RESTING);
+    let out = dir.join("out");
+    let o = sable(&["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet", "--json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(out.join("walls.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(header.len(), 13);
+    assert_eq!(
+        &header[..7],
+        ["time_s", "floor_fx_N", "floor_fy_N", "floor_fz_N", "floor_tx_Nm", "floor_ty_Nm", "floor_tz_Nm"]
+    );
+    assert_eq!(header[7], "wall1_fx_N");
+    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+    assert_eq!(rows.len(), 51, "a row every 1000 steps of 50 000, and the initial one");
+    // At rest after 0.05 s (the contact's oscillation lasts about 1 ms): the floor carries the weight,
+    // which acts at the origin; about (1, 0, 0) its torque is (−1, 0, 0) × (0, 0, −mg) = (0, −mg, 0) N·m.
+    let mg = 7800.0 * 4.0 / 3.0 * std::f64::consts::PI * 1e-9 * 9.81;
+    let last = rows.last().unwrap();
+    let expected = [0.0, 0.0, -mg, 0.0, -mg, 0.0];
+    for (k, (got, want)) in last[1..7].iter().zip(expected).enumerate() {
+        assert!((got - want).abs() < 1e-6 * mg, "column {}: {got} against {want}", header[k + 1]);
+    }
+    assert!(last[7..].iter().all(|&x| x == 0.0), "the untouched wall carries nothing: {:?}", &last[7..]);
+    // The summary gives the same numbers, by name.
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let walls = v["walls"].as_array().unwrap();
+    assert_eq!(walls[0]["name"], "floor");
+    assert_eq!(walls[1]["name"], "wall1");
+    assert_eq!(walls[0]["force"][2].as_f64().unwrap(), last[3]);
+    assert_eq!(walls[0]["torque"][1].as_f64().unwrap(), last[5]);
+}
+
+#[test]
+fn wall_names_must_be_unique_and_fit_a_column_name() {
+    let dir = tmp("wall_names");
+    let twice = RESTING.replace("[[wall]]\npoint = [0.5", "[[wall]]\nname = \"floor\"\npoint = [0.5");
+    let o = sable(&["check", write(&dir, "twice.toml", &twice).to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(err.contains("wall.1.name") && err.contains("'floor' is already taken (by wall.0.name)"), "{err}");
+    let spaced = RESTING.replace("name = \"floor\"", "name = \"the floor\"");
+    let o = sable(&["check", write(&dir, "spaced.toml", &spaced).to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("wall name 'the floor' is not allowed"), "{err}");
+    // A [box]'s faces are named after their sides: a [[wall]] called "zmin" clashes with its floor.
+    let boxed = format!("{RESTING}\n[box]\nmin = [-0.1, -0.1, -0.1]\nmax = [0.6, 0.1, 0.1]\n")
+        .replace("name = \"floor\"", "name = \"zmin\"");
+    let o = sable(&["check", write(&dir, "boxed.toml", &boxed).to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("'zmin' is already taken"), "{err}");
+}

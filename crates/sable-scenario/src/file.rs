@@ -306,7 +306,16 @@ pub struct WallSection {
     pub velocity: Vec3,
     /// Material name (default: the first material).
     pub material: Option<String>,
+    /// Name of the wall in the outputs (`walls.csv` columns, messages); default `wall<k>`, k its index
+    /// among the `[[wall]]`s. Letters, digits, `_` and `-`; unique among all walls.
+    pub name: Option<String>,
+    /// Point the wall's torque is taken about in the outputs, m (default: the origin).
+    #[serde(default)]
+    pub torque_about: Vec3,
 }
+
+/// The names of a box's faces as walls, in the order of `Wall::open_box`: the side of the box each closes.
+pub const BOX_FACES: [&str; 6] = ["xmin", "xmax", "ymin", "ymax", "zmin", "zmax"];
 
 /// `[box]`: walls on the faces of an axis-aligned box.
 #[derive(Debug, Clone, Deserialize)]
@@ -320,6 +329,10 @@ pub struct BoxSection {
     pub closed_top: bool,
     /// Material name (default: the first material).
     pub material: Option<String>,
+    /// Point the faces' torques are taken about in the outputs, m (default: the origin). The faces are
+    /// named after the sides they close ([`BOX_FACES`]).
+    #[serde(default)]
+    pub torque_about: Vec3,
 }
 
 /// `[domain]`: the box of the run, periodic on some axes. A particle leaving it through a non-periodic face

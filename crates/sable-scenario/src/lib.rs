@@ -53,6 +53,11 @@ pub struct Granular {
     pub materials: MaterialTable,
     /// Walls.
     pub walls: Vec<Wall>,
+    /// Each wall's name (the order of `walls`): `[[wall]] name`, else `wall<k>`; a box's faces are named
+    /// after their sides (`xmin` … `zmax`).
+    pub wall_names: Vec<String>,
+    /// Each wall's point its torque is reported about, m (the order of `walls`).
+    pub torque_about: Vec<DVec3>,
     /// Verlet skin, m.
     pub skin: f64,
 }
@@ -276,6 +281,7 @@ impl Scenario {
         // Each particle's meniscus parameter (floating beads), by index = id.
         let mut meniscus: Vec<f64> = Vec::new();
         let mut walls = Vec::new();
+        let mut torque_about = Vec::new();
         for (k, src) in f.particles.iter().enumerate() {
             let what = format!("particles[{k}]");
             let key = |name: &str| format!("particles.{k}.{name}");
@@ -314,6 +320,7 @@ impl Scenario {
                             at_line(&key("walls_from_box"), format!("needs a '# box' line in {}", path.display()))
                         })?;
                         walls.extend(Wall::open_box(lo, hi, false, material_index(material, &what)?));
+                        torque_about.extend([DVec3::ZERO; 5]);
                     }
                     (material, csv.spheres, Extra::uniform(DVec3::ZERO))
                 }
@@ -518,11 +525,16 @@ impl Scenario {
                     vec3(w.velocity),
                     material_index(&w.material, &format!("wall[{k}]"))?,
                 ));
+                torque_about.push(vec3(w.torque_about));
             }
             if let Some(b) = &f.box_walls {
                 let (lo, hi) = (vec3(b.min), vec3(b.max));
-                walls.extend(Wall::open_box(lo, hi, b.closed_top, material_index(&b.material, "box")?));
+                let faces = Wall::open_box(lo, hi, b.closed_top, material_index(&b.material, "box")?);
+                torque_about.extend(faces.iter().map(|_| vec3(b.torque_about)));
+                walls.extend(faces);
             }
+            let wall_names: Vec<String> = validate::wall_names(&f).into_iter().map(|(n, _)| n).collect();
+            debug_assert_eq!(wall_names.len(), walls.len());
             let mut overrides = Vec::new();
             for p in &f.pairs {
                 let a = material_index(&Some(p.materials[0].clone()), "pair")? as usize;
@@ -576,6 +588,8 @@ impl Scenario {
                 },
                 materials: table,
                 walls,
+                wall_names,
+                torque_about,
                 skin,
             })
         } else {
@@ -639,8 +653,8 @@ impl Scenario {
                         placed.add(
                             &at(i),
                             format!(
-                                "particle {i} at {} overlaps wall {w} (distance {d:.4e} m, radius {:.4e} m)",
-                                particles.pos[i], particles.radius[i]
+                                "particle {i} at {} overlaps wall '{}' (distance {d:.4e} m, radius {:.4e} m)",
+                                particles.pos[i], g.wall_names[w], particles.radius[i]
                             ),
                         );
                         if placed.list.len() >= 20 {

@@ -132,8 +132,18 @@ pub(crate) const SECTIONS: &[(&str, &[(&str, Ty)])] = &[
             ("phase", Num),
         ],
     ),
-    ("wall.*", &[("point", Vec3), ("normal", Vec3), ("velocity", Vec3), ("material", Str)]),
-    ("box", &[("min", Vec3), ("max", Vec3), ("closed_top", Bool), ("material", Str)]),
+    (
+        "wall.*",
+        &[
+            ("point", Vec3),
+            ("normal", Vec3),
+            ("velocity", Vec3),
+            ("material", Str),
+            ("name", Str),
+            ("torque_about", Vec3),
+        ],
+    ),
+    ("box", &[("min", Vec3), ("max", Vec3), ("closed_top", Bool), ("material", Str), ("torque_about", Vec3)]),
     ("domain", &[("min", Vec3), ("max", Vec3), ("periodic", Bool3)]),
     (
         "output",

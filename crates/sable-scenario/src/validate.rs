@@ -4,7 +4,7 @@
 use toml::Spanned;
 use toml::de::{DeTable, DeValue};
 
-use crate::file::{ParticleSection, ScenarioFile, Vec3};
+use crate::file::{BOX_FACES, ParticleSection, ScenarioFile, Vec3};
 
 /// Most particles a scenario may create (protects against a typo allocating without bound).
 pub const MAX_PARTICLES: usize = 50_000_000;
@@ -141,6 +141,46 @@ impl<'a> Errors<'a> {
     fn optional(&mut self, path: &str, v: Option<f64>, check: fn(&mut Self, &str, f64)) {
         if let Some(v) = v {
             check(self, path, v);
+        }
+    }
+}
+
+/// The names the walls get, in the order the scenario builds them: the faces of each CSV source's
+/// `walls_from_box` (open top), then the `[[wall]]`s, then the `[box]`'s faces; each with the key that
+/// gives it (for messages).
+pub fn wall_names(f: &ScenarioFile) -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    for (k, src) in f.particles.iter().enumerate() {
+        if let ParticleSection::Csv { walls_from_box: true, .. } = src {
+            out.extend(BOX_FACES[..5].iter().map(|n| (n.to_string(), format!("particles.{k}.walls_from_box"))));
+        }
+    }
+    for (k, w) in f.walls.iter().enumerate() {
+        let key = if w.name.is_some() { format!("wall.{k}.name") } else { format!("wall.{k}") };
+        out.push((w.name.clone().unwrap_or_else(|| format!("wall{k}")), key));
+    }
+    if let Some(b) = &f.box_walls {
+        let faces = if b.closed_top { 6 } else { 5 };
+        out.extend(BOX_FACES[..faces].iter().map(|n| (n.to_string(), "box".to_string())));
+    }
+    out
+}
+
+/// Wall names: letters, digits, `_`, `-` (they become CSV column names), and no two walls alike.
+fn check_wall_names(f: &ScenarioFile, errors: &mut Errors<'_>) {
+    let names = wall_names(f);
+    for (k, (name, key)) in names.iter().enumerate() {
+        if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-') {
+            errors.add(key, format!("wall name '{name}' is not allowed: use letters, digits, '_' and '-' only"));
+        } else if let Some((_, first)) = names[..k].iter().find(|(n, _)| n == name) {
+            errors.add(
+                key,
+                format!(
+                    "wall name '{name}' is already taken (by {first}): each wall needs its own name (the faces of \
+                     a box are named {})",
+                    BOX_FACES.join(", ")
+                ),
+            );
         }
     }
 }
@@ -367,6 +407,7 @@ pub fn check_file(f: &ScenarioFile, errors: &mut Errors<'_>) {
         }
         known(errors, "box.material", &b.material);
     }
+    check_wall_names(f, errors);
     if names.is_empty() && (!f.walls.is_empty() || f.box_walls.is_some()) {
         let at = if f.walls.is_empty() { "box" } else { "wall" };
         errors.add(at, "walls need at least one [[material]] (contacts are off without materials)");

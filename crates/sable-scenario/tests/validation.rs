@@ -84,7 +84,7 @@ fn initial_overlaps_above_one_percent_are_refused_unless_allowed() {
 fn particles_overlapping_walls_or_outside_the_domain_are_refused() {
     let through_floor = GOOD.replace("origin = [0.002, 0.002, 0.002]", "origin = [0.002, 0.002, 0.0005]");
     let err = parse(&through_floor).unwrap_err().to_string();
-    assert!(err.contains("overlaps wall 4"), "{err}");
+    assert!(err.contains("overlaps wall 'zmin'"), "{err}");
     let outside = GOOD.replace("origin = [0.002, 0.002, 0.002]", "origin = [0.002, 0.002, -0.01]");
     let err = parse(&outside).unwrap_err().to_string();
     assert!(err.contains("outside the domain"), "{err}");
