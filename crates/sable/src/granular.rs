@@ -36,6 +36,7 @@ use crate::kernel::{LANES, Lanes, Sources, lane};
 use crate::material::MaterialTable;
 use crate::neighbor::{NeighborList, csr_rows, remap_csr};
 use crate::state::Particles;
+use crate::wall::{FlatPlane, Posed, WallQuery};
 
 /// Particles per parallel task of a contact evaluation, for `n` particles: a function of `n` alone, so
 /// that the sums do not depend on the thread count. Long enough that most pairs lie within one chunk
@@ -291,11 +292,12 @@ impl Contacts {
                 e += law.coefficients(pair, r_eff, m_eff, delta).0 * delta * delta;
             }
         }
+        let walls = self.posed(t);
         for i in 0..p.len() {
-            for w in &self.walls {
-                let delta = p.radius[i] - w.contact(p.pos[i], t).distance;
+            for w in &walls {
+                let delta = p.radius[i] - w.contact(p.pos[i]).distance;
                 if delta > 0.0 {
-                    let pair = self.materials.pair(p.material[i], w.material());
+                    let pair = self.materials.pair(p.material[i], w.material);
                     e += law.coefficients(pair, p.radius[i], p.mass[i], delta).0 * delta * delta;
                 }
             }
@@ -448,6 +450,11 @@ impl Contacts {
         &self.materials
     }
 
+    /// Each wall where its motion has taken it at time `t` (s).
+    fn posed(&self, t: f64) -> Vec<Posed> {
+        self.walls.iter().map(|w| w.at(t)).collect()
+    }
+
     /// The walls.
     pub fn walls(&self) -> &[Wall] {
         &self.walls
@@ -549,9 +556,10 @@ impl Contacts {
                 }
             }
         }
+        let walls = self.posed(t);
         for i in 0..p.len() {
-            for w in &self.walls {
-                let delta = p.radius[i] - w.contact(p.pos[i], t).distance;
+            for w in &walls {
+                let delta = p.radius[i] - w.contact(p.pos[i]).distance;
                 if delta > 0.0 {
                     st.wall_contacts += 1;
                     st.max_overlap_ratio = st.max_overlap_ratio.max(delta / p.radius[i]);
@@ -653,12 +661,13 @@ impl Contacts {
         let every = (0..p.len()).flat_map(|i| (0..self.walls.len()).map(move |w| (usize::MAX, i, w)));
         let slots: Box<dyn Iterator<Item = (usize, usize, usize)>> =
             if fresh_walls { Box::new(every) } else { Box::new(self.wall_slots()) };
+        let walls = self.posed(t);
         for (s, i, w) in slots {
             if i >= p.len() || !(fresh_walls || self.wall_touching[s]) {
                 continue;
             }
-            let wall = &self.walls[w];
-            let wc = wall.contact(p.pos[i], t);
+            let wall = &walls[w];
+            let wc = wall.contact(p.pos[i]);
             let ri = p.radius[i];
             let delta = ri - wc.distance;
             if delta.is_nan() || delta <= 0.0 {
@@ -667,7 +676,7 @@ impl Contacts {
             let (v, w) = (p.vel[i] - wc.velocity, p.omega[i]);
             let input = ContactInput::on_wall(wc.normal, delta, (ri, p.mass[i]), (v, w), (v, w), since);
             let hist = if fresh_walls { DVec3::ZERO } else { self.wall_history[s] };
-            f(self.materials.pair(p.material[i], wall.material()), &input, hist);
+            f(self.materials.pair(p.material[i], wall.material), &input, hist);
         }
     }
 
@@ -964,17 +973,19 @@ impl Contacts {
         }
     }
 
-    /// Finds each particle's candidate walls (a static wall closer than radius + skin: the particle moves
-    /// less than skin/2 before the next build; every moving wall) and carries the wall history over.
+    /// Finds each particle's candidate walls (a wall whose surface stays in place closer than radius +
+    /// skin: the particle moves less than skin/2 before the next build; every wall whose surface sweeps
+    /// through space, [`Wall::sweeps`]) and carries the wall history over.
     fn build_wall_slots(&mut self, p: &Particles, t: f64) {
         let old_start = std::mem::take(&mut self.wall_start);
         let old_ids = std::mem::take(&mut self.wall_ids);
         let skin = self.list.skin();
         self.wall_start.reserve_exact(p.len() + 1);
         self.wall_start.push(0);
+        let walls: Vec<(bool, Posed)> = self.walls.iter().map(|w| (w.sweeps(), w.at(t))).collect();
         for i in 0..p.len() {
-            for (w, wall) in self.walls.iter().enumerate() {
-                if wall.moves() || wall.contact(p.pos[i], t).distance < p.radius[i] + skin {
+            for (w, (sweeps, wall)) in walls.iter().enumerate() {
+                if *sweeps || wall.contact(p.pos[i]).distance < p.radius[i] + skin {
                     self.wall_ids.push(w as u32);
                 }
             }
@@ -1008,7 +1019,11 @@ impl Contacts {
         assert!(p.radius.len() == n && self.list.row_start.len() == n + 1, "particle arrays and list disagree");
         let rolling = self.rolling();
         let chunk = chunk_len(n);
-        let (list, materials, walls) = (&self.list, &self.materials, &self.walls);
+        let (list, materials) = (&self.list, &self.materials);
+        // Each wall where its motion has taken it, once per evaluation.
+        let walls = self.posed(t);
+        let walls = &walls[..];
+        let flat: Option<Vec<FlatPlane>> = walls.iter().map(Posed::flat).collect();
         let (wall_start, wall_ids, wall_particle) = (&self.wall_start, &self.wall_ids, &self.wall_particle);
         let limit = self.max_overlap;
         let one_material = materials.materials().len() == 1;
@@ -1081,14 +1096,6 @@ impl Contacts {
         let src = Sources::new(p, &self.history_prev);
         let src = if L::SECOND_ORDER { src.with_dash(&self.dash_vel, &self.dash_omega) } else { src };
         let (dash_vel, dash_omega, reach) = (&self.dash_vel, &self.dash_omega, self.dash_reach);
-        // A moving wall closes on a particle at its own speed too: its speed at the origin, which is the
-        // speed everywhere for the translating planes there are.
-        let wall_reach = if L::SECOND_ORDER {
-            let speed = self.walls.iter().map(|w| w.contact(DVec3::ZERO, t).velocity.length()).fold(0.0, f64::max);
-            reach + speed * dt.abs()
-        } else {
-            0.0
-        };
         let rolling_prev = &self.rolling_prev[..];
         let (bad_slot, bad_wall) = parts
             .into_par_iter()
@@ -1184,54 +1191,65 @@ impl Contacts {
                     batch.flush(&ctx, m, &mut out, &mut bad_slot);
                 }
                 // The chunk's wall slots in one loop (particles without a candidate wall cost nothing),
-                // each particle's in order, after all its pairs.
+                // each particle's in order, after all its pairs; compiled for planes alone (the common
+                // case, no branch on the shape) and for any walls, chosen once per chunk.
                 let (w0, w1) = (wall_start[i0] as usize, wall_start[i1] as usize);
-                for ws in w0..w1 {
-                    let i = wall_particle[ws] as usize;
-                    let (k, xi, ri) = (i - i0, p.pos[i], p.radius[i]);
-                    let (lw, wall) = (ws - w0, &walls[wall_ids[ws] as usize]);
-                    // The one query a wall answers: normal, distance, velocity at the contact point.
-                    let wc = wall.contact(xi, t);
-                    let dist = wc.distance;
-                    let delta = ri - dist;
-                    // As before cohesion: a NaN distance counts as touching (the blow-up is then seen).
-                    #[allow(clippy::neg_cmp_op_on_partial_ord)]
-                    let on = if L::HYSTERESIS {
-                        law.touches(materials.pair(p.material[i], wall.material()), ri, delta, wtouch[lw])
-                    } else if L::SECOND_ORDER {
-                        !(dist >= ri + wall_reach)
-                    } else {
-                        !(dist >= ri)
-                    };
-                    if !on {
-                        wtouch[lw] = false;
-                        continue;
-                    }
-                    if !wtouch[lw] {
-                        whist[lw] = DVec3::ZERO;
-                        if epsd2 {
-                            wroll[lw] = DVec3::ZERO;
+                macro_rules! wall_loop {
+                    ($walls:expr) => {
+                        for ws in w0..w1 {
+                            let i = wall_particle[ws] as usize;
+                            let (k, xi, ri) = (i - i0, p.pos[i], p.radius[i]);
+                            let (lw, wall) = (ws - w0, &$walls[wall_ids[ws] as usize]);
+                            // The one query a wall answers: normal, distance, velocity at the contact point.
+                            let wc = wall.contact(xi);
+                            let dist = wc.distance;
+                            let delta = ri - dist;
+                            // As before cohesion: a NaN distance counts as touching (the blow-up is then seen).
+                            #[allow(clippy::neg_cmp_op_on_partial_ord)]
+                            let on = if L::HYSTERESIS {
+                                law.touches(materials.pair(p.material[i], wall.material()), ri, delta, wtouch[lw])
+                            } else if L::SECOND_ORDER {
+                                // A moving wall closes on a particle at its own speed too: its speed at the
+                                // contact point.
+                                !(dist >= ri + (reach + wc.velocity.length() * dt.abs()))
+                            } else {
+                                !(dist >= ri)
+                            };
+                            if !on {
+                                wtouch[lw] = false;
+                                continue;
+                            }
+                            if !wtouch[lw] {
+                                whist[lw] = DVec3::ZERO;
+                                if epsd2 {
+                                    wroll[lw] = DVec3::ZERO;
+                                }
+                            }
+                            let held = (p.vel[i] - wc.velocity, p.omega[i]);
+                            let dash = if L::SECOND_ORDER { (dash_vel[i] - wc.velocity, dash_omega[i]) } else { held };
+                            let c = ContactInput::on_wall(wc.normal, delta, (ri, p.mass[i]), held, dash, dt);
+                            let pair = materials.pair(p.material[i], wall.material());
+                            let res = if epsd2 {
+                                resolve_epsd2(law, pair, &c, &mut whist[lw], &mut wroll[lw], dt)
+                            } else {
+                                resolve(law, pair, &c, rolling.is_some(), &mut whist[lw], dt)
+                            };
+                            out.start(k);
+                            out.f[k] += res.force;
+                            out.q[k] += res.torque_i;
+                            wtouch[lw] = true;
+                            // The reaction: the opposite force, and the opposite of the particle's angular momentum
+                            // change about the origin (x × F plus the torque about its centre, rolling included).
+                            wload[lw] = [-res.force, -(xi.cross(res.force) + res.torque_i)];
+                            if delta > limit * ri && bad_wall == usize::MAX {
+                                bad_wall = ws;
+                            }
                         }
-                    }
-                    let held = (p.vel[i] - wc.velocity, p.omega[i]);
-                    let dash = if L::SECOND_ORDER { (dash_vel[i] - wc.velocity, dash_omega[i]) } else { held };
-                    let c = ContactInput::on_wall(wc.normal, delta, (ri, p.mass[i]), held, dash, dt);
-                    let pair = materials.pair(p.material[i], wall.material());
-                    let res = if epsd2 {
-                        resolve_epsd2(law, pair, &c, &mut whist[lw], &mut wroll[lw], dt)
-                    } else {
-                        resolve(law, pair, &c, rolling.is_some(), &mut whist[lw], dt)
                     };
-                    out.start(k);
-                    out.f[k] += res.force;
-                    out.q[k] += res.torque_i;
-                    wtouch[lw] = true;
-                    // The reaction: the opposite force, and the opposite of the particle's angular momentum
-                    // change about the origin (x × F plus the torque about its centre, rolling included).
-                    wload[lw] = [-res.force, -(xi.cross(res.force) + res.torque_i)];
-                    if delta > limit * ri && bad_wall == usize::MAX {
-                        bad_wall = ws;
-                    }
+                }
+                match &flat {
+                    Some(flat) => wall_loop!(flat),
+                    None => wall_loop!(walls),
                 }
                 (bad_slot, bad_wall)
             })

@@ -1,31 +1,243 @@
-//! Walls: the fixed or moving geometry particles touch. Each kind answers one query,
+//! Walls: the fixed or moving geometry particles touch. A wall is a [`Shape`] (an infinite plane, a
+//! cylinder, a disc or annulus, a rectangle) carried by a prescribed [`Motion`] (translation, rotation
+//! about an axis, sinusoidal oscillation, any combination), with a material. Each wall answers one query,
 //! [`Wall::contact`]: for a sphere centre, the unit normal from the wall to the centre, the distance of the
 //! centre from the wall's surface, and the wall's velocity at the contact point. The contact loop
-//! (`granular`) asks only that, so a new kind of wall (a cylinder, a triangle mesh) is a new variant here
-//! and its arm in each method below, nothing else.
+//! (`granular`) asks only that, so a new shape (a triangle mesh) is a new variant of [`Shape`] and its arm
+//! in each method below, nothing else.
+//!
+//! The infinite plane is one-sided: particles are on the side its normal points to, and one that crosses
+//! it overlaps it more and more (the overlap limit stops the run). The bounded shapes are thin two-sided
+//! shells: the contact is with the nearest point of the surface, its rim included (a sphere on an edge is
+//! pushed away from the edge), so a cylinder holds particles inside (a drum, a silo) or outside (an
+//! obstacle), and an annulus is a floor with a circular orifice that particles pass through.
 
-use glam::DVec3;
+use glam::{DQuat, DVec3};
 
 use crate::error::ParamError;
 
-/// An infinite plane. Particles are on the side its normal points to.
+/// The geometry of a wall at t = 0 (SI: m).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Plane {
-    /// A point of the plane at t = 0, in m.
-    pub point: DVec3,
-    /// Unit normal, pointing into the domain.
-    pub normal: DVec3,
-    /// Constant velocity of the plane, in m/s.
-    pub velocity: DVec3,
-    /// Material index.
-    pub material: u32,
+pub enum Shape {
+    /// An infinite plane through `point` with unit `normal` pointing into the domain (one-sided).
+    Plane {
+        /// A point of the plane, m.
+        point: DVec3,
+        /// Unit normal, pointing into the domain.
+        normal: DVec3,
+    },
+    /// The lateral surface of a circular cylinder: the points at `radius` from the axis through `point`
+    /// along the unit `axis`, from `point` to `point + length · axis` (`length` infinite: the whole
+    /// axis, both ways). Two-sided; the rims are its edges (no caps: add discs).
+    Cylinder {
+        /// A point of the axis (the centre of the bottom rim when finite), m.
+        point: DVec3,
+        /// Unit vector along the axis.
+        axis: DVec3,
+        /// Radius, m.
+        radius: f64,
+        /// Length along `axis` from `point`, m (`f64::INFINITY`: infinite both ways).
+        length: f64,
+    },
+    /// A flat disc, or an annulus when `inner_radius > 0` (a floor with a circular orifice), centred on
+    /// `center` with unit `normal`. Two-sided.
+    Disc {
+        /// Centre, m.
+        center: DVec3,
+        /// Unit normal.
+        normal: DVec3,
+        /// Outer radius, m.
+        radius: f64,
+        /// Radius of the hole, m (0: a full disc).
+        inner_radius: f64,
+    },
+    /// A flat rectangle centred on `center` with unit `normal`, its sides along the unit `edge` (in the
+    /// plane) and `normal × edge`, of half-lengths `half` (m). Two-sided.
+    Rectangle {
+        /// Centre, m.
+        center: DVec3,
+        /// Unit normal.
+        normal: DVec3,
+        /// Unit vector along the first pair of sides, perpendicular to `normal`.
+        edge: DVec3,
+        /// Half-lengths along `edge` and `normal × edge`, m.
+        half: [f64; 2],
+    },
 }
 
-impl Plane {
-    /// Signed distance of `x` from the plane at time `t` (positive on the domain side), in m.
-    #[inline]
-    pub fn distance(&self, x: DVec3, t: f64) -> f64 {
-        (x - (self.point + self.velocity * t)).dot(self.normal)
+/// The nearest point of a shape (at rest, in its own frame) to a sphere centre.
+struct Nearest {
+    /// Unit normal from the surface to the centre.
+    normal: DVec3,
+    /// Distance of the centre from the surface, m.
+    distance: f64,
+}
+
+/// A unit vector perpendicular to `a` (for a centre exactly on an axis, where any radial direction is
+/// as near as any other).
+fn perpendicular(a: DVec3) -> DVec3 {
+    a.any_orthonormal_vector()
+}
+
+/// The nearest point on the plane through `center` with unit `normal`, of in-plane offset `along` (the
+/// offset of the nearest point of the bounded region from the foot of `x`): normal and distance.
+fn off_plane(h: f64, normal: DVec3, along: DVec3) -> Nearest {
+    if along == DVec3::ZERO {
+        // Over the face: straight up or down from it.
+        Nearest { normal: if h < 0.0 { -normal } else { normal }, distance: h.abs() }
+    } else {
+        let v = h * normal + along;
+        let distance = v.length();
+        Nearest { normal: v / distance, distance }
+    }
+}
+
+impl Shape {
+    /// The nearest point of the shape to the centre `x`.
+    #[inline(always)]
+    fn nearest(&self, x: DVec3) -> Nearest {
+        match *self {
+            Shape::Plane { point, normal } => Nearest { normal, distance: (x - point).dot(normal) },
+            Shape::Cylinder { point, axis, radius, length } => {
+                let q = x - point;
+                let s = q.dot(axis);
+                let radial = q - s * axis;
+                let rho = radial.length();
+                let e = if rho > 0.0 { radial / rho } else { perpendicular(axis) };
+                let beyond = if length.is_finite() { s - s.clamp(0.0, length) } else { 0.0 };
+                if beyond == 0.0 {
+                    // Beside the band: straight out from (or in to) the axis.
+                    let h = rho - radius;
+                    Nearest { normal: if h < 0.0 { -e } else { e }, distance: h.abs() }
+                } else {
+                    // Past an end: the nearest point is on the rim.
+                    let v = beyond * axis + (rho - radius) * e;
+                    let distance = v.length();
+                    Nearest { normal: v / distance, distance }
+                }
+            }
+            Shape::Disc { center, normal, radius, inner_radius } => {
+                let q = x - center;
+                let h = q.dot(normal);
+                let radial = q - h * normal;
+                let rho = radial.length();
+                let e = if rho > 0.0 { radial / rho } else { perpendicular(normal) };
+                off_plane(h, normal, (rho - rho.clamp(inner_radius, radius)) * e)
+            }
+            Shape::Rectangle { center, normal, edge, half } => {
+                let q = x - center;
+                let h = q.dot(normal);
+                let other = normal.cross(edge);
+                let (a, b) = (q.dot(edge), q.dot(other));
+                off_plane(h, normal, (a - a.clamp(-half[0], half[0])) * edge + (b - b.clamp(-half[1], half[1])) * other)
+            }
+        }
+    }
+
+    /// The shape translated by `d` (m).
+    fn displaced(self, d: DVec3) -> Shape {
+        match self {
+            Shape::Plane { point, normal } => Shape::Plane { point: point + d, normal },
+            Shape::Cylinder { point, axis, radius, length } => {
+                Shape::Cylinder { point: point + d, axis, radius, length }
+            }
+            Shape::Disc { center, normal, radius, inner_radius } => {
+                Shape::Disc { center: center + d, normal, radius, inner_radius }
+            }
+            Shape::Rectangle { center, normal, edge, half } => {
+                Shape::Rectangle { center: center + d, normal, edge, half }
+            }
+        }
+    }
+
+    /// The shape turned by `q` about `centre` (m).
+    fn turned(self, q: DQuat, centre: DVec3) -> Shape {
+        let at = |x: DVec3| centre + q * (x - centre);
+        match self {
+            Shape::Plane { point, normal } => Shape::Plane { point: at(point), normal: q * normal },
+            Shape::Cylinder { point, axis, radius, length } => {
+                Shape::Cylinder { point: at(point), axis: q * axis, radius, length }
+            }
+            Shape::Disc { center, normal, radius, inner_radius } => {
+                Shape::Disc { center: at(center), normal: q * normal, radius, inner_radius }
+            }
+            Shape::Rectangle { center, normal, edge, half } => {
+                Shape::Rectangle { center: at(center), normal: q * normal, edge: q * edge, half }
+            }
+        }
+    }
+
+    /// The shape's axis of symmetry, as a point and a unit direction, if it has one (a rotation about it
+    /// leaves the shape in place); for a plane, its normal through its point (any axis along the normal
+    /// is one).
+    fn axis(&self) -> Option<(DVec3, DVec3)> {
+        match *self {
+            Shape::Plane { point, normal } => Some((point, normal)),
+            Shape::Cylinder { point, axis, .. } => Some((point, axis)),
+            Shape::Disc { center, normal, .. } => Some((center, normal)),
+            Shape::Rectangle { .. } => None,
+        }
+    }
+
+    /// Whether translating the shape by `d` leaves it in place (`d` along an infinite plane or an
+    /// infinite cylinder's axis; zero for the others).
+    fn slides_along(&self, d: DVec3) -> bool {
+        let tiny = 1e-12 * d.length();
+        match *self {
+            Shape::Plane { normal, .. } => d.dot(normal).abs() <= tiny,
+            Shape::Cylinder { axis, length, .. } if length.is_infinite() => d.cross(axis).length() <= tiny,
+            _ => d == DVec3::ZERO,
+        }
+    }
+}
+
+/// A wall's prescribed motion: the shape is translated by `velocity · t + amplitude (sin(2π f t + φ) −
+/// sin φ)` and turned by `angular_velocity · t` about the axis through `center` (a point that moves with
+/// the translation). At t = 0 the wall is where its shape says. The default is at rest.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Motion {
+    /// Constant translation velocity, m/s.
+    pub velocity: DVec3,
+    /// Angular velocity about the axis through `center`, rad/s (its direction is the axis).
+    pub angular_velocity: DVec3,
+    /// A point of the rotation axis at t = 0, m.
+    pub center: DVec3,
+    /// Amplitude of the sinusoidal oscillation (a displacement), m.
+    pub amplitude: DVec3,
+    /// Frequency of the oscillation, Hz.
+    pub frequency: f64,
+    /// Phase of the oscillation, rad.
+    pub phase: f64,
+}
+
+impl Motion {
+    /// Whether the wall oscillates.
+    #[inline(always)]
+    fn oscillates(&self) -> bool {
+        self.amplitude != DVec3::ZERO && self.frequency != 0.0
+    }
+
+    /// The translation at time `t` (s), m.
+    #[inline(always)]
+    pub fn displacement(&self, t: f64) -> DVec3 {
+        let d = self.velocity * t;
+        if self.oscillates() {
+            let w = std::f64::consts::TAU * self.frequency;
+            d + self.amplitude * ((w * t + self.phase).sin() - self.phase.sin())
+        } else {
+            d
+        }
+    }
+
+    /// The translation velocity at time `t` (s), m/s.
+    #[inline(always)]
+    fn translation_velocity(&self, t: f64) -> DVec3 {
+        if self.oscillates() {
+            let w = std::f64::consts::TAU * self.frequency;
+            self.velocity + self.amplitude * (w * (w * t + self.phase).cos())
+        } else {
+            self.velocity
+        }
     }
 }
 
@@ -40,84 +252,327 @@ pub struct WallContact {
     pub velocity: DVec3,
 }
 
-/// A wall.
+/// A wall at one instant ([`Wall::at`]): its shape there, and the velocity field of its surface.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Wall {
-    /// An infinite plane moving at a constant velocity.
-    Plane(Plane),
+pub struct Posed {
+    /// The shape at that instant.
+    pub shape: Shape,
+    /// Translation velocity, m/s.
+    pub velocity: DVec3,
+    /// Angular velocity, rad/s.
+    pub omega: DVec3,
+    /// A point of the rotation axis at that instant, m.
+    pub centre: DVec3,
+    /// Material index.
+    pub material: u32,
+    /// A plane that does not turn: the contact loop's common case, tested first.
+    flat: bool,
 }
 
-impl From<Plane> for Wall {
-    fn from(p: Plane) -> Self {
-        Wall::Plane(p)
+impl Posed {
+    /// The wall as a [`FlatPlane`], when it is a plane that does not turn.
+    pub fn flat(&self) -> Option<FlatPlane> {
+        match self.shape {
+            Shape::Plane { point, normal } if self.flat => {
+                Some(FlatPlane { point, normal, velocity: self.velocity, material: self.material })
+            }
+            _ => None,
+        }
     }
+
+    /// The wall seen from the sphere centre `x`: the one query of the contact loop.
+    #[inline(always)]
+    pub fn contact(&self, x: DVec3) -> WallContact {
+        // The planes at rest or translating (most walls) inline; the rest out of line, so that they do
+        // not weigh on the contact loop's code.
+        if self.flat {
+            let Shape::Plane { point, normal } = self.shape else { unreachable!() };
+            return WallContact { normal, distance: (x - point).dot(normal), velocity: self.velocity };
+        }
+        self.contact_general(x)
+    }
+
+    #[inline(never)]
+    fn contact_general(&self, x: DVec3) -> WallContact {
+        let n = self.shape.nearest(x);
+        let velocity = if self.omega == DVec3::ZERO {
+            self.velocity
+        } else {
+            self.velocity + self.omega.cross(x - n.distance * n.normal - self.centre)
+        };
+        WallContact { normal: n.normal, distance: n.distance, velocity }
+    }
+}
+
+/// A plane at rest or translating, posed ([`Posed::flat`]): what most walls are, in the fewest bytes and
+/// with no branch, for the contact loop's common case of only such walls.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlatPlane {
+    /// A point of the plane at that instant, m.
+    pub point: DVec3,
+    /// Unit normal.
+    pub normal: DVec3,
+    /// Velocity, m/s.
+    pub velocity: DVec3,
+    /// Material index.
+    pub material: u32,
+}
+
+/// What the contact loop asks of a posed wall: the contact query and the material. Implemented by
+/// [`Posed`] (any wall) and [`FlatPlane`], so that the loop is compiled once for each and chosen at its
+/// top.
+pub trait WallQuery {
+    /// The wall seen from the sphere centre `x`.
+    fn contact(&self, x: DVec3) -> WallContact;
+    /// The wall's material index.
+    fn material(&self) -> u32;
+}
+
+impl WallQuery for FlatPlane {
+    #[inline(always)]
+    fn contact(&self, x: DVec3) -> WallContact {
+        WallContact { normal: self.normal, distance: (x - self.point).dot(self.normal), velocity: self.velocity }
+    }
+
+    #[inline(always)]
+    fn material(&self) -> u32 {
+        self.material
+    }
+}
+
+impl WallQuery for Posed {
+    #[inline(always)]
+    fn contact(&self, x: DVec3) -> WallContact {
+        Posed::contact(self, x)
+    }
+
+    #[inline(always)]
+    fn material(&self) -> u32 {
+        self.material
+    }
+}
+
+/// A wall: a shape, its motion and its material.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Wall {
+    /// The geometry at t = 0.
+    pub shape: Shape,
+    /// The prescribed motion.
+    pub motion: Motion,
+    /// Material index.
+    pub material: u32,
 }
 
 impl Wall {
     /// An infinite plane through `point` (m, at t = 0) with unit `normal` into the domain, moving at
     /// `velocity` (m/s), of material `material`.
     pub fn plane(point: DVec3, normal: DVec3, velocity: DVec3, material: u32) -> Self {
-        Wall::Plane(Plane { point, normal, velocity, material })
+        Wall { shape: Shape::Plane { point, normal }, motion: Motion { velocity, ..Motion::default() }, material }
     }
 
-    /// The wall seen from the sphere centre `x` at time `t` (s): the one query of the contact loop.
-    #[inline(always)]
-    pub fn contact(&self, x: DVec3, t: f64) -> WallContact {
-        match self {
-            Wall::Plane(p) => WallContact { normal: p.normal, distance: p.distance(x, t), velocity: p.velocity },
+    /// A wall of `shape` at rest, of material `material`.
+    pub fn new(shape: Shape, material: u32) -> Self {
+        Wall { shape, motion: Motion::default(), material }
+    }
+
+    /// The same wall carried by `motion`.
+    pub fn moving(self, motion: Motion) -> Self {
+        Wall { motion, ..self }
+    }
+
+    /// Whether the rotation leaves the shape in place (none, or about the shape's own axis: a drum).
+    fn spin_is_symmetry(&self) -> bool {
+        let w = self.motion.angular_velocity;
+        if w == DVec3::ZERO {
+            return true;
         }
+        match self.shape.axis() {
+            Some((p, a)) => {
+                let on_axis = match self.shape {
+                    Shape::Plane { .. } => true,
+                    _ => {
+                        (self.motion.center - p).cross(a).length() <= 1e-12 * (1.0 + (self.motion.center - p).length())
+                    }
+                };
+                w.cross(a).length() <= 1e-12 * w.length() && on_axis
+            }
+            None => false,
+        }
+    }
+
+    /// The wall where its motion has taken it at time `t` (s), ready for [`Posed::contact`]: the contact
+    /// loop poses each wall once per force evaluation, so that its per-particle query does no
+    /// trigonometry.
+    pub fn at(&self, t: f64) -> Posed {
+        let m = &self.motion;
+        let d = m.displacement(t);
+        let centre = m.center + d;
+        let shape = self.shape.displaced(d);
+        let shape = if self.spin_is_symmetry() {
+            shape
+        } else {
+            shape.turned(DQuat::from_scaled_axis(m.angular_velocity * t), centre)
+        };
+        let flat = matches!(shape, Shape::Plane { .. }) && m.angular_velocity == DVec3::ZERO;
+        Posed {
+            shape,
+            velocity: m.translation_velocity(t),
+            omega: m.angular_velocity,
+            centre,
+            material: self.material,
+            flat,
+        }
+    }
+
+    /// The wall seen from the sphere centre `x` at time `t` (s) (as `self.at(t).contact(x)`).
+    pub fn contact(&self, x: DVec3, t: f64) -> WallContact {
+        self.at(t).contact(x)
     }
 
     /// The wall's material index.
     #[inline(always)]
     pub fn material(&self) -> u32 {
-        match self {
-            Wall::Plane(p) => p.material,
-        }
+        self.material
     }
 
-    /// Whether the wall moves (its candidates are then every particle, at each list build).
+    /// Whether any point of the wall moves (it can then do work on the particles).
     pub fn moves(&self) -> bool {
-        match self {
-            Wall::Plane(p) => p.velocity != DVec3::ZERO,
-        }
+        let m = &self.motion;
+        m.velocity != DVec3::ZERO || m.oscillates() || m.angular_velocity != DVec3::ZERO
     }
 
-    /// Whether the wall cuts across one of the `periodic` axes (planes: a normal with a component along
-    /// it), which a periodic box cannot have.
+    /// Whether the wall's surface moves through space (not merely along itself, as a plane sliding in
+    /// its own plane or a drum turning about its axis): its candidates are then every particle, at each
+    /// list build.
+    pub fn sweeps(&self) -> bool {
+        let m = &self.motion;
+        let slides = self.shape.slides_along(m.velocity) && (!m.oscillates() || self.shape.slides_along(m.amplitude));
+        !(slides && self.spin_is_symmetry())
+    }
+
+    /// Whether the wall cuts across one of the `periodic` axes, which a periodic box cannot have: a
+    /// plane whose normal has a component along one (or that turns); a bounded shape (an infinite
+    /// cylinder is allowed along its own axis, when that is the only periodic axis).
     pub fn crosses(&self, periodic: [bool; 3]) -> bool {
-        match self {
-            Wall::Plane(p) => (0..3).any(|a| periodic[a] && p.normal[a] != 0.0),
+        if !periodic.contains(&true) {
+            return false;
+        }
+        if !self.spin_is_symmetry() {
+            return true;
+        }
+        match self.shape {
+            Shape::Plane { normal, .. } => (0..3).any(|a| periodic[a] && normal[a] != 0.0),
+            Shape::Cylinder { axis, length, .. } if length.is_infinite() => {
+                (0..3).any(|a| periodic[a] && axis.abs()[a] != 1.0)
+            }
+            _ => true,
         }
     }
 
-    /// Checks the wall's geometry; `key` names it in the message.
+    /// Checks the wall's geometry and motion; `key` names it in the message.
     pub fn validate(&self, key: &str) -> Result<(), ParamError> {
-        match self {
-            Wall::Plane(p) => {
-                if !(p.point.is_finite() && p.velocity.is_finite() && (p.normal.length() - 1.0).abs() < 1e-9) {
-                    return Err(ParamError::new(
-                        key,
-                        format!("plane through {} with normal {} moving at {}", p.point, p.normal, p.velocity),
-                        "finite point and velocity, unit normal",
-                    ));
+        let unit = |v: DVec3| v.is_finite() && (v.length() - 1.0).abs() < 1e-9;
+        let fail = |why: String, expected: &str| Err(ParamError::new(key, why, expected));
+        match self.shape {
+            Shape::Plane { point, normal } => {
+                if !(point.is_finite() && unit(normal)) {
+                    return fail(format!("plane through {point} with normal {normal}"), "finite point, unit normal");
                 }
             }
+            Shape::Cylinder { point, axis, radius, length } => {
+                if !(point.is_finite() && unit(axis) && radius.is_finite() && radius > 0.0 && length > 0.0) {
+                    return fail(
+                        format!("cylinder through {point} along {axis}, radius {radius} m, length {length} m"),
+                        "finite point, unit axis, radius > 0, length > 0 (infinite allowed)",
+                    );
+                }
+            }
+            Shape::Disc { center, normal, radius, inner_radius } => {
+                if !(center.is_finite()
+                    && unit(normal)
+                    && radius.is_finite()
+                    && radius > 0.0
+                    && (0.0..radius).contains(&inner_radius))
+                {
+                    return fail(
+                        format!(
+                            "disc at {center} with normal {normal}, radius {radius} m, inner radius {inner_radius} m"
+                        ),
+                        "finite centre, unit normal, radius > 0, 0 <= inner radius < radius",
+                    );
+                }
+            }
+            Shape::Rectangle { center, normal, edge, half } => {
+                if !(center.is_finite()
+                    && unit(normal)
+                    && unit(edge)
+                    && edge.dot(normal).abs() < 1e-9
+                    && half.iter().all(|h| h.is_finite() && *h > 0.0))
+                {
+                    return fail(
+                        format!("rectangle at {center} with normal {normal}, edge {edge}, half-sides {half:?} m"),
+                        "finite centre, unit normal, unit edge perpendicular to it, half-sides > 0",
+                    );
+                }
+            }
+        }
+        let m = &self.motion;
+        if !(m.velocity.is_finite()
+            && m.angular_velocity.is_finite()
+            && m.center.is_finite()
+            && m.amplitude.is_finite()
+            && m.frequency.is_finite()
+            && m.frequency >= 0.0
+            && m.phase.is_finite())
+        {
+            return fail(
+                format!("motion {m:?}"),
+                "finite velocity, angular velocity, centre, amplitude, phase; frequency >= 0",
+            );
         }
         Ok(())
     }
 
-    /// The numbers that define the wall, for a checkpoint's fingerprint (planes: point, normal, velocity,
-    /// as 9 numbers, then the material).
+    /// The numbers that define the wall, for a checkpoint's fingerprint, then the material. A plane at
+    /// rest or translating gives what it gave before walls had shapes and motions (point, normal,
+    /// velocity: 9 numbers), so that older checkpoints still resume.
     pub fn fingerprint(&self) -> (Vec<f64>, u32) {
-        match self {
-            Wall::Plane(p) => {
-                let mut v = p.point.to_array().to_vec();
-                v.extend(p.normal.to_array());
-                v.extend(p.velocity.to_array());
-                (v, p.material)
+        let m = &self.motion;
+        let mut v = Vec::new();
+        match self.shape {
+            Shape::Plane { point, normal } => {
+                v.extend(point.to_array());
+                v.extend(normal.to_array());
+            }
+            Shape::Cylinder { point, axis, radius, length } => {
+                v.push(1e300);
+                v.extend(point.to_array());
+                v.extend(axis.to_array());
+                v.extend([radius, length]);
+            }
+            Shape::Disc { center, normal, radius, inner_radius } => {
+                v.push(2e300);
+                v.extend(center.to_array());
+                v.extend(normal.to_array());
+                v.extend([radius, inner_radius]);
+            }
+            Shape::Rectangle { center, normal, edge, half } => {
+                v.push(3e300);
+                v.extend(center.to_array());
+                v.extend(normal.to_array());
+                v.extend(edge.to_array());
+                v.extend(half);
             }
         }
+        v.extend(m.velocity.to_array());
+        let extra = Motion { velocity: DVec3::ZERO, ..*m };
+        if extra != Motion::default() || !matches!(self.shape, Shape::Plane { .. }) {
+            v.extend(m.angular_velocity.to_array());
+            v.extend(m.center.to_array());
+            v.extend(m.amplitude.to_array());
+            v.extend([m.frequency, m.phase]);
+        }
+        (v, self.material)
     }
 
     /// The five walls of an open-topped box (or six when `closed_top`), normals pointing inwards.
@@ -129,5 +584,163 @@ impl Wall {
             walls.push(w(max, -DVec3::Z));
         }
         walls
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    const SHAPES: [Shape; 5] = [
+        Shape::Cylinder { point: DVec3::new(0.1, 0.2, 0.3), axis: DVec3::Z, radius: 0.5, length: 1.0 },
+        Shape::Cylinder { point: DVec3::ZERO, axis: DVec3::X, radius: 0.3, length: f64::INFINITY },
+        Shape::Disc { center: DVec3::new(0.0, 0.0, 0.2), normal: DVec3::Z, radius: 0.6, inner_radius: 0.2 },
+        Shape::Disc { center: DVec3::ZERO, normal: DVec3::Y, radius: 0.4, inner_radius: 0.0 },
+        Shape::Rectangle {
+            center: DVec3::new(0.1, 0.0, 0.0),
+            normal: DVec3::new(0.0, 0.6, 0.8),
+            edge: DVec3::X,
+            half: [0.3, 0.5],
+        },
+    ];
+
+    /// Points of the shape's surface on a fine grid, for a brute-force nearest distance.
+    fn samples(shape: &Shape) -> Vec<DVec3> {
+        let n = 240;
+        let mut out = Vec::new();
+        match *shape {
+            Shape::Cylinder { point, axis, radius, length } => {
+                let (u, v) = axis.any_orthonormal_pair();
+                let len = if length.is_finite() { length } else { 6.0 };
+                let start = if length.is_finite() { 0.0 } else { -3.0 };
+                for i in 0..=n {
+                    for k in 0..n {
+                        let phi = std::f64::consts::TAU * k as f64 / n as f64;
+                        let s = start + len * i as f64 / n as f64;
+                        out.push(point + s * axis + radius * (phi.cos() * u + phi.sin() * v));
+                    }
+                }
+            }
+            Shape::Disc { center, normal, radius, inner_radius } => {
+                let (u, v) = normal.any_orthonormal_pair();
+                for i in 0..=n {
+                    for k in 0..n {
+                        let phi = std::f64::consts::TAU * k as f64 / n as f64;
+                        let rho = inner_radius + (radius - inner_radius) * i as f64 / n as f64;
+                        out.push(center + rho * (phi.cos() * u + phi.sin() * v));
+                    }
+                }
+            }
+            Shape::Rectangle { center, normal, edge, half } => {
+                let other = normal.cross(edge);
+                for i in 0..=n {
+                    for k in 0..=n {
+                        let a = half[0] * (2.0 * i as f64 / n as f64 - 1.0);
+                        let b = half[1] * (2.0 * k as f64 / n as f64 - 1.0);
+                        out.push(center + a * edge + b * other);
+                    }
+                }
+            }
+            Shape::Plane { .. } => unreachable!(),
+        }
+        out
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        /// The nearest point of each bounded shape is the nearest of a fine sampling of its surface (to the
+        /// sampling's resolution), and the normal points from it to the centre.
+        #[test]
+        fn the_nearest_point_is_the_nearest_of_the_surface(
+            x in -1.0..1.0f64, y in -1.0..1.0f64, z in -1.0..1.5f64, k in 0usize..5
+        ) {
+            let shape = SHAPES[k];
+            let c = DVec3::new(x, y, z);
+            let wall = Wall::new(shape, 0);
+            let got = wall.contact(c, 0.0);
+            let brute = samples(&shape).iter().map(|p| (c - *p).length()).fold(f64::INFINITY, f64::min);
+            // The grid's spacing is below 0.02: the brute force overestimates by at most its half-diagonal.
+            prop_assert!(got.distance <= brute + 1e-12 && got.distance >= brute - 0.02, "{} vs {}", got.distance, brute);
+            prop_assert!((got.normal.length() - 1.0).abs() < 1e-12);
+            // The surface point the contact names is a point of the surface (as far as the sampling says).
+            let at = c - got.distance * got.normal;
+            let off = samples(&shape).iter().map(|p| (at - *p).length()).fold(f64::INFINITY, f64::min);
+            prop_assert!(off < 0.02, "{at} is {off} from the surface");
+        }
+    }
+
+    #[test]
+    fn a_moving_wall_is_where_its_shape_says_at_t_0_and_its_velocity_is_the_rate_of_its_displacement() {
+        let m = Motion {
+            velocity: DVec3::new(0.1, 0.0, 0.0),
+            amplitude: DVec3::new(0.0, 0.0, 0.002),
+            frequency: 30.0,
+            phase: 0.7,
+            ..Motion::default()
+        };
+        assert_eq!(m.displacement(0.0), DVec3::ZERO);
+        for t in [0.0, 0.003, 0.0171] {
+            let h = 1e-7;
+            let rate = (m.displacement(t + h) - m.displacement(t - h)) / (2.0 * h);
+            assert!((rate - m.translation_velocity(t)).length() < 1e-7, "{rate} vs {}", m.translation_velocity(t));
+        }
+    }
+
+    /// A rectangle turning about an axis in its plane (a paddle) is, at time t, the rectangle turned by
+    /// ω t; its surface velocity at the contact point is ω × (point − axis).
+    #[test]
+    fn a_turning_wall_is_its_shape_turned_and_moves_as_a_rigid_body() {
+        let shape =
+            Shape::Rectangle { center: DVec3::new(0.0, 0.0, 0.0), normal: DVec3::Z, edge: DVec3::X, half: [0.2, 0.1] };
+        let omega = DVec3::new(0.0, 2.0, 0.0);
+        let wall = Wall::new(shape, 0).moving(Motion { angular_velocity: omega, ..Motion::default() });
+        assert!(wall.moves() && wall.sweeps());
+        let t = std::f64::consts::FRAC_PI_4;
+        // After ω t = π/2 about y, the normal z has turned to x: a centre at x = 0.3 is 0.3 from it.
+        let c = wall.contact(DVec3::new(0.3, 0.0, 0.05), t);
+        assert!((c.normal - DVec3::X).length() < 1e-12, "{}", c.normal);
+        assert!((c.distance - 0.3).abs() < 1e-12);
+        let at = DVec3::new(0.0, 0.0, 0.05);
+        assert!((c.velocity - omega.cross(at)).length() < 1e-12, "{}", c.velocity);
+    }
+
+    /// A drum turning about its own axis, or a plane sliding in its own plane, keeps its surface in place
+    /// (its candidates are filtered), but moves (it does work); a plane moving along its normal sweeps.
+    #[test]
+    fn walls_that_move_along_themselves_do_not_sweep() {
+        let drum = Wall::new(SHAPES[1], 0).moving(Motion {
+            angular_velocity: DVec3::new(3.0, 0.0, 0.0),
+            center: DVec3::new(5.0, 0.0, 0.0),
+            ..Motion::default()
+        });
+        assert!(drum.moves() && !drum.sweeps());
+        let c = drum.contact(DVec3::new(0.0, 0.0, -0.2), 0.4);
+        assert!((c.distance - 0.1).abs() < 1e-12);
+        // The bottom of a drum turning about +x moves along +y... at z = −0.3: ω × r = (3,0,0) × (0,0,−0.3).
+        assert!((c.velocity - DVec3::new(0.0, 0.9, 0.0)).length() < 1e-12, "{}", c.velocity);
+        let belt = Wall::plane(DVec3::ZERO, DVec3::Z, DVec3::new(1.0, 0.0, 0.0), 0);
+        assert!(belt.moves() && !belt.sweeps());
+        let piston = Wall::plane(DVec3::ZERO, DVec3::Z, DVec3::new(0.0, 0.0, 1.0), 0);
+        assert!(piston.moves() && piston.sweeps());
+        let off_axis = Wall::new(SHAPES[1], 0).moving(Motion {
+            angular_velocity: DVec3::new(3.0, 0.0, 0.0),
+            center: DVec3::new(0.0, 0.1, 0.0),
+            ..Motion::default()
+        });
+        assert!(off_axis.sweeps());
+    }
+
+    /// A plane at rest or translating gives the bits it gave before walls had shapes: (x − (p + v t)) · n.
+    #[test]
+    fn a_translating_plane_is_computed_as_before() {
+        let (p, n, v) = (DVec3::new(0.1, 0.2, 0.3), DVec3::new(0.6, 0.0, 0.8), DVec3::new(0.3, -0.2, 0.7));
+        let wall = Wall::plane(p, n, v, 0);
+        for (x, t) in [(DVec3::new(0.5, 0.4, 0.9), 0.37), (DVec3::new(-1.0, 2.0, 0.1), 1e-3)] {
+            let c = wall.contact(x, t);
+            assert_eq!(c.distance.to_bits(), (x - (p + v * t)).dot(n).to_bits());
+            assert_eq!(c.velocity, v);
+            assert_eq!(wall.at(t).flat().unwrap().contact(x), c);
+        }
     }
 }

@@ -47,10 +47,11 @@ pub fn wall_films(
     acc: &mut [DVec3],
 ) -> bool {
     let mut any = false;
+    let walls: Vec<_> = walls.iter().map(|w| w.at(t)).collect();
     for i in 0..p.len() {
         let mut m = DMat3::ZERO;
-        for w in walls {
-            let c = w.contact(p.pos[i], t);
+        for w in &walls {
+            let c = w.contact(p.pos[i]);
             let gap = c.distance - p.radius[i];
             if gap >= lub.cutoff {
                 continue;
