@@ -294,16 +294,51 @@ pub struct SpringSection {
     pub phase: f64,
 }
 
-/// `[[wall]]`.
+/// `[[wall]]`: a wall of one shape (`kind`), with an optional prescribed motion. Which keys each kind
+/// needs: `crate::walls`.
 #[derive(Debug, Clone, Deserialize)]
 pub struct WallSection {
-    /// A point of the plane, m.
+    /// `plane` (default), `cylinder`, `disc` or `rectangle`.
+    pub kind: Option<String>,
+    /// Plane: a point of it; cylinder: the centre of its bottom rim (a point of the axis); disc,
+    /// rectangle: the centre. m.
     pub point: Vec3,
-    /// Normal pointing into the domain (normalised).
-    pub normal: Vec3,
+    /// Plane: normal into the domain; disc, rectangle: normal (either side). Normalised.
+    pub normal: Option<Vec3>,
+    /// Cylinder: direction of the axis, from `point` (normalised).
+    pub axis: Option<Vec3>,
+    /// Cylinder, disc: radius, m.
+    pub radius: Option<f64>,
+    /// Cylinder: length along `axis` from `point`, m (default: infinite both ways).
+    pub length: Option<f64>,
+    /// Disc: radius of the central hole (an orifice), m (default 0).
+    pub inner_radius: Option<f64>,
+    /// Rectangle: direction of its first pair of sides (its component along the normal is dropped).
+    pub edge: Option<Vec3>,
+    /// Rectangle: the lengths of its sides, along `edge` and across it, m.
+    pub size: Option<[f64; 2]>,
+    /// Cylinder: also close both ends with discs (walls of their own, named `<name>_bottom` and
+    /// `<name>_top`, moving with it).
+    #[serde(default)]
+    pub caps: bool,
     /// Constant velocity, m/s.
     #[serde(default)]
     pub velocity: Vec3,
+    /// Angular velocity, rad/s: the wall turns about the axis along it through `rotation_center`.
+    #[serde(default)]
+    pub angular_velocity: Vec3,
+    /// A point of the rotation axis at t = 0, m (default: `point`).
+    pub rotation_center: Option<Vec3>,
+    /// Amplitude of a sinusoidal oscillation, m: the wall is displaced by amplitude (sin(2π f t + φ) −
+    /// sin φ).
+    #[serde(default)]
+    pub amplitude: Vec3,
+    /// Frequency of the oscillation, Hz.
+    #[serde(default)]
+    pub frequency: f64,
+    /// Phase of the oscillation φ, rad.
+    #[serde(default)]
+    pub phase: f64,
     /// Material name (default: the first material).
     pub material: Option<String>,
     /// Name of the wall in the outputs (`walls.csv` columns, messages); default `wall<k>`, k its index

@@ -11,6 +11,7 @@ pub mod file;
 pub mod particles;
 mod types;
 pub mod validate;
+pub mod walls;
 
 use std::path::{Path, PathBuf};
 
@@ -518,14 +519,14 @@ impl Scenario {
         // Contacts.
         let granular = if granular_on {
             for (k, w) in f.walls.iter().enumerate() {
-                let normal = vec3(w.normal);
-                walls.push(Wall::plane(
-                    vec3(w.point),
-                    normal.normalize(),
-                    vec3(w.velocity),
-                    material_index(&w.material, &format!("wall[{k}]"))?,
-                ));
-                torque_about.push(vec3(w.torque_about));
+                let material = material_index(&w.material, &format!("wall[{k}]"))?;
+                let built = walls::build(w, k, material).map_err(|list| {
+                    ScenarioError::Invalid(
+                        list.into_iter().map(|(key, m)| format!("{key}: {m}")).collect::<Vec<_>>().join("; "),
+                    )
+                })?;
+                torque_about.extend(built.iter().map(|_| vec3(w.torque_about)));
+                walls.extend(built);
             }
             if let Some(b) = &f.box_walls {
                 let (lo, hi) = (vec3(b.min), vec3(b.max));

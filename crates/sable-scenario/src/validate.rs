@@ -157,7 +157,7 @@ pub fn wall_names(f: &ScenarioFile) -> Vec<(String, String)> {
     }
     for (k, w) in f.walls.iter().enumerate() {
         let key = if w.name.is_some() { format!("wall.{k}.name") } else { format!("wall.{k}") };
-        out.push((w.name.clone().unwrap_or_else(|| format!("wall{k}")), key));
+        out.extend(crate::walls::names(w, k).into_iter().map(|n| (n, key.clone())));
     }
     if let Some(b) = &f.box_walls {
         let faces = if b.closed_top { 6 } else { 5 };
@@ -262,14 +262,24 @@ pub fn check_file(f: &ScenarioFile, errors: &mut Errors<'_>) {
                 );
             }
             for (k, w) in f.walls.iter().enumerate() {
-                if (0..3).any(|a| d.periodic[a] && w.normal[a] != 0.0) {
-                    errors.add(
-                        &format!("wall.{k}.normal"),
-                        format!(
-                            "{:?} crosses a periodic axis: a wall's normal must be 0 along every periodic axis",
-                            w.normal
+                let Ok(built) = crate::walls::build(w, k, 0) else { continue };
+                if built.iter().any(|wall| wall.crosses(d.periodic)) {
+                    let (at, why) = match crate::walls::kind(w) {
+                        "plane" => (
+                            format!("wall.{k}.normal"),
+                            format!(
+                                "{:?} crosses a periodic axis: a plane's normal must be 0 along every periodic axis (and the plane must not turn)",
+                                w.normal.unwrap_or_default()
+                            ),
                         ),
-                    );
+                        kind => (
+                            format!("wall.{k}.kind"),
+                            format!(
+                                "a {kind} wall is not allowed with periodic axes (only planes along them, and infinite cylinders along the one periodic axis)"
+                            ),
+                        ),
+                    };
+                    errors.add(&at, why);
                 }
             }
             for (k, src) in f.particles.iter().enumerate() {
@@ -388,14 +398,10 @@ pub fn check_file(f: &ScenarioFile, errors: &mut Errors<'_>) {
     }
 
     for (k, w) in f.walls.iter().enumerate() {
-        errors.vec(&format!("wall.{k}.point"), w.point);
-        errors.vec(&format!("wall.{k}.normal"), w.normal);
-        errors.vec(&format!("wall.{k}.velocity"), w.velocity);
-        if w.normal.iter().all(|x| x.is_finite()) && glam::DVec3::from_array(w.normal).try_normalize().is_none() {
-            errors.add(
-                &format!("wall.{k}.normal"),
-                format!("{:?} is not allowed: must have a length that can be normalised (not zero or tiny)", w.normal),
-            );
+        if let Err(list) = crate::walls::build(w, k, 0) {
+            for (key, msg) in list {
+                errors.add(&key, msg);
+            }
         }
         known(errors, &format!("wall.{k}.material"), &w.material);
     }

@@ -459,3 +459,107 @@ density = 1000.0
     assert_eq!(names, ["capillary", "springs", "magnetic dipoles"]);
     assert!(field.hydrodynamic_interactions && field.lubrication.is_some_and(|l| (l.min_gap - 1e-7).abs() < 1e-20));
 }
+
+/// `GOOD` without its box, with `walls` instead (the lattice sits in 0 < x, y, z < 0.016).
+fn with_walls(walls: &str) -> String {
+    let start = GOOD.find("[box]").unwrap();
+    let end = GOOD.find("[[particles]]").unwrap();
+    format!("{}{walls}\n{}", &GOOD[..start], &GOOD[end..])
+}
+
+#[test]
+fn walls_of_every_kind_are_built_with_their_motion_and_names() {
+    let s = parse(&with_walls(
+        r#"
+[[wall]]
+name = "floor"
+point = [0.0, 0.0, 0.0]
+normal = [0.0, 0.0, 2.0]
+
+[[wall]]
+kind = "cylinder"
+name = "drum"
+point = [0.008, 0.008, -0.001]
+axis = [0.0, 0.0, 1.0]
+radius = 0.02
+length = 0.03
+caps = true
+angular_velocity = [0.0, 0.0, 3.0]
+
+[[wall]]
+kind = "disc"
+point = [0.008, 0.008, 0.025]
+normal = [0.0, 0.0, -1.0]
+radius = 0.01
+inner_radius = 0.002
+amplitude = [0.0, 0.0, 0.001]
+frequency = 20.0
+
+[[wall]]
+kind = "rectangle"
+point = [0.008, 0.008, 0.027]
+normal = [0.0, 0.0, 1.0]
+edge = [1.0, 0.0, 1.0]
+size = [0.004, 0.002]
+velocity = [0.0, 0.0, 0.1]
+"#,
+    ))
+    .unwrap();
+    let g = s.granular.unwrap();
+    assert_eq!(g.wall_names, ["floor", "drum", "drum_bottom", "drum_top", "wall2", "wall3"]);
+    use sable::wall::Shape;
+    assert!(matches!(g.walls[0].shape, Shape::Plane { normal, .. } if normal == glam::DVec3::Z));
+    // The drum turns about its own axis (rotation_center defaults to its point): it moves, its surface
+    // stays; its caps turn with it.
+    assert!(g.walls[1].moves() && !g.walls[1].sweeps());
+    assert!(matches!(g.walls[3].shape, Shape::Disc { center, .. } if (center.z - 0.029).abs() < 1e-15));
+    assert!(g.walls[3].moves() && !g.walls[3].sweeps());
+    assert!(g.walls[4].sweeps());
+    // The edge's component along the normal is dropped.
+    assert!(
+        matches!(g.walls[5].shape, Shape::Rectangle { edge, half, .. } if edge == glam::DVec3::X && half == [0.002, 0.001])
+    );
+}
+
+#[test]
+fn wall_keys_are_checked_for_their_kind_with_their_line() {
+    let err = parse(&with_walls(
+        r#"
+[[wall]]
+kind = "cylinder"
+point = [0.0, 0.0, 0.0]
+normal = [0.0, 0.0, 1.0]
+radius = 0.02
+
+[[wall]]
+kind = "disc"
+point = [0.0, 0.0, 0.0]
+normal = [0.0, 0.0, 1.0]
+radius = 0.01
+inner_radius = 0.02
+
+[[wall]]
+kind = "cone"
+point = [0.0, 0.0, 0.0]
+
+[[wall]]
+kind = "cylinder"
+point = [0.0, 0.0, 0.0]
+axis = [0.0, 0.0, 1.0]
+radius = 0.03
+caps = true
+"#,
+    ))
+    .unwrap_err()
+    .to_string();
+    for want in [
+        "wall.0: a cylinder wall needs `axis`",
+        "wall.0.normal: is not a key of a cylinder wall (it is one of: plane, disc, rectangle)",
+        "wall.1.inner_radius: 0.02 m must be >= 0 and below the radius 0.01 m",
+        "wall.2.kind: 'cone' is not a wall kind (valid: plane, cylinder, disc, rectangle)",
+        "wall.3.caps: an infinite cylinder has no ends to close: give `length`",
+    ] {
+        assert!(err.contains(want), "missing '{want}' in:\n{err}");
+    }
+    assert!(err.contains("line 26: wall.1.inner_radius"), "{err}");
+}

@@ -1,0 +1,193 @@
+//! `[[wall]]` sections into the engine's walls ([`sable::wall::Wall`]): which keys each kind needs and
+//! which it refuses, the checks on their values, and the caps a cylinder may add. Used twice: by the
+//! validation, which reports every mistake with its key, and by the scenario builder.
+
+use glam::DVec3;
+use sable::wall::{Motion, Shape, Wall};
+
+use crate::file::WallSection;
+
+/// The kinds of `[[wall]]`.
+pub const KINDS: [&str; 4] = ["plane", "cylinder", "disc", "rectangle"];
+
+/// Keys that only some kinds take, with the kinds that take them.
+const SHAPE_KEYS: [(&str, &[&str]); 8] = [
+    ("normal", &["plane", "disc", "rectangle"]),
+    ("axis", &["cylinder"]),
+    ("radius", &["cylinder", "disc"]),
+    ("length", &["cylinder"]),
+    ("inner_radius", &["disc"]),
+    ("edge", &["rectangle"]),
+    ("size", &["rectangle"]),
+    ("caps", &["cylinder"]),
+];
+
+/// Keys each kind must have (besides `point`).
+fn required(kind: &str) -> &'static [&'static str] {
+    match kind {
+        "plane" => &["normal"],
+        "cylinder" => &["axis", "radius"],
+        "disc" => &["normal", "radius"],
+        "rectangle" => &["normal", "edge", "size"],
+        _ => &[],
+    }
+}
+
+/// The kind of a section (`plane` when absent).
+pub fn kind(w: &WallSection) -> &str {
+    w.kind.as_deref().unwrap_or("plane")
+}
+
+/// Whether the section gives `key` (one of [`SHAPE_KEYS`]).
+fn given(w: &WallSection, key: &str) -> bool {
+    match key {
+        "normal" => w.normal.is_some(),
+        "axis" => w.axis.is_some(),
+        "radius" => w.radius.is_some(),
+        "length" => w.length.is_some(),
+        "inner_radius" => w.inner_radius.is_some(),
+        "edge" => w.edge.is_some(),
+        "size" => w.size.is_some(),
+        "caps" => w.caps,
+        _ => false,
+    }
+}
+
+/// `v` normalised, or a message when it cannot be.
+fn unit(v: [f64; 3], what: &str) -> Result<DVec3, String> {
+    let v = DVec3::from_array(v);
+    if !v.is_finite() {
+        return Err(format!("{what} {v} must be finite"));
+    }
+    v.try_normalize().ok_or_else(|| format!("{what} {v} must have a length that can be normalised (not zero or tiny)"))
+}
+
+/// The wall(s) of section `w` (`wall.<k>` in messages) in material `material`: one, or three for a
+/// cylinder with caps (its side, then the bottom and top discs). Errors: every mistake, as (key, message).
+pub fn build(w: &WallSection, k: usize, material: u32) -> Result<Vec<Wall>, Vec<(String, String)>> {
+    let key = |name: &str| format!("wall.{k}.{name}");
+    let kind = kind(w);
+    if !KINDS.contains(&kind) {
+        return Err(vec![(key("kind"), format!("'{kind}' is not a wall kind (valid: {})", KINDS.join(", ")))]);
+    }
+    let mut errors = Vec::new();
+    for name in required(kind) {
+        if !given(w, name) {
+            errors.push((format!("wall.{k}"), format!("a {kind} wall needs `{name}`")));
+        }
+    }
+    for (name, kinds) in SHAPE_KEYS {
+        if given(w, name) && !kinds.contains(&kind) {
+            errors.push((key(name), format!("is not a key of a {kind} wall (it is one of: {})", kinds.join(", "))));
+        }
+    }
+    if !errors.is_empty() {
+        return Err(errors);
+    }
+    let mut check = |ok: bool, name: &str, msg: String| {
+        if !ok {
+            errors.push((key(name), msg));
+        }
+    };
+    let point = DVec3::from_array(w.point);
+    check(point.is_finite(), "point", format!("{point} must be finite"));
+    let mut direction = |name: &str, v: Option<[f64; 3]>| match v.map(|v| unit(v, name)) {
+        Some(Ok(u)) => u,
+        Some(Err(m)) => {
+            errors.push((key(name), m));
+            DVec3::Z
+        }
+        None => DVec3::Z,
+    };
+    let normal = direction("normal", w.normal);
+    let axis = direction("axis", w.axis);
+    let edge = match (kind, w.edge) {
+        ("rectangle", Some(e)) => {
+            let e = DVec3::from_array(e);
+            match (e - e.dot(normal) * normal).try_normalize() {
+                Some(u) if e.is_finite() => u,
+                _ => {
+                    errors.push((key("edge"), format!("{e} must be finite and not along the normal {normal}")));
+                    DVec3::X
+                }
+            }
+        }
+        _ => DVec3::X,
+    };
+    let positive = |x: f64| x.is_finite() && x > 0.0;
+    let mut check = |ok: bool, name: &str, msg: String| {
+        if !ok {
+            errors.push((key(name), msg));
+        }
+    };
+    let radius = w.radius.unwrap_or(1.0);
+    check(positive(radius), "radius", format!("{radius} m must be a finite length > 0"));
+    let length = w.length.unwrap_or(f64::INFINITY);
+    check(
+        w.length.is_none_or(positive),
+        "length",
+        format!("{length} m must be a finite length > 0 (leave it out: infinite)"),
+    );
+    check(!w.caps || length.is_finite(), "caps", "an infinite cylinder has no ends to close: give `length`".into());
+    let inner = w.inner_radius.unwrap_or(0.0);
+    check(
+        inner.is_finite() && (0.0..radius).contains(&inner),
+        "inner_radius",
+        format!("{inner} m must be >= 0 and below the radius {radius} m"),
+    );
+    let size = w.size.unwrap_or([1.0, 1.0]);
+    check(size.iter().all(|&x| positive(x)), "size", format!("{size:?} m: both sides must be finite lengths > 0"));
+    let motion = Motion {
+        velocity: DVec3::from_array(w.velocity),
+        angular_velocity: DVec3::from_array(w.angular_velocity),
+        center: w.rotation_center.map_or(point, DVec3::from_array),
+        amplitude: DVec3::from_array(w.amplitude),
+        frequency: w.frequency,
+        phase: w.phase,
+    };
+    for (name, v) in [
+        ("velocity", motion.velocity),
+        ("angular_velocity", motion.angular_velocity),
+        ("rotation_center", motion.center),
+        ("amplitude", motion.amplitude),
+    ] {
+        check(v.is_finite(), name, format!("{v} must be finite"));
+    }
+    check(
+        positive(w.frequency) || w.frequency == 0.0,
+        "frequency",
+        format!("{} Hz must be >= 0 and finite", w.frequency),
+    );
+    check(w.phase.is_finite(), "phase", format!("{} rad must be finite", w.phase));
+    if !errors.is_empty() {
+        return Err(errors);
+    }
+    let shape = match kind {
+        "plane" => Shape::Plane { point, normal },
+        "cylinder" => Shape::Cylinder { point, axis, radius, length },
+        "disc" => Shape::Disc { center: point, normal, radius, inner_radius: inner },
+        _ => Shape::Rectangle { center: point, normal, edge, half: [0.5 * size[0], 0.5 * size[1]] },
+    };
+    let mut walls = vec![Wall::new(shape, material).moving(motion)];
+    if w.caps {
+        for center in [point, point + length * axis] {
+            let cap = Shape::Disc { center, normal: axis, radius, inner_radius: 0.0 };
+            walls.push(Wall::new(cap, material).moving(motion));
+        }
+    }
+    for wall in &walls {
+        wall.validate(&format!("wall.{k}")).map_err(|e| vec![(format!("wall.{k}"), e.to_string())])?;
+    }
+    Ok(walls)
+}
+
+/// The names of the walls of section `w` (its index `k` among the `[[wall]]`s), in the order of
+/// [`build`]: `name` (default `wall<k>`), then for caps `<name>_bottom` and `<name>_top`.
+pub fn names(w: &WallSection, k: usize) -> Vec<String> {
+    let name = w.name.clone().unwrap_or_else(|| format!("wall{k}"));
+    let mut names = vec![name.clone()];
+    if w.caps {
+        names.extend([format!("{name}_bottom"), format!("{name}_top")]);
+    }
+    names
+}
