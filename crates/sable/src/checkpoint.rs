@@ -17,17 +17,20 @@
 use glam::DVec3;
 
 use crate::integrate::Integrator;
-use crate::system::System;
+use crate::state::Particles;
+use crate::system::{System, Tally};
 
 /// File magic.
 pub const MAGIC: &[u8; 8] = b"SABLECKP";
 /// Version of the format written by this build. Version 4 added the contacts' rolling histories (EPSD2),
 /// version 5 the velocities the hydrodynamic interactions and the second-order dashpots remember, version 6
-/// the work the contacts did on each particle ([`Integrator::contact_work`]); this build also reads
+/// the work the contacts did on each particle ([`Integrator::contact_work`]), version 7 the particles'
+/// static data (the set may have changed since the start: particles added or removed) with the tallies of
+/// removed and inserted particles; this build also reads
 /// versions 3 (no rolling histories), 4 (no remembered velocities: the first evaluation after the restart
-/// then takes no inertial force, as at a start) and 5 (no contact work: the dissipated energy counts from
-/// the restart).
-pub const VERSION: u32 = 6;
+/// then takes no inertial force, as at a start), 5 (no contact work: the dissipated energy counts from
+/// the restart) and 6 (the scenario's particle set).
+pub const VERSION: u32 = 7;
 /// The oldest version this build reads.
 pub const OLDEST_VERSION: u32 = 3;
 const HEADER: usize = 8 + 4 + 8 + 4;
@@ -134,8 +137,9 @@ impl Hash {
 }
 
 /// Fingerprints of the static data of a run, one per entry of [`PARTS`].
-fn fingerprints(sys: &System, it: &Integrator) -> [u64; 9] {
-    let p = sys.particles();
+/// The fingerprint of a particle set's static data (count, masses, radii, charges, inertia, materials;
+/// moments and susceptibilities when magnetic).
+pub(crate) fn particles_hash(p: &Particles) -> u64 {
     let mut particles = Hash::default();
     particles.u(p.len() as u64);
     for i in 0..p.len() {
@@ -148,6 +152,13 @@ fn fingerprints(sys: &System, it: &Integrator) -> [u64; 9] {
             particles.v(p.moment[i]).f(p.susceptibility[i]);
         }
     }
+    particles.done()
+}
+
+fn fingerprints(sys: &System, it: &Integrator) -> [u64; 9] {
+    let p = sys.particles();
+    // Once particles came or went, the set the run started with (which its scenario builds).
+    let particles = sys.origin.unwrap_or_else(|| particles_hash(p));
     let c = sys.contacts();
     let mut walls = Hash::default();
     let mut skin = Hash::default();
@@ -249,7 +260,7 @@ fn fingerprints(sys: &System, it: &Integrator) -> [u64; 9] {
         skin.u(2).v(b.lo()).v(b.lengths());
     }
     [
-        particles.done(),
+        particles,
         walls.done(),
         skin.done(),
         fields.done(),
@@ -287,6 +298,25 @@ pub fn encode(sys: &System, it: &Integrator) -> Vec<u8> {
         None => w.u8(0),
     }
     it.save(&mut w);
+    // Format 7: the particles' static data (the set may have changed since the start) and the tallies.
+    w.f64s(&p.mass);
+    w.f64s(&p.radius);
+    w.f64s(&p.charge);
+    w.f64s(&p.inertia);
+    w.u32s(&p.material);
+    w.vec3s(&p.moment);
+    w.f64s(&p.susceptibility);
+    match sys.origin {
+        Some(h) => {
+            w.u8(1);
+            w.u64(h);
+        }
+        None => w.u8(0),
+    }
+    for t in [sys.removed, sys.inserted] {
+        w.u64(t.count);
+        w.f64(t.mass);
+    }
     let payload = w.buf;
     let mut out = Vec::with_capacity(HEADER + payload.len());
     out.extend_from_slice(MAGIC);
@@ -382,9 +412,12 @@ pub fn decode_allowing(
     if !(time.is_finite() && time >= 0.0) {
         return Err(err(format!("time {time} is not a finite number >= 0")));
     }
-    let n = sys.particles().len();
+    // From format 7 the particle set may differ from the scenario's (particles came or went): its size is
+    // the checkpoint's, and its static data follow the integrator's state.
+    let n_scenario = sys.particles().len();
     let (pos, vel, omega) = (r.vec3s()?, r.vec3s()?, r.vec3s()?);
-    if pos.len() != n || vel.len() != n || omega.len() != n {
+    let n = pos.len();
+    if vel.len() != n || omega.len() != n || (version < 7 && n != n_scenario) {
         return Err(err("particle count differs"));
     }
     // The state is checked as strictly as a scenario's: finite, and inside the domain.
@@ -400,7 +433,7 @@ pub fn decode_allowing(
     }
     let (ids, next_id) = (r.u64s()?, r.u64()?);
     let orient = if version >= 4 { r.quats()? } else { Vec::new() };
-    if orient.len() != sys.particles().orient.len() {
+    if orient.len() != if sys.particles().is_magnetic() { n } else { 0 } {
         return Err(err("orientations: tracked in one and not in the other"));
     }
     if let Some(i) = orient.iter().position(|q| !(q.is_finite() && (q.length() - 1.0).abs() < 1e-9)) {
@@ -422,13 +455,60 @@ pub fn decode_allowing(
     };
     let mut it_new = it.clone();
     it_new.load(&mut r, n, version >= 5, version >= 6)?;
+    let particle_set = if version >= 7 { Some(load_particle_set(&mut r, sys, (&pos, &vel, &omega), n)?) } else { None };
     if r.pos != payload.len() {
         return Err(err("trailing bytes"));
     }
+    if let Some((statics, origin, removed, inserted)) = particle_set {
+        sys.restore_static(statics, origin, removed, inserted);
+    }
     sys.restore((pos, vel, omega), (ids, next_id), steps, time, contacts);
     sys.restore_orientations(orient);
+    sys.refresh();
     *it = it_new;
     Ok(accepted)
+}
+
+/// What a format-7 checkpoint holds about its particle set: the static data, checked as a new system's
+/// (with the scenario's field and contacts), the fingerprint of the set the run started with, and the
+/// tallies of removed and inserted particles.
+type ParticleSet = (Particles, Option<u64>, Tally, Tally);
+
+fn load_particle_set(
+    r: &mut Reader<'_>,
+    sys: &System,
+    (pos, vel, omega): (&[DVec3], &[DVec3], &[DVec3]),
+    n: usize,
+) -> Result<ParticleSet, CheckpointError> {
+    let mut p = Particles::new();
+    (p.mass, p.radius, p.charge, p.inertia) = (r.f64s()?, r.f64s()?, r.f64s()?, r.f64s()?);
+    p.material = r.u32s()?;
+    (p.moment, p.susceptibility) = (r.vec3s()?, r.f64s()?);
+    let origin = if r.u8()? == 1 { Some(r.u64()?) } else { None };
+    let mut tallies = [Tally::default(); 2];
+    for t in &mut tallies {
+        (t.count, t.mass) = (r.u64()?, r.f64()?);
+        if !(t.mass.is_finite() && t.mass >= 0.0) {
+            return Err(err(format!("a tally's mass {} is not a finite number >= 0", t.mass)));
+        }
+    }
+    let magnetic = sys.particles().is_magnetic();
+    let lens = [p.mass.len(), p.radius.len(), p.charge.len(), p.inertia.len(), p.material.len()];
+    let magnetic_lens = [p.moment.len(), p.susceptibility.len()];
+    if lens.iter().any(|&l| l != n) || magnetic_lens.iter().any(|&l| l != if magnetic { n } else { 0 }) {
+        return Err(err("particle data: not one value per particle"));
+    }
+    // Checked as a new system's particles: the same rules as a scenario's.
+    let mut probe = p.clone();
+    (probe.pos, probe.vel, probe.omega) = (pos.to_vec(), vel.to_vec(), omega.to_vec());
+    if magnetic {
+        probe.orient = vec![glam::DQuat::IDENTITY; n];
+    }
+    let check = System::new(probe, sys.field().clone()).map_err(|e| err(format!("particle data: {e}")))?;
+    if let Some(c) = sys.contacts() {
+        c.validate_particles(check.particles()).map_err(|e| err(format!("particle data: {e}")))?;
+    }
+    Ok((p, origin, tallies[0], tallies[1]))
 }
 
 #[cfg(test)]
@@ -472,9 +552,12 @@ mod tests {
         let (mut sys6, mut it6) = fallen(0);
         decode_into(&bytes, &mut sys6, &mut it6).unwrap();
         assert_eq!(it6.dissipated_energy(&sys6).to_bits(), d.to_bits());
-        // Format 5: without the work (its length, two values, the flag and the origin), version 5.
+        // Format 5: without format 7's particle data (four f64 arrays, the materials, two empty magnetic
+        // arrays, the origin flag, two tallies) and the work (its length, two values, the flag and the
+        // origin), version 5.
         let n = sys.particles().len();
-        let payload = &bytes[HEADER..bytes.len() - (8 + 8 * n + 1 + 8)];
+        let tail = 4 * (8 + 8 * n) + (8 + 4 * n) + 8 + 8 + 1 + 2 * 16;
+        let payload = &bytes[HEADER..bytes.len() - tail - (8 + 8 * n + 1 + 8)];
         let mut old = Vec::new();
         old.extend_from_slice(MAGIC);
         old.extend_from_slice(&5u32.to_le_bytes());

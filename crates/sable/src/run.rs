@@ -109,8 +109,11 @@ impl Simulation {
     /// removed); every other contact keeps its tangential history, and with leapfrog-dkd the others move
     /// on exactly as if the removed ones had never been there. Returns the number removed.
     pub fn remove_particles(&mut self, ids: &[u64]) -> Result<usize, crate::ParamError> {
-        let n_old = self.system.particles().len();
-        let order = self.system.remove_particles(ids)?;
+        let sys = &mut self.system;
+        let n_old = sys.particles().len();
+        let origin = sys.origin.unwrap_or_else(|| checkpoint::particles_hash(sys.particles()));
+        let order = sys.remove_particles(ids)?;
+        sys.origin = Some(origin);
         self.integrator.select(&order, n_old);
         Ok(n_old - order.len())
     }
@@ -128,7 +131,10 @@ impl Simulation {
     /// Adds particles between steps, checked as a new system's (finite state, mass > 0; with contacts,
     /// radius > 0 and a known, non-rigid material); returns their ids (never used before).
     pub fn add_particles(&mut self, new: &[crate::ParticleInit]) -> Result<Vec<u64>, crate::ParamError> {
-        let ids = self.system.add_particles(new)?;
+        let sys = &mut self.system;
+        let origin = sys.origin.unwrap_or_else(|| checkpoint::particles_hash(sys.particles()));
+        let ids = sys.add_particles(new)?;
+        sys.origin = Some(origin);
         self.integrator.particles_added();
         Ok(ids)
     }

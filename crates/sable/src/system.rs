@@ -78,6 +78,22 @@ pub struct System {
     pub steps: u64,
     /// What the last step's last pass found: (domain checked, every particle finite and inside it).
     pub(crate) checked: Option<(Option<(glam::DVec3, glam::DVec3)>, bool)>,
+    /// The checkpoint fingerprint of the particles the system was built with, kept once particles were
+    /// added or removed (so that a checkpoint still matches its scenario).
+    pub(crate) origin: Option<u64>,
+    /// The particles removed since the start (outlets, open faces, [`crate::Simulation::remove_particles`]).
+    pub(crate) removed: Tally,
+    /// The particles added since the start ([`crate::Simulation::add_particles`]).
+    pub(crate) inserted: Tally,
+}
+
+/// A number of particles and their mass.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Tally {
+    /// How many.
+    pub count: u64,
+    /// Their total mass, kg.
+    pub mass: f64,
 }
 
 impl System {
@@ -166,7 +182,18 @@ impl System {
             }
         }
         let coef = Coefficients::new(&particles, &field);
-        Ok(System { particles, field, coef, contacts: None, time: 0.0, steps: 0, checked: None })
+        Ok(System {
+            particles,
+            field,
+            coef,
+            contacts: None,
+            time: 0.0,
+            steps: 0,
+            checked: None,
+            origin: None,
+            removed: Tally::default(),
+            inserted: Tally::default(),
+        })
     }
 
     /// A granular system: particles in a field, touching each other and the walls through `contacts`.
@@ -216,14 +243,16 @@ impl System {
     /// integrator.
     pub(crate) fn remove_particles(&mut self, ids: &[u64]) -> Result<Vec<usize>, ParamError> {
         let p = &self.particles;
-        let mut keep = vec![true; p.len()];
-        for &id in ids {
-            let i = p
-                .index_of(id)
-                .ok_or_else(|| ParamError::new("particle id", id.to_string(), "the id of a particle of the system"))?;
-            keep[i] = false;
+        let wanted: std::collections::HashSet<u64> = ids.iter().copied().collect();
+        let keep: Vec<bool> = p.id.iter().map(|id| !wanted.contains(id)).collect();
+        if keep.iter().filter(|&&k| !k).count() != wanted.len() {
+            let known: std::collections::HashSet<u64> = p.id.iter().copied().collect();
+            let unknown = ids.iter().find(|id| !known.contains(id)).copied().unwrap_or_default();
+            return Err(ParamError::new("particle id", unknown.to_string(), "the id of a particle of the system"));
         }
         let order: Vec<usize> = (0..p.len()).filter(|&i| keep[i]).collect();
+        self.removed.count += wanted.len() as u64;
+        self.removed.mass += (0..p.len()).filter(|&i| !keep[i]).map(|i| p.mass[i]).sum::<f64>();
         self.select(&order);
         Ok(order)
     }
@@ -283,6 +312,8 @@ impl System {
         for p in new {
             self.particles.push(*p);
         }
+        self.inserted.count += new.len() as u64;
+        self.inserted.mass += new.iter().map(|p| p.mass).sum::<f64>();
         if let Some(c) = self.contacts.as_mut() {
             c.forget_rebuild_test();
         }
@@ -321,6 +352,37 @@ impl System {
     /// Replaces the orientations (a checkpoint's; the same length as before, checked by the caller).
     pub(crate) fn restore_orientations(&mut self, orient: Vec<glam::DQuat>) {
         self.particles.orient = orient;
+    }
+
+    /// Replaces the particles' static data (a checkpoint's, whose particle set may have changed since the
+    /// start): the arrays of `from` but positions, velocities, spins, ids and orientations, which
+    /// [`System::restore`] sets.
+    pub(crate) fn restore_static(&mut self, from: Particles, origin: Option<u64>, removed: Tally, inserted: Tally) {
+        let p = &mut self.particles;
+        p.mass = from.mass;
+        p.radius = from.radius;
+        p.charge = from.charge;
+        p.inertia = from.inertia;
+        p.material = from.material;
+        p.moment = from.moment;
+        p.susceptibility = from.susceptibility;
+        (self.origin, self.removed, self.inserted) = (origin, removed, inserted);
+    }
+
+    /// Derives the per-particle coefficients again (after a restore changed the particle set).
+    pub(crate) fn refresh(&mut self) {
+        self.coef = Coefficients::new(&self.particles, &self.field);
+        self.checked = None;
+    }
+
+    /// The particles removed since the start, and their mass.
+    pub fn removed(&self) -> Tally {
+        self.removed
+    }
+
+    /// The particles added since the start, and their mass.
+    pub fn inserted(&self) -> Tally {
+        self.inserted
     }
 
     /// The contact state, for a granular system.

@@ -262,3 +262,40 @@ fn a_deletion_keeps_cohesive_contacts_and_rolling_springs() {
     assert_eq!(state(&cut.system), expected);
     assert_eq!(rolling(&cut.system), rolling(&kept.system));
 }
+
+/// A checkpoint written after particles were removed and added holds the new particle set (format 7):
+/// it resumes into a simulation built from the original set (as `sable run --resume` builds it from the
+/// scenario), and the resumed run is the uninterrupted one, bit for bit, with the tallies of what came and
+/// went.
+#[test]
+fn a_checkpoint_after_particles_came_and_went_resumes_bit_for_bit() {
+    let mut sim = pile_with_a_stranger();
+    run_to(&mut sim, 4000);
+    let p = sim.system.particles();
+    let gone: f64 = [50, 3, 77].iter().map(|&id| p.mass[p.index_of(id).unwrap()]).sum();
+    sim.remove_particles(&[50, 3, 77]).unwrap();
+    let (r, extra) = (0.6e-3, DVec3::new(3.6e-3, 3.6e-3, 9e-3));
+    let new = ParticleInit { pos: extra, mass: sphere_mass(2500.0, r), radius: r, ..Default::default() };
+    let ids = sim.add_particles(&[new]).unwrap();
+    assert_eq!(ids, [145]);
+    run_to(&mut sim, 5000);
+    let removed = sim.system.removed();
+    assert_eq!(removed.count, 3);
+    assert_eq!(removed.mass, gone);
+    let (n_ins, m_ins) = (sim.system.inserted().count, sim.system.inserted().mass);
+    assert_eq!((n_ins, m_ins), (1, new.mass));
+    let bytes = sable::checkpoint::encode(&sim.system, &sim.integrator);
+    let mut resumed = pile_with_a_stranger();
+    assert_eq!(resumed.system.particles().len(), 145);
+    sable::checkpoint::decode_into(&bytes, &mut resumed.system, &mut resumed.integrator).unwrap();
+    assert_eq!(resumed.system.particles().len(), 143);
+    assert_eq!(resumed.system.removed(), removed);
+    run_to(&mut sim, 7000);
+    run_to(&mut resumed, 7000);
+    assert_eq!(state(&resumed.system), state(&sim.system));
+    assert_eq!(histories(&resumed.system), histories(&sim.system));
+    assert_eq!(
+        sable::checkpoint::encode(&resumed.system, &resumed.integrator),
+        sable::checkpoint::encode(&sim.system, &sim.integrator)
+    );
+}
