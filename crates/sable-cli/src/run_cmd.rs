@@ -212,6 +212,9 @@ fn print_summary(s: &RunSummary) {
     println!("  kinetic energy          {:.6e} J (rotational {:.6e} J)", s.kinetic_energy, s.rotational_energy);
     println!("  contacts per particle   {:.4}   wall contacts {}", s.contacts_per_particle, s.wall_contacts);
     println!("  max overlap / radius    {:.4e}   neighbour builds {}", s.max_overlap_ratio, s.neighbor_builds);
+    if s.removed > 0 {
+        println!("  removed                 {} particles, {:.6e} kg (outlets, open faces)", s.removed, s.removed_kg);
+    }
     for c in &s.changes {
         println!("  resumed with a change   {c}");
     }

@@ -87,6 +87,10 @@ pub struct RunSummary {
     pub changes: Vec<String>,
     /// What the contacts of the last step did to each wall, in the scenario's order (empty without walls).
     pub walls: Vec<WallSummary>,
+    /// Particles removed by outlets and open faces since the start of the run (across resumes).
+    pub removed: u64,
+    /// Their mass, kg.
+    pub removed_kg: f64,
 }
 
 /// The force and torque on one wall at the end of a run (as the last row of `walls.csv`).
@@ -205,10 +209,34 @@ fn wall_row(sys: &System, about: &[DVec3]) -> Vec<f64> {
     row
 }
 
+/// The columns `series.csv` gets after [`SERIES_COLUMNS`] when particles can leave (outlets, open faces):
+/// the particles present, those removed since the start and their mass, and the mass discharged per
+/// second over the last interval between rows.
+pub const FLOW_COLUMNS: [&str; 4] = ["particles", "removed", "removed_kg", "discharge_kg_per_s"];
+
+/// The flow columns of a row (see [`FLOW_COLUMNS`]), `last` the previous row (the discharge is then the
+/// removed mass's change over the time between them; 0 for the first row).
+fn flow_row(sys: &System, last: Option<&[f64]>) -> [f64; 4] {
+    let removed = sys.removed();
+    let k = SERIES_COLUMNS.len();
+    let rate = match last {
+        Some(r) if r.len() == k + FLOW_COLUMNS.len() && sys.time > r[0] => {
+            (removed.mass - r[k + 2]) / (sys.time - r[0])
+        }
+        _ => 0.0,
+    };
+    [sys.particles().len() as f64, removed.count as f64, removed.mass, rate]
+}
+
 /// The CSV time series a run writes, with the header each must start with: `series.csv` (energies,
-/// contacts) and, with walls, `walls.csv` (each wall's force and torque), at the same steps.
+/// contacts; with outlets the flow, [`FLOW_COLUMNS`]) and, with walls, `walls.csv` (each wall's force and
+/// torque), at the same steps.
 fn tables(scenario: &Scenario) -> Vec<(&'static str, String)> {
-    let mut t = vec![("series.csv", SERIES_COLUMNS.join(","))];
+    let mut series: Vec<&str> = SERIES_COLUMNS.to_vec();
+    if !scenario.outlets.is_empty() {
+        series.extend(FLOW_COLUMNS);
+    }
+    let mut t = vec![("series.csv", series.join(","))];
     if let Some(g) = scenario.granular.as_ref().filter(|g| !g.walls.is_empty()) {
         t.push(("walls.csv", wall_columns(&g.wall_names).join(",")));
     }
@@ -357,11 +385,18 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
                         .map_err(err)?;
                 }
                 out.flush().map_err(err)?;
+                let flow = !scenario.outlets.is_empty();
                 let row: RowFn = match file {
-                    "series.csv" => Box::new(|sys, it| series_row(sys, it).to_vec()),
+                    "series.csv" => Box::new(move |sys, it, last| {
+                        let mut row = series_row(sys, it).to_vec();
+                        if flow {
+                            row.extend(flow_row(sys, last));
+                        }
+                        row
+                    }),
                     _ => {
                         let about = scenario.granular.as_ref().map(|g| g.torque_about.clone()).unwrap_or_default();
-                        Box::new(move |sys, _| wall_row(sys, &about))
+                        Box::new(move |sys, _, _| wall_row(sys, &about))
                     }
                 };
                 tables_out.push(CsvOutput { file, out, rows: kept.next().unwrap_or_default(), every, row });
@@ -375,7 +410,8 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
         outputs.push(Box::new(VtkOutput { dir: d.clone(), every, pvd }));
     }
     let show_progress = !opts.quiet && std::io::stderr().is_terminal();
-    let mut progress = Progress { bar: None, start: Instant::now(), total: steps, on: show_progress };
+    let mut progress =
+        Progress { bar: None, start: Instant::now(), total: steps, on: show_progress, particle_steps: 0 };
     let mut store = dir.as_ref().map(|d| DirStore { dir: d.clone() });
     sim.checkpoint_every = checkpoint_every;
     let stop = stop_flag();
@@ -398,12 +434,19 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
         RunEnd::Done => {}
         RunEnd::BlowUp { step, cause, failure, last_good } => {
             let mut msg = format!("blow-up at step {step} (t = {:.6e} s): {cause}", sys.time);
+            let left = matches!(failure, Failure::OutOfDomain { .. });
+            if left {
+                msg.push_str(
+                    "; if particles are meant to leave there, declare the face open ([domain] open = [\"<face>\"]) \
+                     or add an [[outlet]] region",
+                );
+            }
             if let (Failure::Contact(Violation::WallOverlap { wall, .. }), Some(g)) = (failure, &scenario.granular)
                 && let Some(name) = g.wall_names.get(wall)
             {
                 msg.push_str(&format!(" (wall {wall} is '{name}')"));
             }
-            if let Some(a) = advise(scenario) {
+            if let Some(a) = advise(scenario).filter(|_| !left) {
                 msg.push_str(&format!(
                     "; hint: dt = {:e} s is {:.1}% of the Rayleigh time {:.3e} s (recommended dt {:.3e} s)",
                     scenario.dt,
@@ -434,7 +477,9 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
     }
     let seconds = start.elapsed().as_secs_f64();
     if let (Some(s), true, Some(d)) = (tables_out.first(), o.plot, &dir) {
-        let rows: Vec<SeriesRow> = s.rows.iter().filter_map(|r| SeriesRow::try_from(r.as_slice()).ok()).collect();
+        let k = SERIES_COLUMNS.len();
+        let rows: Vec<SeriesRow> =
+            s.rows.iter().filter_map(|r| r.get(..k).and_then(|r| SeriesRow::try_from(r).ok())).collect();
         plot::series(&d.join("series.png"), &scenario.name, &SERIES_COLUMNS, &rows)?;
     }
     if o.snapshot
@@ -454,7 +499,8 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
         steps: done,
         threads,
         seconds,
-        particle_steps_per_s: if done > 0 { n as f64 * done as f64 / seconds } else { 0.0 },
+        // The particles of every step (they may come and go).
+        particle_steps_per_s: if done > 0 { progress.particle_steps as f64 / seconds } else { 0.0 },
         time: sys.time,
         mean_z: if n > 0 { p.pos.iter().map(|x| x.z).sum::<f64>() / n as f64 } else { f64::NAN },
         kinetic_energy: energy.kinetic,
@@ -484,6 +530,8 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
             }
             None => Vec::new(),
         },
+        removed: sys.removed().count,
+        removed_kg: sys.removed().mass,
     };
     Ok((summary, sys))
 }
@@ -517,8 +565,8 @@ impl Output for VtkOutput {
     }
 }
 
-/// Computes one row of a table from the state.
-type RowFn = Box<dyn Fn(&System, &Integrator) -> Vec<f64>>;
+/// Computes one row of a table from the state (and the table's previous row, if any).
+type RowFn = Box<dyn Fn(&System, &Integrator, Option<&[f64]>) -> Vec<f64>>;
 
 /// A CSV time series in the output directory (`series.csv`, `walls.csv`), a row every `every` steps
 /// (the rows kept for the plots).
@@ -533,7 +581,7 @@ struct CsvOutput {
 impl Output for CsvOutput {
     fn record(&mut self, step: u64, sys: &System, it: &Integrator) -> Result<(), OutputError> {
         if step.is_multiple_of(self.every) {
-            let row = (self.row)(sys, it);
+            let row = (self.row)(sys, it, self.rows.last().map(Vec::as_slice));
             let line: Vec<String> = row.iter().map(|x| format!("{x:e}")).collect();
             writeln!(self.out, "{}", line.join(","))
                 .map_err(|e| OutputError(format!("cannot write {}: {e}", self.file)))?;
@@ -558,10 +606,15 @@ struct Progress {
     start: Instant,
     total: u64,
     on: bool,
+    /// The particles of each step taken, summed.
+    particle_steps: u64,
 }
 
 impl Output for Progress {
-    fn record(&mut self, step: u64, _: &System, _: &Integrator) -> Result<(), OutputError> {
+    fn record(&mut self, step: u64, sys: &System, _: &Integrator) -> Result<(), OutputError> {
+        if step > 0 {
+            self.particle_steps += sys.particles().len() as u64;
+        }
         if self.on && step > 0 && step.is_multiple_of(64) {
             match &self.bar {
                 Some(b) => b.set_position(step),

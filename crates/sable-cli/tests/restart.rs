@@ -209,3 +209,106 @@ fn unwritable_output_directory_is_a_clear_error() {
     let err = String::from_utf8(o.stderr).unwrap();
     assert!(err.starts_with("error: cannot create output directory"), "{err}");
 }
+
+/// 300 grains draining from a small silo through an orifice and out of the domain's open bottom face.
+fn silo(t_end: f64) -> String {
+    format!(
+        r#"
+[simulation]
+dt = 5e-6
+t_end = {t_end:e}
+threads = 2
+
+[fields]
+gravity = [0.0, 0.0, -9.81]
+
+[[material]]
+name = "grain"
+young = 5e6
+poisson = 0.45
+density = 2500.0
+restitution = 0.3
+friction = 0.5
+
+[domain]
+min = [-0.012, -0.012, -0.004]
+max = [0.012, 0.012, 0.05]
+open = ["zmin"]
+
+[[wall]]
+kind = "cylinder"
+name = "silo"
+point = [0.0, 0.0, 0.0]
+axis = [0.0, 0.0, 1.0]
+radius = 0.01
+length = 0.05
+
+[[wall]]
+kind = "disc"
+name = "floor"
+point = [0.0, 0.0, 0.0]
+normal = [0.0, 0.0, 1.0]
+radius = 0.01
+inner_radius = 0.004
+
+[[particles]]
+kind = "random"
+material = "grain"
+count = 300
+region_min = [-0.007, -0.007, 0.001]
+region_max = [0.007, 0.007, 0.03]
+radius_min = 0.0006
+radius_max = 0.0008
+seed = 5
+
+[output]
+series_every = 500
+checkpoint_every = 2000
+"#
+    )
+}
+
+/// A run whose particles leave through an open face, stopped at 0.06 s (by its t_end) and resumed to
+/// 0.12 s, is the uninterrupted run bit for bit: the checkpoint holds the smaller particle set and the
+/// tally of what left, and the series' flow columns continue (the discharge rate included).
+#[test]
+fn a_draining_silo_resumes_bit_for_bit_and_counts_what_left() {
+    let dir = tmp("restart_silo");
+    let file = write(&dir, "silo.toml", &silo(0.12));
+    full_run(&file, &dir.join("full"));
+    let first = write(&dir, "silo-first.toml", &silo(0.06));
+    let o = sable(&["run", first.to_str().unwrap(), "--out", dir.join("cut").to_str().unwrap(), "--quiet"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = resume(&file, &dir.join("cut"));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in ["checkpoint.bin", "series.csv", "walls.csv"] {
+        same_file(&dir.join("full").join(f), &dir.join("cut").join(f));
+    }
+    let text = std::fs::read_to_string(dir.join("full").join("series.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(&header[8..], ["particles", "removed", "removed_kg", "discharge_kg_per_s"]);
+    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+    let (at_cut, last) = (&rows[rows.len() / 2], rows.last().unwrap());
+    assert!(at_cut[9] > 0.0, "grains had left by the cut: {at_cut:?}");
+    assert!(last[9] > at_cut[9], "and more after it");
+    for r in &rows {
+        assert_eq!(r[8] + r[9], 300.0, "present + removed = the 300 of the start: {r:?}");
+    }
+    // The discharge rate is the removed mass's change between rows.
+    let (a, b) = (&rows[rows.len() - 2], last);
+    assert!(((b[10] - a[10]) / (b[0] - a[0]) - b[11]).abs() <= 1e-9 * b[11].abs().max(1e-12));
+}
+
+/// The same silo with its bottom face closed: the first grain through the orifice stops the run, and the
+/// message names the face and what to do, not the time step.
+#[test]
+fn leaving_through_a_closed_face_names_the_face() {
+    let dir = tmp("restart_closed_face");
+    let file = write(&dir, "silo.toml", &silo(0.12).replace("open = [\"zmin\"]", ""));
+    let o = sable(&["run", file.to_str().unwrap(), "--out", dir.join("out").to_str().unwrap(), "--quiet"]);
+    assert_eq!(o.status.code(), Some(3));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("through its closed zmin face") && err.contains("[domain] open"), "{err}");
+    assert!(!err.contains("Rayleigh"), "{err}");
+}

@@ -26,9 +26,12 @@ pub struct ScenarioFile {
     pub fields: FieldsSection,
     /// A surrounding fluid.
     pub fluid: Option<FluidSection>,
-    /// Plane walls.
+    /// Walls.
     #[serde(default, rename = "wall")]
     pub walls: Vec<WallSection>,
+    /// Deletion regions: particles whose centre enters one leave the run (counted in the time series).
+    #[serde(default, rename = "outlet")]
+    pub outlets: Vec<OutletSection>,
     /// Springs between particle pairs.
     #[serde(default, rename = "spring")]
     pub springs: Vec<SpringSection>,
@@ -381,6 +384,19 @@ pub struct DomainSection {
     /// Periodic axes (x, y, z; default none).
     #[serde(default)]
     pub periodic: [bool; 3],
+    /// Open faces (`xmin` … `zmax`): a particle crossing one leaves the run (counted in the time series)
+    /// instead of stopping it.
+    #[serde(default)]
+    pub open: Vec<String>,
+}
+
+/// `[[outlet]]`: a deletion region, the box `[min, max]`.
+#[derive(Debug, Clone, Deserialize)]
+pub struct OutletSection {
+    /// Lower corner, m.
+    pub min: Vec3,
+    /// Upper corner, m.
+    pub max: Vec3,
 }
 
 /// `[[particles]]`: one source of particles.

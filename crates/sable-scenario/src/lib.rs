@@ -19,6 +19,7 @@ use glam::DVec3;
 use sable::contact::{Cohesion, ContactLaw, ContactModel, RollingModel, Wall};
 use sable::granular::{Contacts, DEFAULT_SKIN_FRACTION};
 use sable::material::{Material, MaterialTable, PairOverride};
+use sable::outlet::Outlet;
 use sable::{FixedCharge, Fluid, ForceField, ParamError, ParticleInit, Particles, Scheme, System};
 use thiserror::Error;
 
@@ -94,6 +95,8 @@ pub struct Scenario {
     pub initial_overlap: Option<(f64, usize, usize)>,
     /// The periodic box, when `[domain]` has periodic axes.
     pub periodic: Option<sable::domain::Periodic>,
+    /// Where particles leave the run: `[[outlet]]` regions, then `[domain] open` faces.
+    pub outlets: Vec<Outlet>,
 }
 
 /// serde reports an unknown key of a `[[particles]]` source at the table's header; add the key's own line.
@@ -681,6 +684,17 @@ impl Scenario {
         if !placed.list.is_empty() {
             return Err(ScenarioError::Invalid(report(&placed.list)));
         }
+        let mut outlets: Vec<Outlet> =
+            f.outlets.iter().map(|o| Outlet::Region { min: vec3(o.min), max: vec3(o.max) }).collect();
+        if let Some(d) = &f.domain {
+            for face in &d.open {
+                if let Some(i) = file::BOX_FACES.iter().position(|f| f == face) {
+                    let (axis, upper) = (i / 2, i % 2 == 1);
+                    let at = if upper { d.max[axis] } else { d.min[axis] };
+                    outlets.push(Outlet::Face { axis, upper, at });
+                }
+            }
+        }
         let scenario = Scenario {
             name: name.to_string(),
             scheme,
@@ -696,6 +710,7 @@ impl Scenario {
             max_overlap,
             initial_overlap,
             periodic,
+            outlets,
         };
         scenario.build()?;
         Ok(scenario)
@@ -757,6 +772,7 @@ impl Scenario {
         let integrator = sable::Integrator::new(self.scheme, self.dt)?.with_domain(self.domain);
         let mut sim = sable::Simulation::new(self.build()?, integrator);
         sim.checkpoint_every = self.output.checkpoint_every.filter(|&k| k > 0);
+        sim.outlets = self.outlets.clone();
         Ok(sim)
     }
 

@@ -28,6 +28,8 @@ pub(crate) enum Ty {
     Count3,
     /// Two strings.
     Str2,
+    /// A list of strings.
+    Strs,
     /// Three booleans.
     Bool3,
     /// Two whole numbers ≥ 0.
@@ -157,7 +159,8 @@ pub(crate) const SECTIONS: &[(&str, &[(&str, Ty)])] = &[
         ],
     ),
     ("box", &[("min", Vec3), ("max", Vec3), ("closed_top", Bool), ("material", Str), ("torque_about", Vec3)]),
-    ("domain", &[("min", Vec3), ("max", Vec3), ("periodic", Bool3)]),
+    ("domain", &[("min", Vec3), ("max", Vec3), ("periodic", Bool3), ("open", Strs)]),
+    ("outlet.*", &[("min", Vec3), ("max", Vec3)]),
     (
         "output",
         &[
@@ -256,6 +259,7 @@ fn fits(v: &DeValue<'_>, ty: Ty) -> bool {
         Nums => all_of(v, None, is_num),
         Count3 => all_of(v, Some(3), is_count),
         Str2 => all_of(v, Some(2), |x| x.is_str()),
+        Strs => all_of(v, None, |x| x.is_str()),
         Bool3 => all_of(v, Some(3), |x| x.is_bool()),
         Count2 => all_of(v, Some(2), is_count),
     }
@@ -272,6 +276,7 @@ fn expected(ty: Ty) -> &'static str {
         Nums => "a list of numbers",
         Count3 => "[nx, ny, nz] (three whole numbers >= 0)",
         Str2 => "two strings",
+        Strs => "a list of strings",
         Bool3 => "[x, y, z] (three booleans)",
         Count2 => "[i, j] (two whole numbers >= 0)",
     }

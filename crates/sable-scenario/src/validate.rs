@@ -243,6 +243,24 @@ pub fn check_file(f: &ScenarioFile, errors: &mut Errors<'_>) {
         if sim.domain_min.is_some() || sim.domain_max.is_some() {
             errors.add("domain", "give the domain once: [domain], or simulation.domain_min/domain_max");
         }
+        for (k, face) in d.open.iter().enumerate() {
+            match BOX_FACES.iter().position(|f| f == face) {
+                None => errors.add(
+                    &format!("domain.open.{k}"),
+                    format!("'{face}' is not a face (valid: {})", BOX_FACES.join(", ")),
+                ),
+                Some(i) if d.periodic[i / 2] => errors.add(
+                    &format!("domain.open.{k}"),
+                    format!(
+                        "'{face}' is on a periodic axis: particles crossing it come back through the opposite face"
+                    ),
+                ),
+                Some(_) if d.open[..k].contains(face) => {
+                    errors.add(&format!("domain.open.{k}"), format!("'{face}' is given twice"))
+                }
+                Some(_) => {}
+            }
+        }
         let periodic = d.periodic.iter().any(|&p| p);
         if periodic {
             if f.materials.is_empty() {
@@ -414,6 +432,14 @@ pub fn check_file(f: &ScenarioFile, errors: &mut Errors<'_>) {
         known(errors, "box.material", &b.material);
     }
     check_wall_names(f, errors);
+    for (k, o) in f.outlets.iter().enumerate() {
+        errors.vec(&format!("outlet.{k}.min"), o.min);
+        errors.vec(&format!("outlet.{k}.max"), o.max);
+        if !(0..3).all(|a| o.min[a] <= o.max[a]) {
+            errors
+                .add(&format!("outlet.{k}.max"), format!("{:?} must not be below min {:?} on any axis", o.max, o.min));
+        }
+    }
     if names.is_empty() && (!f.walls.is_empty() || f.box_walls.is_some()) {
         let at = if f.walls.is_empty() { "box" } else { "wall" };
         errors.add(at, "walls need at least one [[material]] (contacts are off without materials)");

@@ -41,6 +41,7 @@ pub mod integrate;
 pub mod kernel;
 pub mod material;
 pub mod neighbor;
+pub mod outlet;
 pub mod par;
 pub mod rolling;
 pub mod run;

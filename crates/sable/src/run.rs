@@ -18,10 +18,13 @@
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
+use glam::DVec3;
+
 use thiserror::Error;
 
 use crate::checkpoint;
 use crate::integrate::Integrator;
+use crate::outlet::{self, Outlet};
 use crate::system::{EnergyWatch, Failure, System};
 
 /// A failure of an output or a checkpoint store, in its own words (`cannot write out/series.csv: ...`).
@@ -79,12 +82,39 @@ pub fn describe(failure: &Failure, sys: &System, it: &Integrator) -> String {
             let limit = sys.contacts().map_or(crate::granular::DEFAULT_MAX_OVERLAP, |c| c.max_overlap());
             format!("{failure} (limit {:.0}%)", 100.0 * limit)
         }
-        Failure::OutOfDomain { .. } => {
+        Failure::OutOfDomain { pos, .. } => {
             let (lo, hi) = it.domain().unwrap_or_default();
-            format!("{failure} (domain [{lo}, {hi}])")
+            match face_crossed(*pos, lo, hi) {
+                Some(face) => format!("{failure} through its closed {face} face (domain [{lo}, {hi}])"),
+                None => format!("{failure} (domain [{lo}, {hi}])"),
+            }
         }
         Failure::NonFinite { .. } | Failure::EnergyGrowth { .. } => failure.to_string(),
     }
+}
+
+/// Removes the particles with these ids from `sys` and `it` (see [`Simulation::remove_particles`]).
+fn remove(sys: &mut System, it: &mut Integrator, ids: &[u64]) -> Result<usize, crate::ParamError> {
+    let n_old = sys.particles().len();
+    let origin = sys.origin.unwrap_or_else(|| checkpoint::particles_hash(sys.particles()));
+    let order = sys.remove_particles(ids)?;
+    sys.origin = Some(origin);
+    it.select(&order, n_old);
+    Ok(n_old - order.len())
+}
+
+/// The face of the box [lo, hi] a point outside it is beyond (`xmin` … `zmax`; the first, for a corner).
+pub fn face_crossed(x: DVec3, lo: DVec3, hi: DVec3) -> Option<&'static str> {
+    const FACES: [[&str; 2]; 3] = [["xmin", "xmax"], ["ymin", "ymax"], ["zmin", "zmax"]];
+    (0..3).find_map(|a| {
+        if x[a] < lo[a] {
+            Some(FACES[a][0])
+        } else if x[a] > hi[a] {
+            Some(FACES[a][1])
+        } else {
+            None
+        }
+    })
 }
 
 /// A system with its integrator, and what the loop needs to check and checkpoint it.
@@ -97,25 +127,22 @@ pub struct Simulation {
     /// Steps between checkpoints (`None`: none). The last good state is kept every
     /// min(checkpoint interval, 100) steps.
     pub checkpoint_every: Option<u64>,
+    /// Where particles leave: after each step, those in an outlet are removed (before the health check,
+    /// so that crossing an open face is not a failure).
+    pub outlets: Vec<Outlet>,
 }
 
 impl Simulation {
     /// A simulation of `system` advanced by `integrator`, without checkpoints.
     pub fn new(system: System, integrator: Integrator) -> Self {
-        Simulation { system, integrator, checkpoint_every: None }
+        Simulation { system, integrator, checkpoint_every: None, outlets: Vec::new() }
     }
 
     /// Removes the particles with these ids between steps (an unknown id is an error, and nothing is
     /// removed); every other contact keeps its tangential history, and with leapfrog-dkd the others move
     /// on exactly as if the removed ones had never been there. Returns the number removed.
     pub fn remove_particles(&mut self, ids: &[u64]) -> Result<usize, crate::ParamError> {
-        let sys = &mut self.system;
-        let n_old = sys.particles().len();
-        let origin = sys.origin.unwrap_or_else(|| checkpoint::particles_hash(sys.particles()));
-        let order = sys.remove_particles(ids)?;
-        sys.origin = Some(origin);
-        self.integrator.select(&order, n_old);
-        Ok(n_old - order.len())
+        remove(&mut self.system, &mut self.integrator, ids)
     }
 
     /// Puts the particles in another order between steps (`order[k]`: the current index of the particle
@@ -170,6 +197,12 @@ impl Simulation {
         let energy = EnergyWatch::new(sys);
         for step in sys.steps + 1..=last_step {
             it.step(sys);
+            if !self.outlets.is_empty() {
+                let gone = outlet::leaving(&self.outlets, &sys.particles().pos, &sys.particles().id);
+                if !gone.is_empty() {
+                    remove(sys, it, &gone).expect("the ids of particles of the system");
+                }
+            }
             let failure = sys
                 .health(it.domain())
                 .or_else(|| if step.is_multiple_of(good_every) { energy.check(sys) } else { None });
