@@ -388,3 +388,11 @@ fn wall_names_must_be_unique_and_fit_a_column_name() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("'zmin' is already taken"), "{err}");
 }
+
+#[test]
+fn the_drum_and_silo_examples_are_valid() {
+    for name in ["drum.toml", "silo.toml"] {
+        let o = sable(&["check", examples().join(name).to_str().unwrap()]);
+        assert!(o.status.success(), "{name}: {}", String::from_utf8_lossy(&o.stderr));
+    }
+}
