@@ -342,6 +342,13 @@ pub struct WallSection {
     /// Phase of the oscillation φ, rad.
     #[serde(default)]
     pub phase: f64,
+    /// Time the wall is taken away at, s (a gate; default never).
+    pub until: Option<f64>,
+    /// Servo: the normal force the particles should press on the wall with, N; the wall moves along its
+    /// normal to hold it (planes, discs, rectangles). Needs `servo_max_speed`.
+    pub servo_force: Option<f64>,
+    /// Servo: the wall's largest speed, m/s.
+    pub servo_max_speed: Option<f64>,
     /// Material name (default: the first material).
     pub material: Option<String>,
     /// Name of the wall in the outputs (`walls.csv` columns, messages); default `wall<k>`, k its index

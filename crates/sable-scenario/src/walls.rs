@@ -3,7 +3,7 @@
 //! validation, which reports every mistake with its key, and by the scenario builder.
 
 use glam::DVec3;
-use sable::wall::{Motion, Shape, Wall};
+use sable::wall::{Motion, Servo, Shape, Wall};
 
 use crate::file::WallSection;
 
@@ -159,6 +159,34 @@ pub fn build(w: &WallSection, k: usize, material: u32) -> Result<Vec<Wall>, Vec<
         format!("{} Hz must be >= 0 and finite", w.frequency),
     );
     check(w.phase.is_finite(), "phase", format!("{} rad must be finite", w.phase));
+    let until = w.until.unwrap_or(f64::INFINITY);
+    check(w.until.is_none_or(positive), "until", format!("{until} s must be a finite time > 0 (leave it out: never)"));
+    let servo = match (w.servo_force, w.servo_max_speed) {
+        (None, None) => None,
+        (Some(force), Some(max_speed)) => {
+            check(positive(force), "servo_force", format!("{force} N must be a finite force > 0"));
+            check(positive(max_speed), "servo_max_speed", format!("{max_speed} m/s must be a finite speed > 0"));
+            check(
+                kind != "cylinder",
+                "servo_force",
+                "a servo moves a wall along its normal: a plane, disc or rectangle".into(),
+            );
+            check(
+                w.angular_velocity == [0.0; 3],
+                "servo_force",
+                "a servo wall cannot turn (angular_velocity must be zero)".into(),
+            );
+            Some(Servo { force, max_speed })
+        }
+        (Some(_), None) => {
+            check(false, "servo_force", "needs `servo_max_speed` (m/s)".into());
+            None
+        }
+        (None, Some(_)) => {
+            check(false, "servo_max_speed", "needs `servo_force` (N)".into());
+            None
+        }
+    };
     if !errors.is_empty() {
         return Err(errors);
     }
@@ -168,11 +196,12 @@ pub fn build(w: &WallSection, k: usize, material: u32) -> Result<Vec<Wall>, Vec<
         "disc" => Shape::Disc { center: point, normal, radius, inner_radius: inner },
         _ => Shape::Rectangle { center: point, normal, edge, half: [0.5 * size[0], 0.5 * size[1]] },
     };
-    let mut walls = vec![Wall::new(shape, material).moving(motion)];
+    let wall = Wall { until, servo, ..Wall::new(shape, material).moving(motion) };
+    let mut walls = vec![wall];
     if w.caps {
         for center in [point, point + length * axis] {
             let cap = Shape::Disc { center, normal: axis, radius, inner_radius: 0.0 };
-            walls.push(Wall::new(cap, material).moving(motion));
+            walls.push(Wall { until, ..Wall::new(cap, material).moving(motion) });
         }
     }
     for wall in &walls {

@@ -563,3 +563,51 @@ caps = true
     }
     assert!(err.contains("line 26: wall.1.inner_radius"), "{err}");
 }
+
+#[test]
+fn gates_and_servo_walls_are_built_and_checked() {
+    let s = parse(&with_walls(
+        r#"
+[[wall]]
+point = [0.0, 0.0, 0.0]
+normal = [0.0, 0.0, 1.0]
+until = 0.5
+
+[[wall]]
+point = [0.0, 0.0, 0.03]
+normal = [0.0, 0.0, -1.0]
+servo_force = 2.0
+servo_max_speed = 0.01
+"#,
+    ))
+    .unwrap();
+    let g = s.granular.unwrap();
+    assert_eq!(g.walls[0].until, 0.5);
+    assert_eq!(g.walls[1].servo, Some(sable::wall::Servo { force: 2.0, max_speed: 0.01 }));
+    let err = parse(&with_walls(
+        r#"
+[[wall]]
+point = [0.0, 0.0, 0.0]
+normal = [0.0, 0.0, 1.0]
+until = -1.0
+servo_force = 2.0
+
+[[wall]]
+kind = "cylinder"
+point = [0.0, 0.0, 0.0]
+axis = [0.0, 0.0, 1.0]
+radius = 0.05
+servo_force = 2.0
+servo_max_speed = 0.01
+"#,
+    ))
+    .unwrap_err()
+    .to_string();
+    for want in [
+        "wall.0.until: -1 s must be a finite time > 0",
+        "wall.0.servo_force: needs `servo_max_speed` (m/s)",
+        "wall.1.servo_force: a servo moves a wall along its normal: a plane, disc or rectangle",
+    ] {
+        assert!(err.contains(want), "missing '{want}' in:\n{err}");
+    }
+}

@@ -317,6 +317,9 @@ pub fn encode(sys: &System, it: &Integrator) -> Vec<u8> {
         w.u64(t.count);
         w.f64(t.mass);
     }
+    // The servo walls' displacement and velocity, two numbers per wall.
+    let servo: Vec<f64> = sys.contacts().map_or(Vec::new(), |c| c.servo_state().iter().flatten().copied().collect());
+    w.f64s(&servo);
     let payload = w.buf;
     let mut out = Vec::with_capacity(HEADER + payload.len());
     out.extend_from_slice(MAGIC);
@@ -456,6 +459,17 @@ pub fn decode_allowing(
     let mut it_new = it.clone();
     it_new.load(&mut r, n, version >= 5, version >= 6)?;
     let particle_set = if version >= 7 { Some(load_particle_set(&mut r, sys, (&pos, &vel, &omega), n)?) } else { None };
+    let mut contacts = contacts;
+    if version >= 7 {
+        let servo: Vec<[f64; 2]> = r.f64s()?.chunks(2).map(|c| [c[0], *c.get(1).unwrap_or(&f64::NAN)]).collect();
+        let ok = match contacts.as_mut() {
+            Some(c) => c.set_servo_state(&servo),
+            None => servo.is_empty(),
+        };
+        if !ok {
+            return Err(err("servo walls: not two finite numbers per wall"));
+        }
+    }
     if r.pos != payload.len() {
         return Err(err("trailing bytes"));
     }
@@ -556,7 +570,8 @@ mod tests {
         // arrays, the origin flag, two tallies) and the work (its length, two values, the flag and the
         // origin), version 5.
         let n = sys.particles().len();
-        let tail = 4 * (8 + 8 * n) + (8 + 4 * n) + 8 + 8 + 1 + 2 * 16;
+        let walls = sys.contacts().unwrap().walls().len();
+        let tail = 4 * (8 + 8 * n) + (8 + 4 * n) + 8 + 8 + 1 + 2 * 16 + 8 + 16 * walls;
         let payload = &bytes[HEADER..bytes.len() - tail - (8 + 8 * n + 1 + 8)];
         let mut old = Vec::new();
         old.extend_from_slice(MAGIC);

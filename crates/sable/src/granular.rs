@@ -161,6 +161,9 @@ pub struct Contacts {
     /// Per wall slot, what the last evaluation's contact did to the wall: force (N) and torque about the
     /// origin (N·m); meaningful only where `wall_touching` is true.
     wall_load: Vec<[DVec3; 2]>,
+    /// Per wall: the servo's displacement along its axis (m) and velocity (m/s); zeros for walls without
+    /// a servo.
+    servo: Vec<[f64; 2]>,
     /// Overlap limit (fraction of the smaller radius) beyond which the state is flagged.
     max_overlap: f64,
     /// Smallest slot whose overlap exceeded the limit at the last evaluation (`usize::MAX`: none).
@@ -209,6 +212,7 @@ impl Contacts {
                 ));
             }
         }
+        let servo = vec![[0.0; 2]; walls.len()];
         Ok(Contacts {
             model,
             materials,
@@ -228,6 +232,7 @@ impl Contacts {
             wall_touching: Vec::new(),
             wall_history: Vec::new(),
             wall_load: Vec::new(),
+            servo,
             wall_rolling: Vec::new(),
             max_overlap: DEFAULT_MAX_OVERLAP,
             bad_slot: usize::MAX,
@@ -450,9 +455,40 @@ impl Contacts {
         &self.materials
     }
 
-    /// Each wall where its motion has taken it at time `t` (s).
+    /// Each wall where its motion (and its servo) has taken it at time `t` (s).
     fn posed(&self, t: f64) -> Vec<Posed> {
-        self.walls.iter().map(|w| w.at(t)).collect()
+        self.walls.iter().zip(&self.servo).map(|(w, s)| w.at_servo(t, *s)).collect()
+    }
+
+    /// Moves the servo walls for the next step of `dt` (s): each at the velocity its control law gives for
+    /// the normal force of the last evaluation's contacts ([`crate::wall::Servo`]).
+    pub(crate) fn update_servos(&mut self, dt: f64) {
+        if self.walls.iter().all(|w| w.servo.is_none()) {
+            return;
+        }
+        let loads = self.wall_loads(DVec3::ZERO);
+        for (w, wall) in self.walls.iter().enumerate() {
+            let (Some(sv), Some(axis)) = (wall.servo, wall.servo_axis()) else { continue };
+            // The particles push the wall against its normal.
+            let f = -loads[w].force.dot(axis);
+            let v = sv.max_speed * ((sv.force - f) / sv.force).clamp(-1.0, 1.0);
+            self.servo[w] = [self.servo[w][0] + v * dt, v];
+        }
+    }
+
+    /// Per wall, the servo's displacement along its axis (m) and velocity (m/s): zeros without a servo.
+    pub fn servo_state(&self) -> &[[f64; 2]] {
+        &self.servo
+    }
+
+    /// Sets the servos' state (a checkpoint's); `false`, and nothing changed, when the length is not one
+    /// pair per wall or a value is not finite.
+    pub(crate) fn set_servo_state(&mut self, state: &[[f64; 2]]) -> bool {
+        if state.len() != self.walls.len() || !state.iter().flatten().all(|x| x.is_finite()) {
+            return false;
+        }
+        self.servo = state.to_vec();
+        true
     }
 
     /// The walls.

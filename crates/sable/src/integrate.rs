@@ -1066,6 +1066,10 @@ impl Integrator {
                 }
             }
         }
+        if let Some(c) = contacts.as_deref_mut() {
+            // Servo walls: their velocity for the next step, from this step's contacts.
+            c.update_servos(h);
+        }
         sys.checked = healthy.map(|ok| (domain, ok));
         sys.steps += 1;
         sys.time += h;

@@ -498,7 +498,7 @@ impl EnergyWatch {
         // forces without a potential (driven springs, capillary attraction), the flow of hydrodynamic
         // interactions.
         let active = sys.contacts.as_ref().is_none_or(|c| {
-            c.walls().iter().all(|w| !w.moves()) && c.model().cohesion == crate::contact::Cohesion::None
+            c.walls().iter().all(|w| w.is_fixed()) && c.model().cohesion == crate::contact::Cohesion::None
         }) && sys.field.body.iter().all(|b| b.is_conservative())
             && !sys.field.hydrodynamic_interactions;
         let k0 = p.kinetic_energy() + p.rotational_energy();

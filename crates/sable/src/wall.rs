@@ -267,6 +267,8 @@ pub struct Posed {
     pub material: u32,
     /// A plane that does not turn: the contact loop's common case, tested first.
     flat: bool,
+    /// Whether the wall is there (before its `until`).
+    live: bool,
 }
 
 impl Posed {
@@ -294,6 +296,10 @@ impl Posed {
 
     #[inline(never)]
     fn contact_general(&self, x: DVec3) -> WallContact {
+        if !self.live {
+            // Taken away: as far as can be.
+            return WallContact { normal: DVec3::Z, distance: f64::INFINITY, velocity: DVec3::ZERO };
+        }
         let n = self.shape.nearest(x);
         let velocity = if self.omega == DVec3::ZERO {
             self.velocity
@@ -352,6 +358,18 @@ impl WallQuery for Posed {
     }
 }
 
+/// A servo-controlled wall (as LIGGGHTS' `fix wall/gran ... servo`): on top of its prescribed motion, the
+/// wall moves along its normal so that the particles press on it with `force`: after each step, at
+/// `max_speed · clamp((force − F) / force, −1, 1)` towards the particles, F the normal force of the step's
+/// contacts (proportional control of the velocity; at rest exactly where F = force).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Servo {
+    /// Target normal force of the particles on the wall, N (> 0).
+    pub force: f64,
+    /// Largest speed of the wall, m/s (> 0).
+    pub max_speed: f64,
+}
+
 /// A wall: a shape, its motion and its material.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Wall {
@@ -361,18 +379,23 @@ pub struct Wall {
     pub motion: Motion,
     /// Material index.
     pub material: u32,
+    /// Time the wall is taken away at, s (a gate that opens; `f64::INFINITY`: never).
+    pub until: f64,
+    /// Servo control along the normal (planes, discs, rectangles), if any.
+    pub servo: Option<Servo>,
 }
 
 impl Wall {
     /// An infinite plane through `point` (m, at t = 0) with unit `normal` into the domain, moving at
     /// `velocity` (m/s), of material `material`.
     pub fn plane(point: DVec3, normal: DVec3, velocity: DVec3, material: u32) -> Self {
-        Wall { shape: Shape::Plane { point, normal }, motion: Motion { velocity, ..Motion::default() }, material }
+        let motion = Motion { velocity, ..Motion::default() };
+        Wall { shape: Shape::Plane { point, normal }, motion, material, until: f64::INFINITY, servo: None }
     }
 
     /// A wall of `shape` at rest, of material `material`.
     pub fn new(shape: Shape, material: u32) -> Self {
-        Wall { shape, motion: Motion::default(), material }
+        Wall { shape, motion: Motion::default(), material, until: f64::INFINITY, servo: None }
     }
 
     /// The same wall carried by `motion`.
@@ -404,8 +427,22 @@ impl Wall {
     /// loop poses each wall once per force evaluation, so that its per-particle query does no
     /// trigonometry.
     pub fn at(&self, t: f64) -> Posed {
+        self.at_servo(t, [0.0, 0.0])
+    }
+
+    /// The servo's direction: the normal of the shape (planes, discs, rectangles; none for cylinders).
+    pub fn servo_axis(&self) -> Option<DVec3> {
+        match self.shape {
+            Shape::Plane { normal, .. } | Shape::Disc { normal, .. } | Shape::Rectangle { normal, .. } => Some(normal),
+            Shape::Cylinder { .. } => None,
+        }
+    }
+
+    /// As [`Wall::at`], with the servo's displacement and velocity along its axis, `servo` (m, m/s).
+    pub fn at_servo(&self, t: f64, servo: [f64; 2]) -> Posed {
         let m = &self.motion;
-        let d = m.displacement(t);
+        let axis = if self.servo.is_some() { self.servo_axis().unwrap_or(DVec3::ZERO) } else { DVec3::ZERO };
+        let d = if servo[0] == 0.0 { m.displacement(t) } else { m.displacement(t) + servo[0] * axis };
         let centre = m.center + d;
         let shape = self.shape.displaced(d);
         let shape = if self.spin_is_symmetry() {
@@ -413,15 +450,11 @@ impl Wall {
         } else {
             shape.turned(DQuat::from_scaled_axis(m.angular_velocity * t), centre)
         };
-        let flat = matches!(shape, Shape::Plane { .. }) && m.angular_velocity == DVec3::ZERO;
-        Posed {
-            shape,
-            velocity: m.translation_velocity(t),
-            omega: m.angular_velocity,
-            centre,
-            material: self.material,
-            flat,
-        }
+        let live = t < self.until;
+        let flat = matches!(shape, Shape::Plane { .. }) && m.angular_velocity == DVec3::ZERO && live;
+        let velocity =
+            if servo[1] == 0.0 { m.translation_velocity(t) } else { m.translation_velocity(t) + servo[1] * axis };
+        Posed { shape, velocity, omega: m.angular_velocity, centre, material: self.material, flat, live }
     }
 
     /// The wall seen from the sphere centre `x` at time `t` (s) (as `self.at(t).contact(x)`).
@@ -438,7 +471,13 @@ impl Wall {
     /// Whether any point of the wall moves (it can then do work on the particles).
     pub fn moves(&self) -> bool {
         let m = &self.motion;
-        m.velocity != DVec3::ZERO || m.oscillates() || m.angular_velocity != DVec3::ZERO
+        m.velocity != DVec3::ZERO || m.oscillates() || m.angular_velocity != DVec3::ZERO || self.servo.is_some()
+    }
+
+    /// Whether the wall stays as it is for the whole run: at rest, never taken away (the energy balance
+    /// then holds: such a wall does no work).
+    pub fn is_fixed(&self) -> bool {
+        !self.moves() && self.until == f64::INFINITY
     }
 
     /// Whether the wall's surface moves through space (not merely along itself, as a plane sliding in
@@ -447,7 +486,7 @@ impl Wall {
     pub fn sweeps(&self) -> bool {
         let m = &self.motion;
         let slides = self.shape.slides_along(m.velocity) && (!m.oscillates() || self.shape.slides_along(m.amplitude));
-        !(slides && self.spin_is_symmetry())
+        self.servo.is_some() || !(slides && self.spin_is_symmetry())
     }
 
     /// Whether the wall cuts across one of the `periodic` axes, which a periodic box cannot have: a
@@ -530,6 +569,18 @@ impl Wall {
                 "finite velocity, angular velocity, centre, amplitude, phase; frequency >= 0",
             );
         }
+        if self.until.is_nan() || self.until <= 0.0 {
+            return fail(format!("until {} s", self.until), "a time > 0 (infinite: never taken away)");
+        }
+        if let Some(sv) = self.servo {
+            let ok = sv.force.is_finite() && sv.force > 0.0 && sv.max_speed.is_finite() && sv.max_speed > 0.0;
+            if !ok || self.servo_axis().is_none() || m.angular_velocity != DVec3::ZERO {
+                return fail(
+                    format!("servo {sv:?} on {:?} turning at {}", self.shape, m.angular_velocity),
+                    "force > 0 and max speed > 0, on a plane, disc or rectangle that does not turn",
+                );
+            }
+        }
         Ok(())
     }
 
@@ -571,6 +622,12 @@ impl Wall {
             v.extend(m.center.to_array());
             v.extend(m.amplitude.to_array());
             v.extend([m.frequency, m.phase]);
+        }
+        if self.until.is_finite() {
+            v.extend([4e300, self.until]);
+        }
+        if let Some(sv) = self.servo {
+            v.extend([5e300, sv.force, sv.max_speed]);
         }
         (v, self.material)
     }

@@ -141,3 +141,68 @@ fn an_edge_pushes_along_the_line_from_the_edge_to_the_centre() {
     }
     assert_eq!(sys.particles().vel[0], v);
 }
+
+/// A servo lid presses a sphere onto the floor (no gravity) until both carry its target force: the lid
+/// comes down at its largest speed, then slows as the force nears the target, and stops where the Hertz
+/// overlap of each contact gives it: F = 4/3 E* √r δ^{3/2}, E* = E / (2 (1 − ν²)) for a sphere and a wall of
+/// the same material.
+#[test]
+fn a_servo_wall_holds_its_target_force() {
+    use sable::wall::Servo;
+    let (r, force) = (1e-3, 0.01);
+    let lid = Wall {
+        servo: Some(Servo { force, max_speed: 3e-3 }),
+        ..Wall::plane(DVec3::new(0.0, 0.0, 2.0 * r + 1e-5), -DVec3::Z, DVec3::ZERO, 0)
+    };
+    assert!(lid.moves() && lid.sweeps() && !lid.is_fixed());
+    let floor = Wall::plane(DVec3::ZERO, DVec3::Z, DVec3::ZERO, 0);
+    let (young, poisson) = (1e8, 0.3);
+    let mat = Material::new("m", young, poisson, 2500.0, 0.3, 0.5);
+    let mut sys = one_sphere(r, DVec3::new(0.0, 0.0, r), DVec3::ZERO, mat, vec![floor, lid], DVec3::ZERO);
+    let mut it = Integrator::new(Scheme::LeapfrogKdk, 2e-7).unwrap();
+    // Control time constant F / (v_max k) = 1.2 ms (k the two contacts' stiffness in series).
+    for _ in 0..200_000 {
+        it.step(&mut sys);
+    }
+    let c = sys.contacts().unwrap();
+    let loads = c.wall_loads(DVec3::ZERO);
+    let [offset, speed] = c.servo_state()[1];
+    assert!((loads[1].force.z - force).abs() < 1e-6 * force, "lid carries {} N", loads[1].force.z);
+    assert!((loads[0].force.z + force).abs() < 1e-6 * force, "floor carries {} N", loads[0].force.z);
+    assert!(speed.abs() < 1e-6 * 3e-3, "the lid has stopped: {speed} m/s");
+    // Where it stopped: the sphere is squeezed by δ at both contacts.
+    let e_star = young / (2.0 * (1.0 - poisson * poisson));
+    let delta = (3.0 * force / (4.0 * e_star * r.sqrt())).powf(2.0 / 3.0);
+    let lid_height = 2.0 * r + 1e-5 - offset;
+    let z = sys.particles().pos[0].z;
+    for (what, d) in [("floor", r - z), ("lid", r - (lid_height - z))] {
+        assert!((d - delta).abs() < 1e-3 * delta, "{what} overlap {d:e} m against {delta:e} m");
+    }
+}
+
+/// A gate taken away at `until`: a sphere resting on it stays until then, then falls freely.
+#[test]
+fn a_gate_is_taken_away_at_its_time() {
+    let r = 1e-3;
+    let t_open = 0.01;
+    let gate = Wall {
+        until: t_open,
+        ..Wall::new(Shape::Disc { center: DVec3::ZERO, normal: DVec3::Z, radius: 0.01, inner_radius: 0.0 }, 0)
+    };
+    assert!(!gate.moves() && !gate.sweeps() && !gate.is_fixed());
+    let mat = Material::new("m", 1e8, 0.3, 2500.0, 0.3, 0.5);
+    let mut sys = one_sphere(r, DVec3::new(0.0, 0.0, r), DVec3::ZERO, mat, vec![gate], G);
+    let dt = 1e-6;
+    let mut it = Integrator::new(Scheme::LeapfrogDkd, dt).unwrap();
+    for _ in 0..9000 {
+        it.step(&mut sys);
+    }
+    assert!(sys.particles().vel[0].z.abs() < 1e-4, "resting on the gate: {}", sys.particles().vel[0]);
+    for _ in 9000..30_000 {
+        it.step(&mut sys);
+    }
+    let v = sys.particles().vel[0].z;
+    let free = -9.81 * (sys.time - t_open);
+    assert!((v - free).abs() < 2e-3 * free.abs(), "falling at {v} m/s, free fall {free} m/s");
+    assert_eq!(sys.contact_stats().wall_contacts, 0);
+}
