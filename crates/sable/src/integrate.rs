@@ -1066,7 +1066,7 @@ impl Integrator {
                 }
             }
         }
-        if let Some(c) = contacts.as_deref_mut() {
+        if let Some(c) = contacts {
             // Servo walls: their velocity for the next step, from this step's contacts.
             c.update_servos(h);
         }
