@@ -212,6 +212,9 @@ fn print_summary(s: &RunSummary) {
     println!("  kinetic energy          {:.6e} J (rotational {:.6e} J)", s.kinetic_energy, s.rotational_energy);
     println!("  contacts per particle   {:.4}   wall contacts {}", s.contacts_per_particle, s.wall_contacts);
     println!("  max overlap / radius    {:.4e}   neighbour builds {}", s.max_overlap_ratio, s.neighbor_builds);
+    if s.inserted > 0 {
+        println!("  inserted                {} particles, {:.6e} kg", s.inserted, s.inserted_kg);
+    }
     if s.removed > 0 {
         println!("  removed                 {} particles, {:.6e} kg (outlets, open faces)", s.removed, s.removed_kg);
     }

@@ -91,6 +91,10 @@ pub struct RunSummary {
     pub removed: u64,
     /// Their mass, kg.
     pub removed_kg: f64,
+    /// Particles inserted since the start of the run (across resumes).
+    pub inserted: u64,
+    /// Their mass, kg.
+    pub inserted_kg: f64,
 }
 
 /// The force and torque on one wall at the end of a run (as the last row of `walls.csv`).
@@ -209,14 +213,16 @@ fn wall_row(sys: &System, about: &[DVec3]) -> Vec<f64> {
     row
 }
 
-/// The columns `series.csv` gets after [`SERIES_COLUMNS`] when particles can leave (outlets, open faces):
-/// the particles present, those removed since the start and their mass, and the mass discharged per
-/// second over the last interval between rows.
-pub const FLOW_COLUMNS: [&str; 4] = ["particles", "removed", "removed_kg", "discharge_kg_per_s"];
+/// The columns `series.csv` gets after [`SERIES_COLUMNS`] when particles can come or go (outlets, open
+/// faces, insertion): the particles present, those removed since the start and their mass, the mass
+/// discharged per second over the last interval between rows, and those inserted since the start and their
+/// mass.
+pub const FLOW_COLUMNS: [&str; 6] =
+    ["particles", "removed", "removed_kg", "discharge_kg_per_s", "inserted", "inserted_kg"];
 
 /// The flow columns of a row (see [`FLOW_COLUMNS`]), `last` the previous row (the discharge is then the
 /// removed mass's change over the time between them; 0 for the first row).
-fn flow_row(sys: &System, last: Option<&[f64]>) -> [f64; 4] {
+fn flow_row(sys: &System, last: Option<&[f64]>) -> [f64; 6] {
     let removed = sys.removed();
     let k = SERIES_COLUMNS.len();
     let rate = match last {
@@ -225,7 +231,13 @@ fn flow_row(sys: &System, last: Option<&[f64]>) -> [f64; 4] {
         }
         _ => 0.0,
     };
-    [sys.particles().len() as f64, removed.count as f64, removed.mass, rate]
+    let inserted = sys.inserted();
+    [sys.particles().len() as f64, removed.count as f64, removed.mass, rate, inserted.count as f64, inserted.mass]
+}
+
+/// Whether particles can come or go in `scenario` (its series then has the [`FLOW_COLUMNS`]).
+fn has_flow(scenario: &Scenario) -> bool {
+    !scenario.outlets.is_empty() || !scenario.sources.is_empty()
 }
 
 /// The CSV time series a run writes, with the header each must start with: `series.csv` (energies,
@@ -233,7 +245,7 @@ fn flow_row(sys: &System, last: Option<&[f64]>) -> [f64; 4] {
 /// torque), at the same steps.
 fn tables(scenario: &Scenario) -> Vec<(&'static str, String)> {
     let mut series: Vec<&str> = SERIES_COLUMNS.to_vec();
-    if !scenario.outlets.is_empty() {
+    if has_flow(scenario) {
         series.extend(FLOW_COLUMNS);
     }
     let mut t = vec![("series.csv", series.join(","))];
@@ -385,7 +397,7 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
                         .map_err(err)?;
                 }
                 out.flush().map_err(err)?;
-                let flow = !scenario.outlets.is_empty();
+                let flow = has_flow(scenario);
                 let row: RowFn = match file {
                     "series.csv" => Box::new(move |sys, it, last| {
                         let mut row = series_row(sys, it).to_vec();
@@ -532,6 +544,8 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
         },
         removed: sys.removed().count,
         removed_kg: sys.removed().mass,
+        inserted: sys.inserted().count,
+        inserted_kg: sys.inserted().mass,
     };
     Ok((summary, sys))
 }

@@ -287,7 +287,7 @@ fn a_draining_silo_resumes_bit_for_bit_and_counts_what_left() {
     let text = std::fs::read_to_string(dir.join("full").join("series.csv")).unwrap();
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    assert_eq!(&header[8..], ["particles", "removed", "removed_kg", "discharge_kg_per_s"]);
+    assert_eq!(&header[8..], ["particles", "removed", "removed_kg", "discharge_kg_per_s", "inserted", "inserted_kg"]);
     let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
     let (at_cut, last) = (&rows[rows.len() / 2], rows.last().unwrap());
     assert!(at_cut[9] > 0.0, "grains had left by the cut: {at_cut:?}");
@@ -311,4 +311,73 @@ fn leaving_through_a_closed_face_names_the_face() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("through its closed zmin face") && err.contains("[domain] open"), "{err}");
     assert!(!err.contains("Rayleigh"), "{err}");
+}
+
+/// Grains poured into a box at 5000 per second from an insertion region, into an empty box.
+fn poured(t_end: f64) -> String {
+    format!(
+        r#"
+[simulation]
+dt = 5e-6
+t_end = {t_end:e}
+threads = 2
+
+[fields]
+gravity = [0.0, 0.0, -9.81]
+
+[[material]]
+name = "grain"
+young = 5e6
+poisson = 0.45
+density = 2500.0
+restitution = 0.3
+friction = 0.5
+
+[box]
+min = [0.0, 0.0, 0.0]
+max = [0.01, 0.01, 0.05]
+
+[[insert]]
+region_min = [0.0, 0.0, 0.01]
+region_max = [0.01, 0.01, 0.02]
+rate = 5000.0
+every = 400
+radius_min = 0.0004
+radius_max = 0.0006
+velocity = [0.0, 0.0, -0.3]
+seed = 2
+
+[output]
+series_every = 400
+checkpoint_every = 2000
+"#
+    )
+}
+
+/// A pour stopped at 0.04 s and resumed to 0.08 s is the uninterrupted pour bit for bit, and the series
+/// counts what came in: floor(5000 t) at every event (the region never fills at this rate).
+#[test]
+fn a_pour_resumes_bit_for_bit_and_inserts_at_its_rate() {
+    let dir = tmp("restart_pour");
+    let file = write(&dir, "pour.toml", &poured(0.08));
+    full_run(&file, &dir.join("full"));
+    let first = write(&dir, "pour-first.toml", &poured(0.04));
+    let o = sable(&["run", first.to_str().unwrap(), "--out", dir.join("cut").to_str().unwrap(), "--quiet"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = resume(&file, &dir.join("cut"));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in ["checkpoint.bin", "series.csv", "walls.csv"] {
+        same_file(&dir.join("full").join(f), &dir.join("cut").join(f));
+    }
+    let text = std::fs::read_to_string(dir.join("full").join("series.csv")).unwrap();
+    let rows: Vec<Vec<f64>> =
+        text.lines().skip(1).map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+    assert_eq!(rows.len(), 41);
+    for r in &rows {
+        let owed = (5000.0 * r[0] + 1e-9).floor();
+        assert_eq!((r[8], r[12]), (owed, owed), "particles and inserted at t = {}: {r:?}", r[0]);
+        // Inserted clear of everything: no overlap beyond what the contacts make.
+        assert!(r[5] < 0.05, "overlap {} at t = {}", r[5], r[0]);
+    }
+    assert_eq!(rows.last().unwrap()[12], 400.0);
 }

@@ -32,6 +32,9 @@ pub struct ScenarioFile {
     /// Deletion regions: particles whose centre enters one leave the run (counted in the time series).
     #[serde(default, rename = "outlet")]
     pub outlets: Vec<OutletSection>,
+    /// Particles inserted during the run.
+    #[serde(default, rename = "insert")]
+    pub inserts: Vec<InsertSection>,
     /// Springs between particle pairs.
     #[serde(default, rename = "spring")]
     pub springs: Vec<SpringSection>,
@@ -395,6 +398,66 @@ pub struct DomainSection {
     /// instead of stopping it.
     #[serde(default)]
     pub open: Vec<String>,
+}
+
+/// `[[insert]]`: particles inserted during the run (`crate::insert` says how).
+#[derive(Debug, Clone, Deserialize)]
+pub struct InsertSection {
+    /// Material name (default: the first material).
+    pub material: Option<String>,
+    /// `box` (default) or `cylinder`.
+    pub region: Option<String>,
+    /// Box: lower corner, m.
+    pub region_min: Option<Vec3>,
+    /// Box: upper corner, m.
+    pub region_max: Option<Vec3>,
+    /// Cylinder: centre of its bottom, m.
+    pub point: Option<Vec3>,
+    /// Cylinder: direction of its axis.
+    pub axis: Option<Vec3>,
+    /// Cylinder: radius, m.
+    pub region_radius: Option<f64>,
+    /// Cylinder: length, m.
+    pub length: Option<f64>,
+    /// Particles per second (from `start`).
+    pub rate: Option<f64>,
+    /// Kilograms per second (from `start`).
+    pub mass_rate: Option<f64>,
+    /// A number of particles at every event.
+    pub per_event: Option<u64>,
+    /// Steps between insertion events (default 1000).
+    pub every: Option<u64>,
+    /// Start of the insertion, s (default 0).
+    pub start: Option<f64>,
+    /// End of the insertion, s (default never).
+    pub stop: Option<f64>,
+    /// Most particles inserted in all (default no limit).
+    pub count: Option<u64>,
+    /// One radius for all, m.
+    pub radius: Option<f64>,
+    /// Smallest radius, m.
+    pub radius_min: Option<f64>,
+    /// Largest radius, m.
+    pub radius_max: Option<f64>,
+    /// `uniform` (default), `normal` (`mean`, `std`) or `lognormal` (`median`, `sigma`), truncated to
+    /// [radius_min, radius_max].
+    pub distribution: Option<String>,
+    /// Normal: mean radius, m (default the middle of the bounds).
+    pub mean: Option<f64>,
+    /// Normal: standard deviation, m.
+    pub std: Option<f64>,
+    /// Log-normal: median radius, m (default the geometric middle of the bounds).
+    pub median: Option<f64>,
+    /// Log-normal: standard deviation of ln r.
+    pub sigma: Option<f64>,
+    /// `number` (default) or `mass`: what the distribution is a fraction of.
+    pub by: Option<String>,
+    /// Initial velocity, m/s.
+    #[serde(default)]
+    pub velocity: Vec3,
+    /// Seed of the random numbers (default 0).
+    #[serde(default)]
+    pub seed: u64,
 }
 
 /// `[[outlet]]`: a deletion region, the box `[min, max]`.

@@ -8,6 +8,7 @@
 
 pub mod advice;
 pub mod file;
+pub mod insert;
 pub mod particles;
 mod types;
 pub mod validate;
@@ -97,6 +98,8 @@ pub struct Scenario {
     pub periodic: Option<sable::domain::Periodic>,
     /// Where particles leave the run: `[[outlet]]` regions, then `[domain] open` faces.
     pub outlets: Vec<Outlet>,
+    /// Where particles come from during the run: the `[[insert]]` entries, in order.
+    pub sources: Vec<insert::Insertion>,
 }
 
 /// serde reports an unknown key of a `[[particles]]` source at the table's header; add the key's own line.
@@ -409,10 +412,12 @@ impl Scenario {
             }
         }
 
-        if particles.is_empty() {
+        if particles.is_empty() && f.inserts.is_empty() {
             return Err(at_line(
                 "particles",
-                "the scenario creates no particles: add a [[particles]] source with at least one particle".into(),
+                "the scenario creates no particles: add a [[particles]] source with at least one particle, or an \
+                 [[insert]]"
+                    .into(),
             ));
         }
 
@@ -568,7 +573,9 @@ impl Scenario {
                     )));
                 }
             };
-            let r_max = particles.radius.iter().copied().fold(0.0, f64::max);
+            // The largest radius of the run: of the particles at the start and of those inserted later.
+            let inserted_max = f.inserts.iter().filter_map(|s| s.radius.or(s.radius_max)).fold(0.0, f64::max);
+            let r_max = particles.radius.iter().copied().fold(inserted_max, f64::max);
             let skin = sim.skin.unwrap_or(DEFAULT_SKIN_FRACTION * 2.0 * r_max);
             Some(Granular {
                 model: ContactModel {
@@ -695,6 +702,21 @@ impl Scenario {
                 }
             }
         }
+        let mut sources = Vec::new();
+        for (k, sec) in f.inserts.iter().enumerate() {
+            let what = format!("insert[{k}]");
+            if !granular_on {
+                return Err(ScenarioError::Invalid(format!("{what}: inserting particles needs a [[material]]")));
+            }
+            let m = material_index(&sec.material, &what)?;
+            let density = materials[m as usize].density;
+            let built = insert::build(sec, k, m, density).map_err(|list| {
+                ScenarioError::Invalid(
+                    list.into_iter().map(|(key, m)| format!("{key}: {m}")).collect::<Vec<_>>().join("; "),
+                )
+            })?;
+            sources.push(built);
+        }
         let scenario = Scenario {
             name: name.to_string(),
             scheme,
@@ -711,6 +733,7 @@ impl Scenario {
             initial_overlap,
             periodic,
             outlets,
+            sources,
         };
         scenario.build()?;
         Ok(scenario)
@@ -773,6 +796,8 @@ impl Scenario {
         let mut sim = sable::Simulation::new(self.build()?, integrator);
         sim.checkpoint_every = self.output.checkpoint_every.filter(|&k| k > 0);
         sim.outlets = self.outlets.clone();
+        sim.sources =
+            self.sources.iter().map(|s| std::sync::Arc::new(s.clone()) as std::sync::Arc<dyn sable::Source>).collect();
         Ok(sim)
     }
 

@@ -432,6 +432,17 @@ pub fn check_file(f: &ScenarioFile, errors: &mut Errors<'_>) {
         known(errors, "box.material", &b.material);
     }
     check_wall_names(f, errors);
+    for (k, sec) in f.inserts.iter().enumerate() {
+        if let Err(list) = crate::insert::build(sec, k, 0, 1.0) {
+            for (key, msg) in list {
+                errors.add(&key, msg);
+            }
+        }
+        known(errors, &format!("insert.{k}.material"), &sec.material);
+        if f.materials.is_empty() {
+            errors.add(&format!("insert.{k}"), "inserting particles needs contacts (at least one [[material]])");
+        }
+    }
     for (k, o) in f.outlets.iter().enumerate() {
         errors.vec(&format!("outlet.{k}.min"), o.min);
         errors.vec(&format!("outlet.{k}.max"), o.max);

@@ -317,6 +317,9 @@ pub fn encode(sys: &System, it: &Integrator) -> Vec<u8> {
         w.u64(t.count);
         w.f64(t.mass);
     }
+    // What each particle source added.
+    w.u64s(&sys.sources.iter().map(|t| t.count).collect::<Vec<_>>());
+    w.f64s(&sys.sources.iter().map(|t| t.mass).collect::<Vec<_>>());
     // The servo walls' displacement and velocity, two numbers per wall.
     let servo: Vec<f64> = sys.contacts().map_or(Vec::new(), |c| c.servo_state().iter().flatten().copied().collect());
     w.f64s(&servo);
@@ -473,8 +476,8 @@ pub fn decode_allowing(
     if r.pos != payload.len() {
         return Err(err("trailing bytes"));
     }
-    if let Some((statics, origin, removed, inserted)) = particle_set {
-        sys.restore_static(statics, origin, removed, inserted);
+    if let Some((statics, origin, removed, inserted, sources)) = particle_set {
+        sys.restore_static(statics, origin, removed, inserted, sources);
     }
     sys.restore((pos, vel, omega), (ids, next_id), steps, time, contacts);
     sys.restore_orientations(orient);
@@ -486,7 +489,7 @@ pub fn decode_allowing(
 /// What a format-7 checkpoint holds about its particle set: the static data, checked as a new system's
 /// (with the scenario's field and contacts), the fingerprint of the set the run started with, and the
 /// tallies of removed and inserted particles.
-type ParticleSet = (Particles, Option<u64>, Tally, Tally);
+type ParticleSet = (Particles, Option<u64>, Tally, Tally, Vec<Tally>);
 
 fn load_particle_set(
     r: &mut Reader<'_>,
@@ -506,6 +509,11 @@ fn load_particle_set(
             return Err(err(format!("a tally's mass {} is not a finite number >= 0", t.mass)));
         }
     }
+    let (counts, masses) = (r.u64s()?, r.f64s()?);
+    if counts.len() != masses.len() || !masses.iter().all(|m| m.is_finite() && *m >= 0.0) {
+        return Err(err("the sources' tallies: not a count and a finite mass >= 0 each"));
+    }
+    let sources = counts.into_iter().zip(masses).map(|(count, mass)| Tally { count, mass }).collect();
     let magnetic = sys.particles().is_magnetic();
     let lens = [p.mass.len(), p.radius.len(), p.charge.len(), p.inertia.len(), p.material.len()];
     let magnetic_lens = [p.moment.len(), p.susceptibility.len()];
@@ -522,7 +530,7 @@ fn load_particle_set(
     if let Some(c) = sys.contacts() {
         c.validate_particles(check.particles()).map_err(|e| err(format!("particle data: {e}")))?;
     }
-    Ok((p, origin, tallies[0], tallies[1]))
+    Ok((p, origin, tallies[0], tallies[1], sources))
 }
 
 #[cfg(test)]
@@ -571,7 +579,7 @@ mod tests {
         // origin), version 5.
         let n = sys.particles().len();
         let walls = sys.contacts().unwrap().walls().len();
-        let tail = 4 * (8 + 8 * n) + (8 + 4 * n) + 8 + 8 + 1 + 2 * 16 + 8 + 16 * walls;
+        let tail = 4 * (8 + 8 * n) + (8 + 4 * n) + 8 + 8 + 1 + 2 * 16 + 2 * 8 + 8 + 16 * walls;
         let payload = &bytes[HEADER..bytes.len() - tail - (8 + 8 * n + 1 + 8)];
         let mut old = Vec::new();
         old.extend_from_slice(MAGIC);

@@ -582,8 +582,17 @@ impl Contacts {
     /// Contacts and the largest overlap of the particles `p` at time `t` (s), from their positions.
     pub fn stats(&self, p: &Particles, t: f64) -> ContactStats {
         let mut st = ContactStats::default();
-        let list = &self.list;
-        if list.row_start.len() == p.len() + 1 {
+        // Particles came or went since the last build: a list of the present ones, for this count.
+        let fresh;
+        let list = if self.list.row_start.len() == p.len() + 1 {
+            &self.list
+        } else {
+            let mut l = NeighborList::new(0.0);
+            self.build_list(&mut l, p);
+            fresh = l;
+            &fresh
+        };
+        {
             for (_, i, j) in list.pairs() {
                 let delta = p.radius[i] + p.radius[j] - self.separation(p.pos[i], p.pos[j]).length();
                 if delta > 0.0 {
@@ -754,10 +763,11 @@ impl Contacts {
         let walls_ok = if wall_start.is_empty() {
             wall_ids.is_empty()
         } else {
-            wall_start.len() == n + 1
+            // As for the list: fewer rows when particles were added since the last build.
+            wall_start.len() <= n + 1
                 && wall_start[0] == 0
                 && wall_start.windows(2).all(|w| w[0] <= w[1])
-                && wall_start[n] as usize == wall_ids.len()
+                && wall_start[wall_start.len() - 1] as usize == wall_ids.len()
                 && wall_ids.iter().all(|&w| (w as usize) < self.walls.len())
         };
         if !walls_ok {

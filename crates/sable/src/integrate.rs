@@ -763,11 +763,24 @@ impl Integrator {
 
     /// Follows an addition of particles: the next step evaluates every force and drifts from the
     /// current positions.
-    pub(crate) fn particles_added(&mut self) {
+    pub(crate) fn particles_added(&mut self, n: usize) {
         self.buf.dash_known = 0;
         self.acc_at_step = None;
         self.ahead_at_step = None;
         self.buf.ahead.clear();
+        // Per-particle buffers of the old count: those the next evaluation recomputes are dropped (so that
+        // a checkpoint holds none of the wrong length); the contact work so far is kept, none for the new.
+        let b = &mut self.buf;
+        for v in [&mut b.acc, &mut b.force, &mut b.torque, &mut b.hydro_vel] {
+            v.clear();
+        }
+        for v in b.dash_vel.iter_mut().chain(b.dash_omega.iter_mut()) {
+            v.clear();
+        }
+        b.has_force.clear();
+        if !b.work.is_empty() {
+            b.work.resize(n, 0.0);
+        }
     }
 
     /// The domain checked in the last pass of each step (see [`Integrator::with_domain`]), m.

@@ -53,6 +53,6 @@ pub mod wall;
 pub use error::ParamError;
 pub use field::{FixedCharge, Fluid, ForceField};
 pub use integrate::{Energy, Integrator, Scheme};
-pub use run::{Output, RunEnd, Simulation};
+pub use run::{Output, RunEnd, Simulation, Source};
 pub use state::{ParticleInit, Particles};
-pub use system::{EnergyWatch, Failure, System};
+pub use system::{EnergyWatch, Failure, System, Tally};

@@ -424,8 +424,10 @@ impl NeighborList {
             if row_start.windows(2).any(|w| w[1] < w[0]) || *row_start.last().unwrap_or(&0) as usize != cols.len() {
                 return Err(bad("row index inconsistent"));
             }
+            // Fewer rows than particles: particles were added since the last build (they come after the
+            // listed ones, and the next evaluation rebuilds the list).
             let rows = positions_at_build.len();
-            if rows != n && rows != 0 {
+            if rows > n {
                 return Err(bad("particle count differs"));
             }
             if cols.iter().any(|&j| j as usize >= rows) {

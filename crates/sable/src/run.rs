@@ -25,7 +25,8 @@ use thiserror::Error;
 use crate::checkpoint;
 use crate::integrate::Integrator;
 use crate::outlet::{self, Outlet};
-use crate::system::{EnergyWatch, Failure, System};
+use crate::system::{EnergyWatch, Failure, System, Tally};
+use std::sync::Arc;
 
 /// A failure of an output or a checkpoint store, in its own words (`cannot write out/series.csv: ...`).
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
@@ -117,6 +118,15 @@ pub fn face_crossed(x: DVec3, lo: DVec3, hi: DVec3) -> Option<&'static str> {
     })
 }
 
+/// Adds particles to `sys` and `it` (see [`Simulation::add_particles`]).
+fn add(sys: &mut System, it: &mut Integrator, new: &[crate::ParticleInit]) -> Result<Vec<u64>, crate::ParamError> {
+    let origin = sys.origin.unwrap_or_else(|| checkpoint::particles_hash(sys.particles()));
+    let ids = sys.add_particles(new)?;
+    sys.origin = Some(origin);
+    it.particles_added(sys.particles().len());
+    Ok(ids)
+}
+
 /// A system with its integrator, and what the loop needs to check and checkpoint it.
 #[derive(Debug, Clone)]
 pub struct Simulation {
@@ -130,12 +140,25 @@ pub struct Simulation {
     /// Where particles leave: after each step, those in an outlet are removed (before the health check,
     /// so that crossing an open face is not a failure).
     pub outlets: Vec<Outlet>,
+    /// Where particles come from during the run: after each step (and its outlets), each source may add
+    /// particles; what each added so far is counted in the system ([`System::source_tally`]).
+    pub sources: Vec<Arc<dyn Source>>,
+}
+
+/// A source of particles added during a run (insertion), asked after every step. What it adds must be
+/// a function of the step, the state and what it added so far (`done`), not of anything it remembers:
+/// that is what makes a resumed run the uninterrupted one (a random source seeds its generator from its
+/// seed and the step).
+pub trait Source: std::fmt::Debug + Send + Sync {
+    /// The particles to add after step `step` of `sys` (at `sys.time`), `done` what this source added
+    /// before.
+    fn emit(&self, step: u64, sys: &System, done: Tally) -> Vec<crate::ParticleInit>;
 }
 
 impl Simulation {
     /// A simulation of `system` advanced by `integrator`, without checkpoints.
     pub fn new(system: System, integrator: Integrator) -> Self {
-        Simulation { system, integrator, checkpoint_every: None, outlets: Vec::new() }
+        Simulation { system, integrator, checkpoint_every: None, outlets: Vec::new(), sources: Vec::new() }
     }
 
     /// Removes the particles with these ids between steps (an unknown id is an error, and nothing is
@@ -158,12 +181,7 @@ impl Simulation {
     /// Adds particles between steps, checked as a new system's (finite state, mass > 0; with contacts,
     /// radius > 0 and a known, non-rigid material); returns their ids (never used before).
     pub fn add_particles(&mut self, new: &[crate::ParticleInit]) -> Result<Vec<u64>, crate::ParamError> {
-        let sys = &mut self.system;
-        let origin = sys.origin.unwrap_or_else(|| checkpoint::particles_hash(sys.particles()));
-        let ids = sys.add_particles(new)?;
-        sys.origin = Some(origin);
-        self.integrator.particles_added();
-        Ok(ids)
+        add(&mut self.system, &mut self.integrator, new)
     }
 
     /// Steps between energy checks and saved last good states: the checkpoint interval, at most 100.
@@ -194,7 +212,9 @@ impl Simulation {
         }
         // The last state known to be healthy, kept in memory to be stored if the run blows up.
         let mut last_good = store.as_ref().map(|_| (sys.steps, checkpoint::encode(sys, it)));
-        let energy = EnergyWatch::new(sys);
+        // The energy watch compares with the energy at the start: particles that come and go change it
+        // by what they carry, so it is off then (the other checks stay).
+        let energy = (self.outlets.is_empty() && self.sources.is_empty()).then(|| EnergyWatch::new(sys));
         for step in sys.steps + 1..=last_step {
             it.step(sys);
             if !self.outlets.is_empty() {
@@ -203,9 +223,18 @@ impl Simulation {
                     remove(sys, it, &gone).expect("the ids of particles of the system");
                 }
             }
-            let failure = sys
-                .health(it.domain())
-                .or_else(|| if step.is_multiple_of(good_every) { energy.check(sys) } else { None });
+            for (k, source) in self.sources.iter().enumerate() {
+                let new = source.emit(step, sys, sys.source_tally(k));
+                if !new.is_empty() {
+                    // A source that emits what a system cannot hold is a broken source: stop the run
+                    // with its message, as an output that fails does.
+                    add(sys, it, &new).map_err(|e| OutputError(format!("particle source {k}: {e}")))?;
+                    sys.count_source(k, &new);
+                }
+            }
+            let failure = sys.health(it.domain()).or_else(|| {
+                if step.is_multiple_of(good_every) { energy.as_ref().and_then(|e| e.check(sys)) } else { None }
+            });
             if let Some(failure) = failure {
                 flush(outputs)?;
                 let cause = describe(&failure, sys, it);

@@ -85,6 +85,8 @@ pub struct System {
     pub(crate) removed: Tally,
     /// The particles added since the start ([`crate::Simulation::add_particles`]).
     pub(crate) inserted: Tally,
+    /// What each particle source of the run ([`crate::run::Source`]) added, by source.
+    pub(crate) sources: Vec<Tally>,
 }
 
 /// A number of particles and their mass.
@@ -193,6 +195,7 @@ impl System {
             origin: None,
             removed: Tally::default(),
             inserted: Tally::default(),
+            sources: Vec::new(),
         })
     }
 
@@ -357,7 +360,14 @@ impl System {
     /// Replaces the particles' static data (a checkpoint's, whose particle set may have changed since the
     /// start): the arrays of `from` but positions, velocities, spins, ids and orientations, which
     /// [`System::restore`] sets.
-    pub(crate) fn restore_static(&mut self, from: Particles, origin: Option<u64>, removed: Tally, inserted: Tally) {
+    pub(crate) fn restore_static(
+        &mut self,
+        from: Particles,
+        origin: Option<u64>,
+        removed: Tally,
+        inserted: Tally,
+        sources: Vec<Tally>,
+    ) {
         let p = &mut self.particles;
         p.mass = from.mass;
         p.radius = from.radius;
@@ -366,7 +376,7 @@ impl System {
         p.material = from.material;
         p.moment = from.moment;
         p.susceptibility = from.susceptibility;
-        (self.origin, self.removed, self.inserted) = (origin, removed, inserted);
+        (self.origin, self.removed, self.inserted, self.sources) = (origin, removed, inserted, sources);
     }
 
     /// Derives the per-particle coefficients again (after a restore changed the particle set).
@@ -383,6 +393,20 @@ impl System {
     /// The particles added since the start, and their mass.
     pub fn inserted(&self) -> Tally {
         self.inserted
+    }
+
+    /// What particle source `k` of the run added so far.
+    pub fn source_tally(&self, k: usize) -> Tally {
+        self.sources.get(k).copied().unwrap_or_default()
+    }
+
+    /// Counts `new` as added by source `k`.
+    pub(crate) fn count_source(&mut self, k: usize, new: &[ParticleInit]) {
+        if self.sources.len() <= k {
+            self.sources.resize(k + 1, Tally::default());
+        }
+        self.sources[k].count += new.len() as u64;
+        self.sources[k].mass += new.iter().map(|p| p.mass).sum::<f64>();
     }
 
     /// The contact state, for a granular system.
