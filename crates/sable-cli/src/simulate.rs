@@ -214,25 +214,26 @@ fn wall_row(sys: &System, about: &[DVec3]) -> Vec<f64> {
 }
 
 /// The columns `series.csv` gets after [`SERIES_COLUMNS`] when particles can come or go (outlets, open
-/// faces, insertion): the particles present, those removed since the start and their mass, the mass
+/// faces, insertion): the particles present and their mass, those removed since the start and their mass, the mass
 /// discharged per second over the last interval between rows, and those inserted since the start and their
 /// mass.
-pub const FLOW_COLUMNS: [&str; 6] =
-    ["particles", "removed", "removed_kg", "discharge_kg_per_s", "inserted", "inserted_kg"];
+pub const FLOW_COLUMNS: [&str; 7] =
+    ["particles", "particles_kg", "removed", "removed_kg", "discharge_kg_per_s", "inserted", "inserted_kg"];
 
 /// The flow columns of a row (see [`FLOW_COLUMNS`]), `last` the previous row (the discharge is then the
 /// removed mass's change over the time between them; 0 for the first row).
-fn flow_row(sys: &System, last: Option<&[f64]>) -> [f64; 6] {
+fn flow_row(sys: &System, last: Option<&[f64]>) -> [f64; 7] {
     let removed = sys.removed();
     let k = SERIES_COLUMNS.len();
     let rate = match last {
         Some(r) if r.len() == k + FLOW_COLUMNS.len() && sys.time > r[0] => {
-            (removed.mass - r[k + 2]) / (sys.time - r[0])
+            (removed.mass - r[k + 3]) / (sys.time - r[0])
         }
         _ => 0.0,
     };
-    let inserted = sys.inserted();
-    [sys.particles().len() as f64, removed.count as f64, removed.mass, rate, inserted.count as f64, inserted.mass]
+    let (inserted, p) = (sys.inserted(), sys.particles());
+    let mass: f64 = p.mass.iter().sum();
+    [p.len() as f64, mass, removed.count as f64, removed.mass, rate, inserted.count as f64, inserted.mass]
 }
 
 /// Whether particles can come or go in `scenario` (its series then has the [`FLOW_COLUMNS`]).

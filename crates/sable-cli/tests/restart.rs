@@ -287,17 +287,22 @@ fn a_draining_silo_resumes_bit_for_bit_and_counts_what_left() {
     let text = std::fs::read_to_string(dir.join("full").join("series.csv")).unwrap();
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    assert_eq!(&header[8..], ["particles", "removed", "removed_kg", "discharge_kg_per_s", "inserted", "inserted_kg"]);
+    assert_eq!(
+        &header[8..],
+        ["particles", "particles_kg", "removed", "removed_kg", "discharge_kg_per_s", "inserted", "inserted_kg"]
+    );
     let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
     let (at_cut, last) = (&rows[rows.len() / 2], rows.last().unwrap());
-    assert!(at_cut[9] > 0.0, "grains had left by the cut: {at_cut:?}");
-    assert!(last[9] > at_cut[9], "and more after it");
+    assert!(at_cut[10] > 0.0, "grains had left by the cut: {at_cut:?}");
+    assert!(last[10] > at_cut[10], "and more after it");
+    let m0 = rows[0][9];
     for r in &rows {
-        assert_eq!(r[8] + r[9], 300.0, "present + removed = the 300 of the start: {r:?}");
+        assert_eq!(r[8] + r[10], 300.0, "present + removed = the 300 of the start: {r:?}");
+        assert!((r[9] + r[11] - m0).abs() <= 1e-12 * m0, "mass present + removed = the mass of the start: {r:?}");
     }
     // The discharge rate is the removed mass's change between rows.
     let (a, b) = (&rows[rows.len() - 2], last);
-    assert!(((b[10] - a[10]) / (b[0] - a[0]) - b[11]).abs() <= 1e-9 * b[11].abs().max(1e-12));
+    assert!(((b[11] - a[11]) / (b[0] - a[0]) - b[12]).abs() <= 1e-9 * b[12].abs().max(1e-12));
 }
 
 /// The same silo with its bottom face closed: the first grain through the orifice stops the run, and the
@@ -375,9 +380,10 @@ fn a_pour_resumes_bit_for_bit_and_inserts_at_its_rate() {
     assert_eq!(rows.len(), 41);
     for r in &rows {
         let owed = (5000.0 * r[0] + 1e-9).floor();
-        assert_eq!((r[8], r[12]), (owed, owed), "particles and inserted at t = {}: {r:?}", r[0]);
+        assert_eq!((r[8], r[13]), (owed, owed), "particles and inserted at t = {}: {r:?}", r[0]);
+        assert!((r[9] - r[14]).abs() <= 1e-12 * r[14], "the mass present is the mass inserted: {r:?}");
         // Inserted clear of everything: no overlap beyond what the contacts make.
         assert!(r[5] < 0.05, "overlap {} at t = {}", r[5], r[0]);
     }
-    assert_eq!(rows.last().unwrap()[12], 400.0);
+    assert_eq!(rows.last().unwrap()[13], 400.0);
 }

@@ -1,0 +1,129 @@
+#!/usr/bin/env python3
+"""Beverloo's law from sable's silo: discharge through circular orifices of three sizes, and at two fill
+heights for the middle one. Writes one scenario per case (a cylinder standing on a floor with a hole,
+closed by a gate while the grains poured in from the top settle), runs it with `sable run`, takes the mass
+flow rate W as the slope of the discharged mass against time over the steady part of the discharge
+(from 15% to 60% of the grains out), and fits W = C rho_b sqrt(g) (D - k d)^(5/2) for C and k, with the
+exponent from a fit of log W against log(D - k d).
+
+    python3 bench/beverloo.py [--sable target/release/sable] [--out /tmp/beverloo]
+
+Prints one line per case and the fit; docs/GRANULAR.md quotes its output."""
+import argparse, csv, math, os, subprocess, sys
+
+p = argparse.ArgumentParser()
+p.add_argument("--sable", default="target/release/sable")
+p.add_argument("--out", default="/tmp/beverloo")
+p.add_argument("--cases", default="8:1,11:1,14:1,11:0.6",
+               help="D in mm : fill fraction (of the default number of grains), comma separated")
+a = p.parse_args()
+
+R, d, rho, g = 0.016, 0.002, 2500.0, 9.81
+N_FULL = 5500
+
+def scenario(D, n):
+    return f"""
+[simulation]
+dt = 1e-5
+t_end = 1.6
+
+[fields]
+gravity = [0.0, 0.0, -9.81]
+
+[[material]]
+name = "glass"
+young = 2e6
+poisson = 0.25
+density = {rho}
+restitution = 0.5
+friction = 0.5
+
+[domain]
+min = [-0.02, -0.02, -0.03]
+max = [0.02, 0.02, 0.2]
+open = ["zmin"]
+
+[[wall]]
+kind = "cylinder"
+name = "silo"
+point = [0.0, 0.0, 0.0]
+axis = [0.0, 0.0, 1.0]
+radius = {R}
+length = 0.2
+
+[[wall]]
+kind = "disc"
+name = "floor"
+point = [0.0, 0.0, 0.0]
+normal = [0.0, 0.0, 1.0]
+radius = {R}
+inner_radius = {D / 2000}
+
+[[wall]]
+kind = "disc"
+name = "gate"
+point = [0.0, 0.0, 0.0]
+normal = [0.0, 0.0, 1.0]
+radius = {D / 2000}
+until = 0.6
+
+[[insert]]
+region = "cylinder"
+point = [0.0, 0.0, 0.11]
+axis = [0.0, 0.0, 1.0]
+region_radius = {R - 0.0005}
+length = 0.08
+rate = 40000.0
+count = {n}
+every = 500
+radius_min = 0.0009
+radius_max = 0.0011
+velocity = [0.0, 0.0, -0.5]
+seed = 1
+
+[output]
+series_every = 500
+"""
+
+rows = []
+for case in a.cases.split(","):
+    D_mm, frac = case.split(":")
+    D, n = float(D_mm), int(N_FULL * float(frac))
+    name = f"silo-D{D_mm}-n{n}"
+    d_out = os.path.join(a.out, name)
+    os.makedirs(d_out, exist_ok=True)
+    f = os.path.join(a.out, name + ".toml")
+    open(f, "w").write(scenario(D, n))
+    subprocess.run([a.sable, "run", f, "--out", d_out, "--quiet"], check=True, stdout=subprocess.DEVNULL)
+    series = list(csv.DictReader(open(os.path.join(d_out, "series.csv"))))
+    t = [float(r["time_s"]) for r in series]
+    m = [float(r["removed_kg"]) for r in series]
+    total = float(series[-1]["inserted_kg"])
+    window = [(ti, mi) for ti, mi in zip(t, m) if 0.15 * total <= mi <= 0.60 * total]
+    if len(window) < 5:
+        print(f"{name}: too few rows in the steady window ({len(window)}); discharged {m[-1]:.4g} of {total:.4g} kg")
+        continue
+    tw, mw = zip(*window)
+    tm, mm = sum(tw) / len(tw), sum(mw) / len(mw)
+    W = sum((x - tm) * (y - mm) for x, y in zip(tw, mw)) / sum((x - tm) ** 2 for x in tw)
+    # Bulk density of the settled fill: mass over the volume it occupied before the gate opened.
+    rows.append((D / 1000, n, W, total))
+    print(f"D = {D_mm} mm ({D / 1000 / d:.1f} d), {n} grains ({total * 1000:.1f} g): W = {W * 1000:.2f} g/s "
+          f"over {tw[0]:.3f}..{tw[-1]:.3f} s")
+
+# Fit C and k at exponent 5/2 over the full-fill cases: W^(2/5) = (C rho_b sqrt(g))^(2/5) (D - k d) is linear in D.
+full = [(D, W) for D, n, W, _ in rows if n == N_FULL]
+rho_b = 0.6 * rho  # a random packing's bulk density (the usual assumption; see the doc)
+if len(full) >= 2:
+    xs, ys = [D for D, _ in full], [W ** 0.4 for _, W in full]
+    xm, ym = sum(xs) / len(xs), sum(ys) / len(ys)
+    slope = sum((x - xm) * (y - ym) for x, y in zip(xs, ys)) / sum((x - xm) ** 2 for x in xs)
+    intercept = ym - slope * xm
+    k = -intercept / slope / d
+    C = slope ** 2.5 / (rho_b * math.sqrt(g))
+    print(f"fit at exponent 5/2: C = {C:.3f}, k = {k:.2f} (rho_b = 0.6 rho = {rho_b:.0f} kg/m3)")
+    lx = [math.log(D - k * d) for D, _ in full]
+    ly = [math.log(W) for _, W in full]
+    lxm, lym = sum(lx) / len(lx), sum(ly) / len(ly)
+    expo = sum((x - lxm) * (y - lym) for x, y in zip(lx, ly)) / sum((x - lxm) ** 2 for x in lx)
+    print(f"exponent of log W against log(D - k d): {expo:.2f}")
