@@ -14,7 +14,7 @@ import argparse, csv, math, os, subprocess, sys
 p = argparse.ArgumentParser()
 p.add_argument("--sable", default="target/release/sable")
 p.add_argument("--out", default="/tmp/beverloo")
-p.add_argument("--cases", default="8:1,11:1,14:1,11:0.6",
+p.add_argument("--cases", default="10:1,13:1,16:1,13:0.6",
                help="D in mm : fill fraction (of the default number of grains), comma separated")
 a = p.parse_args()
 

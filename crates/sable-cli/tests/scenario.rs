@@ -396,3 +396,42 @@ fn the_drum_and_silo_examples_are_valid() {
         assert!(o.status.success(), "{name}: {}", String::from_utf8_lossy(&o.stderr));
     }
 }
+
+#[test]
+fn check_advises_on_a_scenario_that_only_pours() {
+    let dir = tmp("check_pour_only");
+    let text = r#"
+[simulation]
+dt = 1e-5
+t_end = 0.1
+
+[fields]
+gravity = [0.0, 0.0, -9.81]
+
+[[material]]
+name = "glass"
+young = 2e6
+poisson = 0.25
+density = 2500.0
+restitution = 0.5
+friction = 0.5
+
+[box]
+min = [0.0, 0.0, 0.0]
+max = [0.02, 0.02, 0.1]
+
+[[insert]]
+region_min = [0.0, 0.0, 0.08]
+region_max = [0.02, 0.02, 0.1]
+rate = 1000.0
+radius_min = 0.0009
+radius_max = 0.0011
+"#;
+    let o = sable(&["check", write(&dir, "pour.toml", text).to_str().unwrap()]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // The smallest inserted grain sets the Rayleigh time: π r √(ρ/G) / (0.1631 ν + 0.8766), r = 0.9 mm.
+    let g = 2e6 / (2.0 * 1.25);
+    let t_r = std::f64::consts::PI * 0.0009 * (2500.0f64 / g).sqrt() / (0.1631 * 0.25 + 0.8766);
+    assert!(out.contains(&format!("Rayleigh time              {t_r:.4e} s")), "{out}");
+}

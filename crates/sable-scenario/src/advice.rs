@@ -54,26 +54,39 @@ pub struct TimeStepAdvice {
 pub fn advise(s: &Scenario) -> Option<TimeStepAdvice> {
     let g = s.granular.as_ref()?;
     let p = &s.particles;
-    let i = (0..p.len()).min_by(|&a, &b| p.radius[a].total_cmp(&p.radius[b]))?;
+    // The particles of the run: those at the start, and for each [[insert]] its smallest particle (at the
+    // top of its region, with its velocity), as (radius, mass, material).
+    let mut smallest: Vec<(f64, f64, u32)> = (0..p.len()).map(|i| (p.radius[i], p.mass[i], p.material[i])).collect();
+    let (mut v0, mut lo, mut hi) = (0.0f64, f64::INFINITY, f64::NEG_INFINITY);
+    for i in 0..p.len() {
+        (v0, lo, hi) = (v0.max(p.vel[i].length()), lo.min(p.pos[i].z), hi.max(p.pos[i].z));
+    }
+    for ins in &s.sources {
+        let r = ins.sizes.min;
+        smallest.push((r, sable::state::sphere_mass(ins.density, r), ins.material));
+        v0 = v0.max(ins.velocity.length());
+        let (a, b) = ins.region_bounds();
+        // Poured from the top of the region down to the domain's floor (or the region's bottom).
+        let floor = s.domain.map(|(d, _)| d.z).filter(|z| z.is_finite()).unwrap_or(a.z);
+        (lo, hi) = (lo.min(floor), hi.max(b.z));
+    }
+    let &(r, m, material) = smallest.iter().min_by(|a, b| a.0.total_cmp(&b.0))?;
     let mats = g.materials.materials();
-    let mat = &mats[p.material[i] as usize];
-    let (r, m) = (p.radius[i], p.mass[i]);
+    let mat = &mats[material as usize];
     let density = m / (4.0 / 3.0 * std::f64::consts::PI * r.powi(3));
     let shear = mat.young / (2.0 * (1.0 + mat.poisson));
     let rayleigh_time = std::f64::consts::PI * r * (density / shear).sqrt() / (0.1631 * mat.poisson + 0.8766);
     let impact_speed = s.impact_speed.unwrap_or_else(|| {
-        let v0 = p.vel.iter().map(|v| v.length()).fold(0.0, f64::max);
-        let (lo, hi) = p.pos.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x.z), b.max(x.z)));
         let fall = (2.0 * s.field.gravity.length() * (hi - lo).max(0.0)).sqrt();
         (2.0 * v0).max(fall)
     });
     let hertz = |m_eff: f64, r_eff: f64, e_star: f64| {
         2.87 * (m_eff * m_eff / (r_eff * e_star * e_star * impact_speed)).powf(0.2)
     };
-    let own = g.materials.pair(p.material[i], p.material[i]);
+    let own = g.materials.pair(material, material);
     let mut hertz_time = hertz(0.5 * m, 0.5 * r, own.e_star);
     for w in &g.walls {
-        hertz_time = hertz_time.min(hertz(m, r, g.materials.pair(p.material[i], w.material()).e_star));
+        hertz_time = hertz_time.min(hertz(m, r, g.materials.pair(material, w.material()).e_star));
     }
     if impact_speed == 0.0 {
         hertz_time = f64::INFINITY;

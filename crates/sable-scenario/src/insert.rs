@@ -183,6 +183,13 @@ pub struct Insertion {
     pub seed: u64,
 }
 
+impl Insertion {
+    /// The corners of a box holding the region, m.
+    pub fn region_bounds(&self) -> (DVec3, DVec3) {
+        self.region.bounds()
+    }
+}
+
 /// Attempts at a random place per particle before the region counts as full for this event.
 const ATTEMPTS: usize = 200;
 
