@@ -1,0 +1,60 @@
+#!/usr/bin/env python3
+"""Dynamic angle of repose in sable's rotating drum (examples/drum.toml) for two friction coefficients.
+
+Runs the drum example with each friction for 3 s (the bed reaches its steady rolling regime in under a
+revolution, 3.1 s at 2 rad/s: the last second is measured), then measures the free surface of each
+snapshot of the last second: the particle centres projected on the drum's cross-section (x, z), in bins
+of 2 mm along x over the middle of the bed (|x| < 0.6 R, away from the wall), the highest centre of each
+bin, and a least-squares line through those tops; the angle is atan of its slope. Prints the angle of each
+snapshot's mean and spread per friction.
+
+    python3 bench/drum.py [--sable target/release/sable] [--out /tmp/drum-angle]
+"""
+import argparse, base64, math, os, re, statistics, struct, subprocess
+
+p = argparse.ArgumentParser()
+p.add_argument("--sable", default="target/release/sable")
+p.add_argument("--out", default="/tmp/drum-angle")
+p.add_argument("--frictions", default="0.3,0.6")
+a = p.parse_args()
+R = 0.03
+
+
+def read_points(path):
+    """Positions (x, y, z) of a sable .vtp (binary, UInt64 headers)."""
+    text = open(path).read()
+    m = re.search(r'<Points>\s*<DataArray[^>]*format="binary"[^>]*>([^<]*)</DataArray>', text)
+    raw = base64.b64decode(m.group(1).strip())
+    (nbytes,) = struct.unpack("<Q", raw[:8])
+    vals = struct.unpack(f"<{nbytes // 8}d", raw[8 : 8 + nbytes])
+    return [vals[i : i + 3] for i in range(0, len(vals), 3)]
+
+
+def surface_angle(points):
+    bins = {}
+    for x, _, z in points:
+        if abs(x) < 0.6 * R:
+            k = math.floor(x / 0.002)
+            bins[k] = max(bins.get(k, -1.0), z)
+    xs = [(k + 0.5) * 0.002 for k in bins]
+    zs = list(bins.values())
+    xm, zm = sum(xs) / len(xs), sum(zs) / len(zs)
+    slope = sum((x - xm) * (z - zm) for x, z in zip(xs, zs)) / sum((x - xm) ** 2 for x in xs)
+    return math.degrees(math.atan(abs(slope)))
+
+
+base = open(os.path.join(os.path.dirname(__file__), "..", "examples", "drum.toml")).read()
+for mu in a.frictions.split(","):
+    text = base.replace("friction = 0.5", f"friction = {mu}").replace("t_end = 1.5", "t_end = 3.0")
+    text = text.replace("plot = true", "plot = false").replace("snapshot = true", "snapshot = false")
+    name = f"drum-mu{mu}"
+    out = os.path.join(a.out, name)
+    os.makedirs(out, exist_ok=True)
+    f = os.path.join(a.out, name + ".toml")
+    open(f, "w").write(text)
+    subprocess.run([a.sable, "run", f, "--out", out, "--quiet"], check=True, stdout=subprocess.DEVNULL)
+    # Snapshots every 12500 steps (0.05 s): the last second is the last 20.
+    snaps = sorted(x for x in os.listdir(out) if x.startswith("particles_") and x.endswith(".vtp"))[-20:]
+    angles = [surface_angle(read_points(os.path.join(out, s))) for s in snaps]
+    print(f"friction {mu}: dynamic angle of repose {statistics.mean(angles):.1f} deg "
+          f"(standard deviation {statistics.stdev(angles):.1f} deg over {len(angles)} snapshots of the last second)")
