@@ -9,7 +9,7 @@ exponent from a fit of log W against log(D - k d).
     python3 bench/beverloo.py [--sable target/release/sable] [--out /tmp/beverloo]
 
 Prints one line per case and the fit; docs/GRANULAR.md quotes its output."""
-import argparse, csv, math, os, subprocess, sys
+import argparse, base64, csv, math, os, re, struct, subprocess
 
 p = argparse.ArgumentParser()
 p.add_argument("--sable", default="target/release/sable")
@@ -21,11 +21,29 @@ a = p.parse_args()
 R, d, rho, g = 0.016, 0.002, 2500.0, 9.81
 N_FULL = 5500
 
+def read_particles(path):
+    """Positions (x, y, z) and radii of a sable .vtp (binary arrays with UInt64 headers)."""
+    text = open(path).read()
+
+    def array(pattern):
+        raw = base64.b64decode(re.search(pattern + r'[^>]*format="binary"[^>]*>([^<]*)<', text).group(1).strip())
+        (nbytes,) = struct.unpack("<Q", raw[:8])
+        return struct.unpack(f"<{nbytes // 8}d", raw[8 : 8 + nbytes])
+
+    xyz = array(r'<DataArray type="Float64" Name="Points"')
+    radius = array(r'<DataArray type="Float64" Name="radius"')
+    return [xyz[i : i + 3] for i in range(0, len(xyz), 3)], radius
+
+
 def scenario(D, n):
+    # Long enough for 60% of the grains to leave at Beverloo's rate with the usual constants (C = 0.58,
+    # k = 1.5), after the 0.6 s of filling behind the gate.
+    w_est = 0.58 * 0.6 * rho * math.sqrt(g) * max(D / 1000 - 1.5 * d, 1e-3) ** 2.5
+    t_end = 0.7 + 0.7 * n * 4.19e-9 * rho / w_est
     return f"""
 [simulation]
 dt = 1e-5
-t_end = 1.6
+t_end = {t_end:.3f}
 
 [fields]
 gravity = [0.0, 0.0, -9.81]
@@ -83,6 +101,7 @@ seed = 1
 
 [output]
 series_every = 500
+vtk_every = 55000
 """
 
 rows = []
@@ -103,17 +122,24 @@ for case in a.cases.split(","):
     if len(window) < 5:
         print(f"{name}: too few rows in the steady window ({len(window)}); discharged {m[-1]:.4g} of {total:.4g} kg")
         continue
+    # Bulk density of the fill before the gate opens (t = 0.55 s): the particle volume with centres in
+    # the middle half of the bed's height, over that slab's volume.
+    pts, rad = read_particles(os.path.join(d_out, "particles_000055000.vtp"))
+    top = max(z for _, _, z in pts)
+    lo_z, hi_z = 0.25 * top, 0.75 * top
+    vol = sum(4 / 3 * math.pi * r ** 3 for (x, y, z), r in zip(pts, rad) if lo_z <= z <= hi_z)
+    rho_b = rho * vol / (math.pi * R * R * (hi_z - lo_z))
     tw, mw = zip(*window)
     tm, mm = sum(tw) / len(tw), sum(mw) / len(mw)
     W = sum((x - tm) * (y - mm) for x, y in zip(tw, mw)) / sum((x - tm) ** 2 for x in tw)
     # Bulk density of the settled fill: mass over the volume it occupied before the gate opened.
-    rows.append((D / 1000, n, W, total))
-    print(f"D = {D_mm} mm ({D / 1000 / d:.1f} d), {n} grains ({total * 1000:.1f} g): W = {W * 1000:.2f} g/s "
-          f"over {tw[0]:.3f}..{tw[-1]:.3f} s")
+    rows.append((D / 1000, n, W, rho_b))
+    print(f"D = {D_mm} mm ({D / 1000 / d:.1f} d), {n} grains ({total * 1000:.1f} g, fill {top * 100:.1f} cm high, "
+          f"bulk density {rho_b:.0f} kg/m3): W = {W * 1000:.2f} g/s over {tw[0]:.3f}..{tw[-1]:.3f} s")
 
 # Fit C and k at exponent 5/2 over the full-fill cases: W^(2/5) = (C rho_b sqrt(g))^(2/5) (D - k d) is linear in D.
 full = [(D, W) for D, n, W, _ in rows if n == N_FULL]
-rho_b = 0.6 * rho  # a random packing's bulk density (the usual assumption; see the doc)
+rho_b = sum(r for _, n, _, r in rows if n == N_FULL) / max(len(full), 1)
 if len(full) >= 2:
     xs, ys = [D for D, _ in full], [W ** 0.4 for _, W in full]
     xm, ym = sum(xs) / len(xs), sum(ys) / len(ys)
@@ -121,7 +147,7 @@ if len(full) >= 2:
     intercept = ym - slope * xm
     k = -intercept / slope / d
     C = slope ** 2.5 / (rho_b * math.sqrt(g))
-    print(f"fit at exponent 5/2: C = {C:.3f}, k = {k:.2f} (rho_b = 0.6 rho = {rho_b:.0f} kg/m3)")
+    print(f"fit at exponent 5/2: C = {C:.3f}, k = {k:.2f} (rho_b = {rho_b:.0f} kg/m3, measured)")
     lx = [math.log(D - k * d) for D, _ in full]
     ly = [math.log(W) for _, W in full]
     lxm, lym = sum(lx) / len(lx), sum(ly) / len(ly)
