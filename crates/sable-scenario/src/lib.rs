@@ -715,6 +715,22 @@ impl Scenario {
                     list.into_iter().map(|(key, m)| format!("{key}: {m}")).collect::<Vec<_>>().join("; "),
                 )
             })?;
+            // The region inside the domain: a particle placed outside it would stop the run.
+            if let Some((lo, hi)) = domain {
+                let (a, b) = built.region_bounds();
+                if !(a.cmpge(lo).all() && b.cmple(hi).all()) {
+                    return Err(at_line(
+                        &format!("insert.{k}"),
+                        format!("the insertion region [{a}, {b}] reaches outside the domain [{lo}, {hi}]"),
+                    ));
+                }
+            }
+            if periodic.is_some() {
+                return Err(at_line(
+                    &format!("insert.{k}"),
+                    "inserting into a periodic box is not supported yet".into(),
+                ));
+            }
             sources.push(built);
         }
         let scenario = Scenario {

@@ -611,3 +611,13 @@ servo_max_speed = 0.01
         assert!(err.contains(want), "missing '{want}' in:\n{err}");
     }
 }
+
+#[test]
+fn an_insertion_region_must_lie_in_the_domain() {
+    let insert = |min: &str, max: &str| {
+        format!("{GOOD}\n[[insert]]\nregion_min = {min}\nregion_max = {max}\nrate = 100.0\nradius = 0.001\n")
+    };
+    assert!(parse(&insert("[0.0, 0.0, 0.01]", "[0.02, 0.02, 0.05]")).is_ok(), "the box's open top is unbounded");
+    let err = parse(&insert("[-0.01, 0.0, 0.01]", "[0.02, 0.02, 0.05]")).unwrap_err().to_string();
+    assert!(err.contains("insert.0") && err.contains("reaches outside the domain"), "{err}");
+}
