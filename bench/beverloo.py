@@ -9,7 +9,10 @@ exponent from a fit of log W against log(D - k d).
     python3 bench/beverloo.py [--sable target/release/sable] [--out /tmp/beverloo]
 
 Prints one line per case and the fit; docs/GRANULAR.md quotes its output."""
-import argparse, base64, csv, math, os, re, struct, subprocess
+import argparse, csv, math, os, subprocess, sys
+
+sys.path.insert(0, os.path.dirname(__file__))
+from vtp import read_particles  # noqa: E402
 
 p = argparse.ArgumentParser()
 p.add_argument("--sable", default="target/release/sable")
@@ -20,20 +23,6 @@ a = p.parse_args()
 
 R, d, rho, g = 0.016, 0.002, 2500.0, 9.81
 N_FULL = 5500
-
-def read_particles(path):
-    """Positions (x, y, z) and radii of a sable .vtp (binary arrays with UInt64 headers)."""
-    text = open(path).read()
-
-    def array(pattern):
-        raw = base64.b64decode(re.search(pattern + r'[^>]*format="binary"[^>]*>([^<]*)<', text).group(1).strip())
-        (nbytes,) = struct.unpack("<Q", raw[:8])
-        return struct.unpack(f"<{nbytes // 8}d", raw[8 : 8 + nbytes])
-
-    xyz = array(r'<DataArray type="Float64" Name="Points"')
-    radius = array(r'<DataArray type="Float64" Name="radius"')
-    return [xyz[i : i + 3] for i in range(0, len(xyz), 3)], radius
-
 
 def scenario(D, n):
     # Long enough for 60% of the grains to leave at Beverloo's rate with the usual constants (C = 0.58,

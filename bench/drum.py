@@ -10,7 +10,10 @@ snapshot's mean and spread per friction.
 
     python3 bench/drum.py [--sable target/release/sable] [--out /tmp/drum-angle]
 """
-import argparse, base64, math, os, re, statistics, struct, subprocess
+import argparse, math, os, statistics, subprocess, sys
+
+sys.path.insert(0, os.path.dirname(__file__))
+from vtp import read_particles  # noqa: E402
 
 p = argparse.ArgumentParser()
 p.add_argument("--sable", default="target/release/sable")
@@ -18,16 +21,6 @@ p.add_argument("--out", default="/tmp/drum-angle")
 p.add_argument("--frictions", default="0.3,0.6")
 a = p.parse_args()
 R = 0.03
-
-
-def read_points(path):
-    """Positions (x, y, z) of a sable .vtp (binary, UInt64 headers)."""
-    text = open(path).read()
-    m = re.search(r'<Points>\s*<DataArray[^>]*format="binary"[^>]*>([^<]*)</DataArray>', text)
-    raw = base64.b64decode(m.group(1).strip())
-    (nbytes,) = struct.unpack("<Q", raw[:8])
-    vals = struct.unpack(f"<{nbytes // 8}d", raw[8 : 8 + nbytes])
-    return [vals[i : i + 3] for i in range(0, len(vals), 3)]
 
 
 def surface_angle(points):
@@ -55,6 +48,6 @@ for mu in a.frictions.split(","):
     subprocess.run([a.sable, "run", f, "--out", out, "--quiet"], check=True, stdout=subprocess.DEVNULL)
     # Snapshots every 12500 steps (0.05 s): the last second is the last 20.
     snaps = sorted(x for x in os.listdir(out) if x.startswith("particles_") and x.endswith(".vtp"))[-20:]
-    angles = [surface_angle(read_points(os.path.join(out, s))) for s in snaps]
+    angles = [surface_angle(read_particles(os.path.join(out, s))[0]) for s in snaps]
     print(f"friction {mu}: dynamic angle of repose {statistics.mean(angles):.1f} deg "
           f"(standard deviation {statistics.stdev(angles):.1f} deg over {len(angles)} snapshots of the last second)")
