@@ -269,6 +269,56 @@ pub fn series(path: &Path, name: &str, columns: &[&str; 8], rows: &[[f64; 8]]) -
     output::write_png(path, pixels, 1000, 900)
 }
 
+/// The force on each wall against time (`walls.csv`): the magnitude of the force of each wall, by name, in
+/// one panel (N). `rows` are `walls.csv`'s rows: the time, then six columns per wall of `names`.
+pub fn walls(path: &Path, name: &str, names: &[String], rows: &[Vec<f64>]) -> Result<(), CliError> {
+    register_font();
+    let magnitude = |r: &[f64], w: usize| {
+        let f = &r[1 + 6 * w..4 + 6 * w];
+        (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt()
+    };
+    let rows: Vec<&Vec<f64>> = rows.iter().filter(|r| r.len() == 1 + 6 * names.len()).collect();
+    let mut pixels = vec![0u8; 1000 * 500 * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut pixels, (1000, 500)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
+        let (t0, t1) = range(rows.iter().map(|r| r[0]));
+        let (y0, y1) = range(rows.iter().flat_map(|r| (0..names.len()).map(move |w| magnitude(r, w))));
+        let mut chart = ChartBuilder::on(&root)
+            .caption(format!("{name}: force on each wall"), ("sans-serif", 24))
+            .margin(12)
+            .x_label_area_size(35)
+            .y_label_area_size(90)
+            .build_cartesian_2d(t0..t1, y0.max(0.0)..y1)
+            .map_err(|e| plot_err(path, e))?;
+        chart
+            .configure_mesh()
+            .x_desc("time (s)")
+            .y_desc("force on the wall, magnitude (N)")
+            .y_label_formatter(&|v| format!("{v:.2e}"))
+            .label_style(("sans-serif", 15))
+            .draw()
+            .map_err(|e| plot_err(path, e))?;
+        for (w, wall) in names.iter().enumerate() {
+            let color = Palette99::pick(w).to_rgba();
+            chart
+                .draw_series(LineSeries::new(rows.iter().map(|r| (r[0], magnitude(r, w))), color.stroke_width(2)))
+                .map_err(|e| plot_err(path, e))?
+                .label(wall.as_str())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 14))
+            .draw()
+            .map_err(|e| plot_err(path, e))?;
+        root.present().map_err(|e| plot_err(path, e))?;
+    }
+    output::write_png(path, pixels, 1000, 500)
+}
+
 /// Log-log plot of the time per step (s) against the number of particles, with a line of slope 1
 /// (linear scaling) through the smallest case.
 pub fn scaling(path: &Path, points: &[(f64, f64)]) -> Result<(), CliError> {

@@ -331,6 +331,7 @@ radius = 0.001
 
 [output]
 series_every = 1000
+plot = true
 "#;
 
 #[test]
@@ -367,6 +368,9 @@ fn walls_csv_gives_each_named_wall_its_force_and_torque_about_its_point() {
     assert_eq!(walls[1]["name"], "wall1");
     assert_eq!(walls[0]["force"][2].as_f64().unwrap(), last[3]);
     assert_eq!(walls[0]["torque"][1].as_f64().unwrap(), last[5]);
+    // And the plot of the walls' forces, beside series.png.
+    let png = std::fs::read(out.join("walls.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
 }
 
 #[test]
