@@ -494,7 +494,7 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
         let rows: Vec<SeriesRow> =
             s.rows.iter().filter_map(|r| r.get(..k).and_then(|r| SeriesRow::try_from(r).ok())).collect();
         plot::series(&d.join("series.png"), &scenario.name, &SERIES_COLUMNS, &rows)?;
-        if let (Some(w), Some(g)) = (tables_out.get(1), &scenario.granular) {
+        if let (Some(w), Some(g)) = (tables_out.iter().find(|t| t.file == "walls.csv"), &scenario.granular) {
             plot::walls(&d.join("walls.png"), &scenario.name, &g.wall_names, &w.rows)?;
         }
     }

@@ -65,7 +65,7 @@ pub fn advise(s: &Scenario) -> Option<TimeStepAdvice> {
         let r = ins.sizes.min;
         smallest.push((r, sable::state::sphere_mass(ins.density, r), ins.material));
         v0 = v0.max(ins.velocity.length());
-        let (a, b) = ins.region_bounds();
+        let (a, b) = ins.region.bounds();
         // Poured from the top of the region down to the domain's floor (or the region's bottom).
         let floor = s.domain.map(|(d, _)| d.z).filter(|z| z.is_finite()).unwrap_or(a.z);
         (lo, hi) = (lo.min(floor), hi.max(b.z));

@@ -363,7 +363,7 @@ pub struct WallSection {
 }
 
 /// The names of a box's faces as walls, in the order of `Wall::open_box`: the side of the box each closes.
-pub const BOX_FACES: [&str; 6] = ["xmin", "xmax", "ymin", "ymax", "zmin", "zmax"];
+pub const BOX_FACES: [&str; 6] = sable::outlet::FACE_NAMES;
 
 /// `[box]`: walls on the faces of an axis-aligned box.
 #[derive(Debug, Clone, Deserialize)]

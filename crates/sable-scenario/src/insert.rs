@@ -64,7 +64,7 @@ impl Region {
     }
 
     /// The corners of a box holding the region, m.
-    fn bounds(&self) -> (DVec3, DVec3) {
+    pub fn bounds(&self) -> (DVec3, DVec3) {
         match *self {
             Region::Box { min, max } => (min, max),
             Region::Cylinder { point, axis, radius, length } => {
@@ -181,13 +181,6 @@ pub struct Insertion {
     pub density: f64,
     /// Seed of the random numbers.
     pub seed: u64,
-}
-
-impl Insertion {
-    /// The corners of a box holding the region, m.
-    pub fn region_bounds(&self) -> (DVec3, DVec3) {
-        self.region.bounds()
-    }
 }
 
 /// Attempts at a random place per particle before the region counts as full for this event.

@@ -326,8 +326,9 @@ impl Scenario {
                         let (lo, hi) = csv.bounds.ok_or_else(|| {
                             at_line(&key("walls_from_box"), format!("needs a '# box' line in {}", path.display()))
                         })?;
-                        walls.extend(Wall::open_box(lo, hi, false, material_index(material, &what)?));
-                        torque_about.extend([DVec3::ZERO; 5]);
+                        let faces = Wall::open_box(lo, hi, false, material_index(material, &what)?);
+                        torque_about.extend(faces.iter().map(|_| DVec3::ZERO));
+                        walls.extend(faces);
                     }
                     (material, csv.spheres, Extra::uniform(DVec3::ZERO))
                 }
@@ -717,7 +718,7 @@ impl Scenario {
             })?;
             // The region inside the domain: a particle placed outside it would stop the run.
             if let Some((lo, hi)) = domain {
-                let (a, b) = built.region_bounds();
+                let (a, b) = built.region.bounds();
                 if !(a.cmpge(lo).all() && b.cmple(hi).all()) {
                     return Err(at_line(
                         &format!("insert.{k}"),

@@ -84,13 +84,10 @@ pub fn build(w: &WallSection, k: usize, material: u32) -> Result<Vec<Wall>, Vec<
     if !errors.is_empty() {
         return Err(errors);
     }
-    let mut check = |ok: bool, name: &str, msg: String| {
-        if !ok {
-            errors.push((key(name), msg));
-        }
-    };
     let point = DVec3::from_array(w.point);
-    check(point.is_finite(), "point", format!("{point} must be finite"));
+    if !point.is_finite() {
+        errors.push((key("point"), format!("{point} must be finite")));
+    }
     let mut direction = |name: &str, v: Option<[f64; 3]>| match v.map(|v| unit(v, name)) {
         Some(Ok(u)) => u,
         Some(Err(m)) => {

@@ -7,6 +7,10 @@ use glam::DVec3;
 
 use crate::error::ParamError;
 
+/// The faces of an axis-aligned box, by the side they close: x min, x max, y min, … (the names scenarios
+/// and messages use).
+pub const FACE_NAMES: [&str; 6] = ["xmin", "xmax", "ymin", "ymax", "zmin", "zmax"];
+
 /// Where particles leave.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Outlet {

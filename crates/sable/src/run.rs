@@ -97,21 +97,28 @@ pub fn describe(failure: &Failure, sys: &System, it: &Integrator) -> String {
 /// Removes the particles with these ids from `sys` and `it` (see [`Simulation::remove_particles`]).
 fn remove(sys: &mut System, it: &mut Integrator, ids: &[u64]) -> Result<usize, crate::ParamError> {
     let n_old = sys.particles().len();
-    let origin = sys.origin.unwrap_or_else(|| checkpoint::particles_hash(sys.particles()));
+    remember_origin(sys);
     let order = sys.remove_particles(ids)?;
-    sys.origin = Some(origin);
     it.select(&order, n_old);
     Ok(n_old - order.len())
 }
 
-/// The face of the box [lo, hi] a point outside it is beyond (`xmin` … `zmax`; the first, for a corner).
+/// Before the particle set first changes: keeps the fingerprint of the set the run started with, which
+/// its checkpoints must still match.
+fn remember_origin(sys: &mut System) {
+    if sys.origin.is_none() {
+        sys.origin = Some(checkpoint::particles_hash(sys.particles()));
+    }
+}
+
+/// The face of the box [lo, hi] a point outside it is beyond (one of [`outlet::FACE_NAMES`]; the first,
+/// for a corner).
 pub fn face_crossed(x: DVec3, lo: DVec3, hi: DVec3) -> Option<&'static str> {
-    const FACES: [[&str; 2]; 3] = [["xmin", "xmax"], ["ymin", "ymax"], ["zmin", "zmax"]];
     (0..3).find_map(|a| {
         if x[a] < lo[a] {
-            Some(FACES[a][0])
+            Some(outlet::FACE_NAMES[2 * a])
         } else if x[a] > hi[a] {
-            Some(FACES[a][1])
+            Some(outlet::FACE_NAMES[2 * a + 1])
         } else {
             None
         }
@@ -120,9 +127,8 @@ pub fn face_crossed(x: DVec3, lo: DVec3, hi: DVec3) -> Option<&'static str> {
 
 /// Adds particles to `sys` and `it` (see [`Simulation::add_particles`]).
 fn add(sys: &mut System, it: &mut Integrator, new: &[crate::ParticleInit]) -> Result<Vec<u64>, crate::ParamError> {
-    let origin = sys.origin.unwrap_or_else(|| checkpoint::particles_hash(sys.particles()));
+    remember_origin(sys);
     let ids = sys.add_particles(new)?;
-    sys.origin = Some(origin);
     it.particles_added(sys.particles().len());
     Ok(ids)
 }
