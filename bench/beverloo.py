@@ -105,8 +105,8 @@ for case in a.cases.split(","):
     subprocess.run([a.sable, "run", f, "--out", d_out, "--quiet"], check=True, stdout=subprocess.DEVNULL)
     series = list(csv.DictReader(open(os.path.join(d_out, "series.csv"))))
     t = [float(r["time_s"]) for r in series]
-    m = [float(r["removed_kg"]) for r in series]
-    total = float(series[-1]["inserted_kg"])
+    m = [float(r["removed_mass"]) for r in series]
+    total = float(series[-1]["inserted_mass"])
     window = [(ti, mi) for ti, mi in zip(t, m) if 0.15 * total <= mi <= 0.60 * total]
     if len(window) < 5:
         print(f"{name}: too few rows in the steady window ({len(window)}); discharged {m[-1]:.4g} of {total:.4g} kg")

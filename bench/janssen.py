@@ -90,7 +90,7 @@ for k in range(1, a.layers + 1):
     # The row just before layer k+1 arrives (0.01 s before its event), when layer k has settled.
     t = (k + 1) * EVERY * DT - 0.01
     i = min(range(len(series)), key=lambda j: abs(float(series[j]["time_s"]) - t))
-    m = float(series[i]["particles_kg"])
+    m = float(series[i]["particles_mass"])
     floor = -float(walls[i]["floor_fz_N"])
     wall = -float(walls[i]["silo_fz_N"])
     ke = float(series[i]["kinetic_translational_J"])

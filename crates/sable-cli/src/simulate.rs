@@ -218,7 +218,7 @@ fn wall_row(sys: &System, about: &[DVec3]) -> Vec<f64> {
 /// discharged per second over the last interval between rows, and those inserted since the start and their
 /// mass.
 pub const FLOW_COLUMNS: [&str; 7] =
-    ["particles", "particles_kg", "removed", "removed_kg", "discharge_kg_per_s", "inserted", "inserted_kg"];
+    ["particles", "particles_mass", "removed", "removed_mass", "discharge_kg_per_s", "inserted", "inserted_mass"];
 
 /// The flow columns of a row (see [`FLOW_COLUMNS`]), `last` the previous row (the discharge is then the
 /// removed mass's change over the time between them; 0 for the first row).
@@ -226,7 +226,7 @@ fn flow_row(sys: &System, last: Option<&[f64]>) -> [f64; 7] {
     let removed = sys.removed();
     let k = SERIES_COLUMNS.len();
     let rate = match last {
-        Some(r) if r.len() == k + FLOW_COLUMNS.len() && sys.time > r[0] => {
+        Some(r) if r.len() >= k + FLOW_COLUMNS.len() && sys.time > r[0] => {
             (removed.mass - r[k + 3]) / (sys.time - r[0])
         }
         _ => 0.0,
@@ -241,14 +241,28 @@ fn has_flow(scenario: &Scenario) -> bool {
     !scenario.outlets.is_empty() || !scenario.sources.is_empty()
 }
 
+/// The columns `series.csv` gets last, for each wall the scenario names ([`sable_scenario::Granular::named_walls`]): its
+/// force, `<name>_fx`, `<name>_fy`, `<name>_fz` (N).
+fn named_wall_columns(scenario: &Scenario) -> Vec<String> {
+    let Some(g) = &scenario.granular else { return Vec::new() };
+    g.named_walls.iter().flat_map(|&w| ["fx", "fy", "fz"].map(|c| format!("{}_{c}", g.wall_names[w]))).collect()
+}
+
+/// The named walls' forces of a row (see [`named_wall_columns`]).
+fn named_wall_row(sys: &System, named: &[usize]) -> Vec<f64> {
+    let loads = sys.contacts().map(|c| c.wall_loads(DVec3::ZERO)).unwrap_or_default();
+    named.iter().flat_map(|&w| loads.get(w).map(|l| l.force).unwrap_or_default().to_array()).collect()
+}
+
 /// The CSV time series a run writes, with the header each must start with: `series.csv` (energies,
-/// contacts; with outlets the flow, [`FLOW_COLUMNS`]) and, with walls, `walls.csv` (each wall's force and
-/// torque), at the same steps.
+/// contacts; with outlets the flow, [`FLOW_COLUMNS`]; the named walls' forces, [`named_wall_columns`]) and,
+/// with walls, `walls.csv` (each wall's force and torque), at the same steps.
 fn tables(scenario: &Scenario) -> Vec<(&'static str, String)> {
-    let mut series: Vec<&str> = SERIES_COLUMNS.to_vec();
+    let mut series: Vec<String> = SERIES_COLUMNS.iter().map(|c| c.to_string()).collect();
     if has_flow(scenario) {
-        series.extend(FLOW_COLUMNS);
+        series.extend(FLOW_COLUMNS.iter().map(|c| c.to_string()));
     }
+    series.extend(named_wall_columns(scenario));
     let mut t = vec![("series.csv", series.join(","))];
     if let Some(g) = scenario.granular.as_ref().filter(|g| !g.walls.is_empty()) {
         t.push(("walls.csv", wall_columns(&g.wall_names).join(",")));
@@ -399,12 +413,14 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
                 }
                 out.flush().map_err(err)?;
                 let flow = has_flow(scenario);
+                let named = scenario.granular.as_ref().map(|g| g.named_walls.clone()).unwrap_or_default();
                 let row: RowFn = match file {
                     "series.csv" => Box::new(move |sys, it, last| {
                         let mut row = series_row(sys, it).to_vec();
                         if flow {
                             row.extend(flow_row(sys, last));
                         }
+                        row.extend(named_wall_row(sys, &named));
                         row
                     }),
                     _ => {

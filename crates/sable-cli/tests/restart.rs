@@ -288,8 +288,8 @@ fn a_draining_silo_resumes_bit_for_bit_and_counts_what_left() {
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     assert_eq!(
-        &header[8..],
-        ["particles", "particles_kg", "removed", "removed_kg", "discharge_kg_per_s", "inserted", "inserted_kg"]
+        &header[8..15],
+        ["particles", "particles_mass", "removed", "removed_mass", "discharge_kg_per_s", "inserted", "inserted_mass"]
     );
     let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
     let (at_cut, last) = (&rows[rows.len() / 2], rows.last().unwrap());

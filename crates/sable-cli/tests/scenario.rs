@@ -368,6 +368,18 @@ fn walls_csv_gives_each_named_wall_its_force_and_torque_about_its_point() {
     assert_eq!(walls[1]["name"], "wall1");
     assert_eq!(walls[0]["force"][2].as_f64().unwrap(), last[3]);
     assert_eq!(walls[0]["torque"][1].as_f64().unwrap(), last[5]);
+    // series.csv ends with the force of each wall the scenario names (the floor, not wall1), row by row
+    // the same numbers as walls.csv.
+    let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
+    let mut lines = series.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(head[head.len() - 3..], ["floor_fx", "floor_fy", "floor_fz"]);
+    assert!(!head.iter().any(|c| c.starts_with("wall1")), "{head:?}");
+    let srows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+    assert_eq!(srows.len(), rows.len());
+    for (s, w) in srows.iter().zip(&rows) {
+        assert_eq!(s[s.len() - 3..], w[1..4]);
+    }
     // And the plot of the walls' forces, beside series.png.
     let png = std::fs::read(out.join("walls.png")).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");

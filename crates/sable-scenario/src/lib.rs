@@ -59,6 +59,9 @@ pub struct Granular {
     /// Each wall's name (the order of `walls`): `[[wall]] name`, else `wall<k>`; a box's faces are named
     /// after their sides (`xmin` … `zmax`).
     pub wall_names: Vec<String>,
+    /// The walls the scenario names itself (`[[wall]] name`, and their caps), by index into `walls`:
+    /// their force goes to `series.csv` as `<name>_fx`, `<name>_fy`, `<name>_fz`.
+    pub named_walls: Vec<usize>,
     /// Each wall's point its torque is reported about, m (the order of `walls`).
     pub torque_about: Vec<DVec3>,
     /// Verlet skin, m.
@@ -543,7 +546,9 @@ impl Scenario {
                 torque_about.extend(faces.iter().map(|_| vec3(b.torque_about)));
                 walls.extend(faces);
             }
-            let wall_names: Vec<String> = validate::wall_names(&f).into_iter().map(|(n, _)| n).collect();
+            let names = validate::wall_names(&f);
+            let named_walls = (0..names.len()).filter(|&w| names[w].1.ends_with(".name")).collect();
+            let wall_names: Vec<String> = names.into_iter().map(|(n, _)| n).collect();
             debug_assert_eq!(wall_names.len(), walls.len());
             let mut overrides = Vec::new();
             for p in &f.pairs {
@@ -601,6 +606,7 @@ impl Scenario {
                 materials: table,
                 walls,
                 wall_names,
+                named_walls,
                 torque_about,
                 skin,
             })

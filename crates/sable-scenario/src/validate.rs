@@ -147,7 +147,7 @@ impl<'a> Errors<'a> {
 
 /// The names the walls get, in the order the scenario builds them: the faces of each CSV source's
 /// `walls_from_box` (open top), then the `[[wall]]`s, then the `[box]`'s faces; each with the key that
-/// gives it (for messages).
+/// gives it (for messages; it ends in `.name` for the walls the scenario names itself).
 pub fn wall_names(f: &ScenarioFile) -> Vec<(String, String)> {
     let mut out = Vec::new();
     for (k, src) in f.particles.iter().enumerate() {
