@@ -470,7 +470,10 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
                      or add an [[outlet]] region",
                 );
             }
-            if let (Failure::Contact(Violation::WallOverlap { wall, .. }), Some(g)) = (failure, &scenario.granular)
+            if let (
+                Failure::Contact(Violation::WallOverlap { wall, .. } | Violation::MeshContacts { wall, .. }),
+                Some(g),
+            ) = (failure, &scenario.granular)
                 && let Some(name) = g.wall_names.get(wall)
             {
                 msg.push_str(&format!(" (wall {wall} is '{name}')"));

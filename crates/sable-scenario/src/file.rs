@@ -29,6 +29,9 @@ pub struct ScenarioFile {
     /// Walls.
     #[serde(default, rename = "wall")]
     pub walls: Vec<WallSection>,
+    /// Triangle meshes (STL files) as walls.
+    #[serde(default, rename = "mesh")]
+    pub meshes: Vec<MeshSection>,
     /// Deletion regions: particles whose centre enters one leave the run (counted in the time series).
     #[serde(default, rename = "outlet")]
     pub outlets: Vec<OutletSection>,
@@ -360,6 +363,49 @@ pub struct WallSection {
     /// Point the wall's torque is taken about in the outputs, m (default: the origin).
     #[serde(default)]
     pub torque_about: Vec3,
+}
+
+/// `[[mesh]]`: a triangle mesh read from an STL file (ASCII or binary), a wall of its own.
+#[derive(Debug, Clone, Deserialize)]
+pub struct MeshSection {
+    /// The STL file, relative to the scenario file.
+    pub file: String,
+    /// Factor the file's coordinates are multiplied by (to metres; default 1).
+    #[serde(default = "one")]
+    pub scale: f64,
+    /// Added to the scaled coordinates, m.
+    #[serde(default)]
+    pub offset: Vec3,
+    /// Constant velocity, m/s.
+    #[serde(default)]
+    pub velocity: Vec3,
+    /// Angular velocity, rad/s, about the axis along it through `rotation_center`.
+    #[serde(default)]
+    pub angular_velocity: Vec3,
+    /// A point of the rotation axis at t = 0, m (default: the origin).
+    pub rotation_center: Option<Vec3>,
+    /// Amplitude of a sinusoidal oscillation, m.
+    #[serde(default)]
+    pub amplitude: Vec3,
+    /// Frequency of the oscillation, Hz.
+    #[serde(default)]
+    pub frequency: f64,
+    /// Phase of the oscillation, rad.
+    #[serde(default)]
+    pub phase: f64,
+    /// Time the mesh is taken away at, s (default never).
+    pub until: Option<f64>,
+    /// Material name (default: the first material).
+    pub material: Option<String>,
+    /// Name in the outputs; default `mesh<k>`, k its index among the `[[mesh]]`es.
+    pub name: Option<String>,
+    /// Point the mesh's torque is taken about in the outputs, m (default: the origin).
+    #[serde(default)]
+    pub torque_about: Vec3,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 /// The names of a box's faces as walls, in the order of `Wall::open_box`: the side of the box each closes.

@@ -10,6 +10,7 @@ pub mod advice;
 pub mod file;
 pub mod insert;
 pub mod particles;
+pub mod stl;
 mod types;
 pub mod validate;
 pub mod walls;
@@ -540,6 +541,13 @@ impl Scenario {
                 torque_about.extend(built.iter().map(|_| vec3(w.torque_about)));
                 walls.extend(built);
             }
+            let r_max = particles.radius.iter().copied().fold(0.0, f64::max);
+            for (k, m) in f.meshes.iter().enumerate() {
+                let material = material_index(&m.material, &format!("mesh[{k}]"))?;
+                let wall = walls::build_mesh(m, k, material, base_dir, 1.5 * r_max).map_err(|(key, m)| at_line(&key, m))?;
+                torque_about.push(vec3(m.torque_about));
+                walls.push(wall);
+            }
             if let Some(b) = &f.box_walls {
                 let (lo, hi) = (vec3(b.min), vec3(b.max));
                 let faces = Wall::open_box(lo, hi, b.closed_top, material_index(&b.material, "box")?);
@@ -668,10 +676,16 @@ impl Scenario {
                 for (w, wall) in g.walls.iter().enumerate() {
                     let d = wall.contact(particles.pos[i], 0.0).distance;
                     if d < particles.radius[i] * (1.0 - 1e-9) {
+                        let triangle = match &wall.shape {
+                            sable::wall::Shape::Mesh { mesh, .. } => mesh
+                                .nearest_triangle(particles.pos[i])
+                                .map_or(String::new(), |(t, _, _)| format!(", triangle {t} of its STL file")),
+                            _ => String::new(),
+                        };
                         placed.add(
                             &at(i),
                             format!(
-                                "particle {i} at {} overlaps wall '{}' (distance {d:.4e} m, radius {:.4e} m)",
+                                "particle {i} at {} overlaps wall '{}'{triangle} (distance {d:.4e} m, radius {:.4e} m)",
                                 particles.pos[i], g.wall_names[w], particles.radius[i]
                             ),
                         );

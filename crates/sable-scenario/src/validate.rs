@@ -146,7 +146,7 @@ impl<'a> Errors<'a> {
 }
 
 /// The names the walls get, in the order the scenario builds them: the faces of each CSV source's
-/// `walls_from_box` (open top), then the `[[wall]]`s, then the `[box]`'s faces; each with the key that
+/// `walls_from_box` (open top), then the `[[wall]]`s, then the `[[mesh]]`es, then the `[box]`'s faces; each with the key that
 /// gives it (for messages; it ends in `.name` for the walls the scenario names itself).
 pub fn wall_names(f: &ScenarioFile) -> Vec<(String, String)> {
     let mut out = Vec::new();
@@ -158,6 +158,10 @@ pub fn wall_names(f: &ScenarioFile) -> Vec<(String, String)> {
     for (k, w) in f.walls.iter().enumerate() {
         let key = if w.name.is_some() { format!("wall.{k}.name") } else { format!("wall.{k}") };
         out.extend(crate::walls::names(w, k).into_iter().map(|n| (n, key.clone())));
+    }
+    for (k, m) in f.meshes.iter().enumerate() {
+        let key = if m.name.is_some() { format!("mesh.{k}.name") } else { format!("mesh.{k}") };
+        out.push((crate::walls::mesh_name(m, k), key));
     }
     if let Some(b) = &f.box_walls {
         let faces = if b.closed_top { 6 } else { 5 };
@@ -278,6 +282,9 @@ pub fn check_file(f: &ScenarioFile, errors: &mut Errors<'_>) {
                     "fields.coulomb",
                     "Coulomb forces between particles are not periodic: not allowed with periodic axes",
                 );
+            }
+            for k in 0..f.meshes.len() {
+                errors.add(&format!("mesh.{k}"), "meshes are not allowed with periodic axes yet");
             }
             for (k, w) in f.walls.iter().enumerate() {
                 let Ok(built) = crate::walls::build(w, k, 0) else { continue };
@@ -423,6 +430,14 @@ pub fn check_file(f: &ScenarioFile, errors: &mut Errors<'_>) {
         }
         known(errors, &format!("wall.{k}.material"), &w.material);
     }
+    for (k, m) in f.meshes.iter().enumerate() {
+        if let Err(list) = crate::walls::check_mesh(m, k) {
+            for (key, msg) in list {
+                errors.add(&key, msg);
+            }
+        }
+        known(errors, &format!("mesh.{k}.material"), &m.material);
+    }
     if let Some(b) = &f.box_walls {
         errors.vec("box.min", b.min);
         errors.vec("box.max", b.max);
@@ -451,8 +466,14 @@ pub fn check_file(f: &ScenarioFile, errors: &mut Errors<'_>) {
                 .add(&format!("outlet.{k}.max"), format!("{:?} must not be below min {:?} on any axis", o.max, o.min));
         }
     }
-    if names.is_empty() && (!f.walls.is_empty() || f.box_walls.is_some()) {
-        let at = if f.walls.is_empty() { "box" } else { "wall" };
+    if names.is_empty() && (!f.walls.is_empty() || !f.meshes.is_empty() || f.box_walls.is_some()) {
+        let at = if !f.walls.is_empty() {
+            "wall"
+        } else if !f.meshes.is_empty() {
+            "mesh"
+        } else {
+            "box"
+        };
         errors.add(at, "walls need at least one [[material]] (contacts are off without materials)");
     }
 

@@ -1,11 +1,16 @@
-//! `[[wall]]` sections into the engine's walls ([`sable::wall::Wall`]): which keys each kind needs and
-//! which it refuses, the checks on their values, and the caps a cylinder may add. Used twice: by the
-//! validation, which reports every mistake with its key, and by the scenario builder.
+//! `[[wall]]` and `[[mesh]]` sections into the engine's walls ([`sable::wall::Wall`]): which keys each
+//! kind needs and which it refuses, the checks on their values, the caps a cylinder may add, and the STL
+//! files of meshes. Used twice: by the validation, which reports every mistake with its key, and by the
+//! scenario builder (which alone reads the STL files).
 
-use glam::DVec3;
+use std::path::Path;
+use std::sync::Arc;
+
+use glam::{DQuat, DVec3};
+use sable::mesh::TriMesh;
 use sable::wall::{Motion, Servo, Shape, Wall};
 
-use crate::file::WallSection;
+use crate::file::{MeshSection, WallSection};
 
 /// The kinds of `[[wall]]`.
 pub const KINDS: [&str; 4] = ["plane", "cylinder", "disc", "rectangle"];
@@ -142,22 +147,7 @@ pub fn build(w: &WallSection, k: usize, material: u32) -> Result<Vec<Wall>, Vec<
         frequency: w.frequency,
         phase: w.phase,
     };
-    for (name, v) in [
-        ("velocity", motion.velocity),
-        ("angular_velocity", motion.angular_velocity),
-        ("rotation_center", motion.center),
-        ("amplitude", motion.amplitude),
-    ] {
-        check(v.is_finite(), name, format!("{v} must be finite"));
-    }
-    check(
-        positive(w.frequency) || w.frequency == 0.0,
-        "frequency",
-        format!("{} Hz must be >= 0 and finite", w.frequency),
-    );
-    check(w.phase.is_finite(), "phase", format!("{} rad must be finite", w.phase));
-    let until = w.until.unwrap_or(f64::INFINITY);
-    check(w.until.is_none_or(positive), "until", format!("{until} s must be a finite time > 0 (leave it out: never)"));
+    let until = check_motion(&motion, w.until, &mut check);
     let servo = match (w.servo_force, w.servo_max_speed) {
         (None, None) => None,
         (Some(force), Some(max_speed)) => {
@@ -205,6 +195,79 @@ pub fn build(w: &WallSection, k: usize, material: u32) -> Result<Vec<Wall>, Vec<
         wall.validate(&format!("wall.{k}")).map_err(|e| vec![(format!("wall.{k}"), e.to_string())])?;
     }
     Ok(walls)
+}
+
+/// Checks a motion and an `until` (absent: never), reporting through `check(ok, key, message)`; returns
+/// the time the wall is taken away at.
+fn check_motion(motion: &Motion, until: Option<f64>, check: &mut impl FnMut(bool, &str, String)) -> f64 {
+    let positive = |x: f64| x.is_finite() && x > 0.0;
+    for (name, v) in [
+        ("velocity", motion.velocity),
+        ("angular_velocity", motion.angular_velocity),
+        ("rotation_center", motion.center),
+        ("amplitude", motion.amplitude),
+    ] {
+        check(v.is_finite(), name, format!("{v} must be finite"));
+    }
+    let f = motion.frequency;
+    check(positive(f) || f == 0.0, "frequency", format!("{f} Hz must be >= 0 and finite"));
+    check(motion.phase.is_finite(), "phase", format!("{} rad must be finite", motion.phase));
+    let t = until.unwrap_or(f64::INFINITY);
+    check(until.is_none_or(positive), "until", format!("{t} s must be a finite time > 0 (leave it out: never)"));
+    t
+}
+
+/// The motion of mesh section `m` and its `until`, checked (`mesh.<k>.<key>` in messages), with its scale
+/// and offset. Errors: every mistake, as (key, message).
+pub fn check_mesh(m: &MeshSection, k: usize) -> Result<(Motion, f64), Vec<(String, String)>> {
+    let mut errors = Vec::new();
+    let mut check = |ok: bool, name: &str, msg: String| {
+        if !ok {
+            errors.push((format!("mesh.{k}.{name}"), msg));
+        }
+    };
+    check(m.scale.is_finite() && m.scale > 0.0, "scale", format!("{} must be a finite factor > 0", m.scale));
+    let offset = DVec3::from_array(m.offset);
+    check(offset.is_finite(), "offset", format!("{offset} must be finite"));
+    check(!m.file.trim().is_empty(), "file", "needs the name of an STL file".into());
+    let motion = Motion {
+        velocity: DVec3::from_array(m.velocity),
+        angular_velocity: DVec3::from_array(m.angular_velocity),
+        center: m.rotation_center.map_or(DVec3::ZERO, DVec3::from_array),
+        amplitude: DVec3::from_array(m.amplitude),
+        frequency: m.frequency,
+        phase: m.phase,
+    };
+    let until = check_motion(&motion, m.until, &mut check);
+    if errors.is_empty() { Ok((motion, until)) } else { Err(errors) }
+}
+
+/// The triangles of the STL file at `path` (ASCII or binary, [`crate::stl`]), as welded vertices and
+/// vertex indices, the coordinates multiplied by `scale` then moved by `offset`.
+pub fn read_stl(path: &Path, scale: f64, offset: DVec3) -> Result<(Vec<DVec3>, Vec<[u32; 3]>), String> {
+    let bytes = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let stl = crate::stl::parse(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok((stl.vertices.iter().map(|&v| v * scale + offset).collect(), stl.triangles))
+}
+
+/// The wall of mesh section `m` (`mesh.<k>` in messages), its file relative to `base_dir`, in material
+/// `material`, with a candidate grid for particles up to `r_max` (m; the contacts widen it as needed).
+pub fn build_mesh(m: &MeshSection, k: usize, material: u32, base_dir: &Path, r_max: f64) -> Result<Wall, (String, String)> {
+    let (motion, until) = check_mesh(m, k).map_err(|mut e| e.swap_remove(0))?;
+    let key = format!("mesh.{k}.file");
+    let path = base_dir.join(&m.file);
+    let (vertices, triangles) = read_stl(&path, m.scale, DVec3::from_array(m.offset)).map_err(|e| (key.clone(), e))?;
+    let mesh = TriMesh::new(vertices, triangles, r_max).map_err(|e| {
+        let t = e.triangle.map_or(String::new(), |t| format!(", triangle {t} (counting from 0, in file order)"));
+        (key.clone(), format!("{}{t}: {}", path.display(), e.why))
+    })?;
+    let shape = Shape::Mesh { mesh: Arc::new(mesh), rotation: DQuat::IDENTITY, offset: DVec3::ZERO };
+    Ok(Wall { until, ..Wall::new(shape, material).moving(motion) })
+}
+
+/// The name of mesh section `m` (its index `k` among the `[[mesh]]`es): `name`, default `mesh<k>`.
+pub fn mesh_name(m: &MeshSection, k: usize) -> String {
+    m.name.clone().unwrap_or_else(|| format!("mesh{k}"))
 }
 
 /// The names of the walls of section `w` (its index `k` among the `[[wall]]`s), in the order of

@@ -29,8 +29,9 @@ pub const MAGIC: &[u8; 8] = b"SABLECKP";
 /// removed and inserted particles; this build also reads
 /// versions 3 (no rolling histories), 4 (no remembered velocities: the first evaluation after the restart
 /// then takes no inertial force, as at a start), 5 (no contact work: the dissipated energy counts from
-/// the restart) and 6 (the scenario's particle set).
-pub const VERSION: u32 = 7;
+/// the restart) and 6 (the scenario's particle set). Version 8 added the normals of the meshes' contacts
+/// (version 7 is read with none: a mesh contact then starts its history again).
+pub const VERSION: u32 = 8;
 /// The oldest version this build reads.
 pub const OLDEST_VERSION: u32 = 3;
 const HEADER: usize = 8 + 4 + 8 + 4;
@@ -323,6 +324,8 @@ pub fn encode(sys: &System, it: &Integrator) -> Vec<u8> {
     // The servo walls' displacement and velocity, two numbers per wall.
     let servo: Vec<f64> = sys.contacts().map_or(Vec::new(), |c| c.servo_state().iter().flatten().copied().collect());
     w.f64s(&servo);
+    // Format 8: the meshes' contact normals, per wall slot.
+    w.vec3s(sys.contacts().map_or(&[][..], |c| c.wall_normals()));
     let payload = w.buf;
     let mut out = Vec::with_capacity(HEADER + payload.len());
     out.extend_from_slice(MAGIC);
@@ -473,6 +476,16 @@ pub fn decode_allowing(
             return Err(err("servo walls: not two finite numbers per wall"));
         }
     }
+    if version >= 8 {
+        let normals = r.vec3s()?;
+        let ok = match contacts.as_mut() {
+            Some(c) => c.set_wall_normals(normals),
+            None => normals.is_empty(),
+        };
+        if !ok {
+            return Err(err("mesh contact normals: not one finite vector per wall slot"));
+        }
+    }
     if r.pos != payload.len() {
         return Err(err("trailing bytes"));
     }
@@ -579,7 +592,8 @@ mod tests {
         // origin), version 5.
         let n = sys.particles().len();
         let walls = sys.contacts().unwrap().walls().len();
-        let tail = 4 * (8 + 8 * n) + (8 + 4 * n) + 8 + 8 + 1 + 2 * 16 + 2 * 8 + 8 + 16 * walls;
+        let slots = sys.contacts().unwrap().wall_slots().count();
+        let tail = 4 * (8 + 8 * n) + (8 + 4 * n) + 8 + 8 + 1 + 2 * 16 + 2 * 8 + 8 + 16 * walls + 8 + 24 * slots;
         let payload = &bytes[HEADER..bytes.len() - tail - (8 + 8 * n + 1 + 8)];
         let mut old = Vec::new();
         old.extend_from_slice(MAGIC);

@@ -36,7 +36,8 @@ use crate::kernel::{LANES, Lanes, Sources, lane};
 use crate::material::MaterialTable;
 use crate::neighbor::{NeighborList, csr_rows, remap_csr};
 use crate::state::Particles;
-use crate::wall::{FlatPlane, Posed, WallQuery};
+use crate::mesh::{self, MESH_CONTACTS};
+use crate::wall::{FlatPlane, Posed, Shape, WallContact, WallQuery};
 
 /// Particles per parallel task of a contact evaluation, for `n` particles: a function of `n` alone, so
 /// that the sums do not depend on the thread count. Long enough that most pairs lie within one chunk
@@ -113,6 +114,14 @@ pub enum Violation {
         /// Overlap over the radius.
         ratio: f64,
     },
+    /// Particle `i` touches mesh `wall` at more than [`MESH_CONTACTS`] places at once (after merging
+    /// shared edges and vertices): a mesh much finer than the particle, or folded on itself.
+    MeshContacts {
+        /// The particle.
+        i: usize,
+        /// The wall index of the mesh.
+        wall: usize,
+    },
 }
 
 /// Largest overlap allowed before a run is stopped, as a fraction of the smaller radius, by default.
@@ -161,6 +170,11 @@ pub struct Contacts {
     /// Per wall slot, what the last evaluation's contact did to the wall: force (N) and torque about the
     /// origin (N·m); meaningful only where `wall_touching` is true.
     wall_load: Vec<[DVec3; 2]>,
+    /// Per wall slot of a mesh (each particle has [`MESH_CONTACTS`] consecutive slots per candidate
+    /// mesh): the normal of its contact at the last evaluation, by which the next one matches its
+    /// contacts to the slots ([`mesh::assign`]), so that a contact keeps its history from triangle to
+    /// triangle; zero for other walls.
+    wall_normal: Vec<DVec3>,
     /// Per wall: the servo's displacement along its axis (m) and velocity (m/s); zeros for walls without
     /// a servo.
     servo: Vec<[f64; 2]>,
@@ -170,6 +184,8 @@ pub struct Contacts {
     bad_slot: usize,
     /// Smallest wall slot beyond the limit or behind the wall (`usize::MAX`: none).
     bad_wall: usize,
+    /// Smallest wall slot of a mesh with more contacts than slots (`usize::MAX`: none).
+    bad_mesh: usize,
     /// The neighbour list's rebuild test, done by [`Contacts::drift`] for the next evaluation.
     rebuild_due: Option<bool>,
     /// The periodic box, if any axis is periodic.
@@ -232,11 +248,13 @@ impl Contacts {
             wall_touching: Vec::new(),
             wall_history: Vec::new(),
             wall_load: Vec::new(),
+            wall_normal: Vec::new(),
             servo,
             wall_rolling: Vec::new(),
             max_overlap: DEFAULT_MAX_OVERLAP,
             bad_slot: usize::MAX,
             bad_wall: usize::MAX,
+            bad_mesh: usize::MAX,
             rebuild_due: None,
             periodic: None,
             dash_vel: Vec::new(),
@@ -298,13 +316,14 @@ impl Contacts {
             }
         }
         let walls = self.posed(t);
+        let mut scratch = Vec::new();
         for i in 0..p.len() {
             for w in &walls {
-                let delta = p.radius[i] - w.contact(p.pos[i]).distance;
-                if delta > 0.0 {
+                w.each_contact(p.pos[i], p.radius[i], &mut scratch, |wc| {
+                    let delta = p.radius[i] - wc.distance;
                     let pair = self.materials.pair(p.material[i], w.material);
                     e += law.coefficients(pair, p.radius[i], p.mass[i], delta).0 * delta * delta;
-                }
+                });
             }
         }
         e
@@ -384,6 +403,10 @@ impl Contacts {
             let wall = self.wall_ids[self.bad_wall] as usize;
             let ratio = (p.radius[i] - self.walls[wall].contact(p.pos[i], t).distance) / p.radius[i];
             return Some(Violation::WallOverlap { i, wall, ratio });
+        }
+        if self.bad_mesh != usize::MAX && self.bad_mesh < self.wall_particle.len() {
+            let (i, wall) = (self.wall_particle[self.bad_mesh] as usize, self.wall_ids[self.bad_mesh] as usize);
+            return Some(Violation::MeshContacts { i, wall });
         }
         None
     }
@@ -488,6 +511,22 @@ impl Contacts {
             return false;
         }
         self.servo = state.to_vec();
+        true
+    }
+
+    /// Per wall slot, the normal of a mesh's contact at the last evaluation (zero for other walls; see
+    /// [`mesh::assign`]), in the order of [`Contacts::wall_slots`].
+    pub fn wall_normals(&self) -> &[DVec3] {
+        &self.wall_normal
+    }
+
+    /// Sets the meshes' contact normals (a checkpoint's); `false`, and nothing changed, when the length
+    /// is not one per wall slot or a value is not finite.
+    pub(crate) fn set_wall_normals(&mut self, normals: Vec<DVec3>) -> bool {
+        if normals.len() != self.wall_ids.len() || !normals.iter().all(|n| n.is_finite()) {
+            return false;
+        }
+        self.wall_normal = normals;
         true
     }
 
@@ -602,13 +641,13 @@ impl Contacts {
             }
         }
         let walls = self.posed(t);
+        let mut scratch = Vec::new();
         for i in 0..p.len() {
             for w in &walls {
-                let delta = p.radius[i] - w.contact(p.pos[i]).distance;
-                if delta > 0.0 {
+                w.each_contact(p.pos[i], p.radius[i], &mut scratch, |wc| {
                     st.wall_contacts += 1;
-                    st.max_overlap_ratio = st.max_overlap_ratio.max(delta / p.radius[i]);
-                }
+                    st.max_overlap_ratio = st.max_overlap_ratio.max((p.radius[i] - wc.distance) / p.radius[i]);
+                });
             }
         }
         st
@@ -702,26 +741,60 @@ impl Contacts {
             };
             f(self.materials.pair(p.material[i], p.material[j]), &input, hist);
         }
-        let fresh_walls = self.wall_start.len() != p.len() + 1 || self.wall_touching.len() != self.wall_ids.len();
-        let every = (0..p.len()).flat_map(|i| (0..self.walls.len()).map(move |w| (usize::MAX, i, w)));
-        let slots: Box<dyn Iterator<Item = (usize, usize, usize)>> =
-            if fresh_walls { Box::new(every) } else { Box::new(self.wall_slots()) };
-        let walls = self.posed(t);
-        for (s, i, w) in slots {
-            if i >= p.len() || !(fresh_walls || self.wall_touching[s]) {
-                continue;
-            }
-            let wall = &walls[w];
-            let wc = wall.contact(p.pos[i]);
+        self.each_wall_contact(p, t, |s, i, wall, wc| {
             let ri = p.radius[i];
             let delta = ri - wc.distance;
             if delta.is_nan() || delta <= 0.0 {
-                continue;
+                return;
             }
             let (v, w) = (p.vel[i] - wc.velocity, p.omega[i]);
             let input = ContactInput::on_wall(wc.normal, delta, (ri, p.mass[i]), (v, w), (v, w), since);
-            let hist = if fresh_walls { DVec3::ZERO } else { self.wall_history[s] };
+            let hist = s.map_or(DVec3::ZERO, |s| self.wall_history[s]);
             f(self.materials.pair(p.material[i], wall.material), &input, hist);
+        });
+    }
+
+    /// Calls `f(slot, particle, wall, contact)` for each particle–wall contact of the last evaluation,
+    /// with the particles at `p` and the walls at `t` (s), in slot order (a mesh's contact found again
+    /// by its normal, as the evaluation matches it, [`mesh::assign`]); before the first evaluation,
+    /// every contact closer than the radius, with no slot.
+    fn each_wall_contact(&self, p: &Particles, t: f64, mut f: impl FnMut(Option<usize>, usize, &Posed, WallContact)) {
+        let walls = self.posed(t);
+        let mut scratch = Vec::new();
+        let fresh = self.wall_start.len() != p.len() + 1 || self.wall_touching.len() != self.wall_ids.len();
+        if fresh {
+            for i in 0..p.len() {
+                for w in &walls {
+                    w.each_contact(p.pos[i], p.radius[i], &mut scratch, |wc| f(None, i, w, wc));
+                }
+            }
+            return;
+        }
+        let mut found = [WallContact { normal: DVec3::Z, distance: 0.0, velocity: DVec3::ZERO }; MESH_CONTACTS];
+        let mut n_found = 0;
+        for (s, i, w) in self.wall_slots() {
+            if i >= p.len() {
+                continue;
+            }
+            let wall = &walls[w];
+            if !wall.is_mesh() {
+                if self.wall_touching[s] {
+                    f(Some(s), i, wall, wall.contact(p.pos[i]));
+                }
+                continue;
+            }
+            if s == self.wall_start[i] as usize || self.wall_ids[s - 1] as usize != w {
+                n_found = wall.mesh_contacts(p.pos[i], p.radius[i], &mut scratch, &mut found).min(MESH_CONTACTS);
+            }
+            if self.wall_touching[s] {
+                let n = self.wall_normal[s];
+                let best = found[..n_found].iter().filter(|c| c.normal.dot(n) > 0.5).max_by(|a, b| {
+                    a.normal.dot(n).total_cmp(&b.normal.dot(n))
+                });
+                if let Some(&wc) = best {
+                    f(Some(s), i, wall, wc);
+                }
+            }
         }
     }
 
@@ -746,6 +819,7 @@ impl Contacts {
 
     /// A copy of these contacts with the state written by `save`, for `n` particles.
     /// `rolling_section`: the bytes have the rolling torques' section (checkpoint format 4 and later).
+    /// The meshes' contact normals are zero (see [`Contacts::set_wall_normals`]).
     pub(crate) fn load(
         &self,
         r: &mut crate::codec::Reader<'_>,
@@ -789,6 +863,7 @@ impl Contacts {
                 return Err(bad("a non-finite rolling history"));
             }
         }
+        let wall_normal = vec![DVec3::ZERO; wall_ids.len()];
         let pairs = PairState { touching: &touching, history: &history, rolling: &rolling };
         let walls = WallState {
             start: wall_start,
@@ -796,6 +871,7 @@ impl Contacts {
             touching: wall_touching,
             history: wall_history,
             rolling: wall_rolling,
+            normal: wall_normal,
         };
         Ok(self.with_state(list, pairs, walls))
     }
@@ -832,6 +908,7 @@ impl Contacts {
             wall_touching: walls.touching,
             wall_history: walls.history,
             wall_rolling: walls.rolling,
+            wall_normal: walls.normal,
             // The slots changed: the loads are the next evaluation's.
             wall_load: Vec::new(),
             ..self.clone()
@@ -873,6 +950,7 @@ impl Contacts {
                     walls.ids.push(self.wall_ids[ws]);
                     walls.touching.push(self.wall_touching[ws]);
                     walls.history.push(self.wall_history[ws]);
+                    walls.normal.push(self.wall_normal.get(ws).copied().unwrap_or_default());
                     if !self.wall_rolling.is_empty() {
                         walls.rolling.push(self.wall_rolling[ws]);
                     }
@@ -882,7 +960,7 @@ impl Contacts {
         }
         let pairs = PairState { touching: &touching, history: &history, rolling: &rolling };
         let mut c = self.with_state(list, pairs, walls);
-        (c.bad_slot, c.bad_wall) = (usize::MAX, usize::MAX);
+        (c.bad_slot, c.bad_wall, c.bad_mesh) = (usize::MAX, usize::MAX, usize::MAX);
         c.rebuild_due = None;
         c
     }
@@ -1026,13 +1104,25 @@ impl Contacts {
         let old_start = std::mem::take(&mut self.wall_start);
         let old_ids = std::mem::take(&mut self.wall_ids);
         let skin = self.list.skin();
+        // A mesh's grid must find every triangle within radius + skin of any centre (with a margin, so that
+        // larger particles poured in later seldom make it rebuild).
+        let need = p.radius.iter().copied().fold(0.0, f64::max) + skin;
+        for w in &mut self.walls {
+            if let Shape::Mesh { mesh, .. } = &mut w.shape
+                && mesh.range() < need
+            {
+                *mesh = std::sync::Arc::new(mesh.with_range(1.25 * need));
+            }
+        }
         self.wall_start.reserve_exact(p.len() + 1);
         self.wall_start.push(0);
         let walls: Vec<(bool, Posed)> = self.walls.iter().map(|w| (w.sweeps(), w.at(t))).collect();
         for i in 0..p.len() {
             for (w, (sweeps, wall)) in walls.iter().enumerate() {
                 if *sweeps || wall.contact(p.pos[i]).distance < p.radius[i] + skin {
-                    self.wall_ids.push(w as u32);
+                    // A mesh gets a slot for each of the contacts a particle may have with it at once.
+                    let slots = if wall.is_mesh() { MESH_CONTACTS } else { 1 };
+                    self.wall_ids.extend(std::iter::repeat_n(w as u32, slots));
                 }
             }
             self.wall_start.push(self.wall_ids.len() as u32);
@@ -1043,6 +1133,9 @@ impl Contacts {
         remap_csr(start, ids, &old_start, &old_ids, &self.wall_history, DVec3::ZERO, &mut history);
         remap_csr(start, ids, &old_start, &old_ids, &self.wall_touching, false, &mut touching);
         (self.wall_history, self.wall_touching) = (history, touching);
+        let mut normal = Vec::new();
+        remap_csr(start, ids, &old_start, &old_ids, &self.wall_normal, DVec3::ZERO, &mut normal);
+        self.wall_normal = normal;
         if !self.wall_rolling.is_empty() {
             let mut rolling = Vec::new();
             remap_csr(start, ids, &old_start, &old_ids, &self.wall_rolling, DVec3::ZERO, &mut rolling);
@@ -1106,6 +1199,7 @@ impl Contacts {
         // chunk's staging buffer below).
         let mut parts = Vec::with_capacity(n_chunks);
         self.wall_load.resize(self.wall_touching.len(), [DVec3::ZERO; 2]);
+        self.wall_normal.resize(self.wall_touching.len(), DVec3::ZERO);
         {
             let mut c_rest = &mut self.contact_of[..];
             let (mut h_rest, mut o_rest) = (&mut self.history[..], &mut self.other[..]);
@@ -1113,6 +1207,7 @@ impl Contacts {
             let (mut wh_rest, mut wt_rest) = (&mut self.wall_history[..], &mut self.wall_touching[..]);
             let (mut r_rest, mut wr_rest) = (&mut self.rolling[..], &mut self.wall_rolling[..]);
             let mut wl_rest = &mut self.wall_load[..];
+            let mut wn_rest = &mut self.wall_normal[..];
             for c in 0..n_chunks {
                 let (i0, i1) = (c * chunk, ((c + 1) * chunk).min(n));
                 let slots = (list.row_start[i1] - list.row_start[i0]) as usize;
@@ -1128,13 +1223,15 @@ impl Contacts {
                 let (wtc, wtr) = std::mem::take(&mut wt_rest).split_at_mut(wall_slots);
                 let (wlc, wlr) = std::mem::take(&mut wl_rest).split_at_mut(wall_slots);
                 wl_rest = wlr;
+                let (wnc, wnr) = std::mem::take(&mut wn_rest).split_at_mut(wall_slots);
+                wn_rest = wnr;
                 // The rolling torques exist only with EPSD2 (their slices are empty otherwise).
                 let (rc, rr) = std::mem::take(&mut r_rest).split_at_mut(if epsd2 { slots } else { 0 });
                 let (wrc, wrr) = std::mem::take(&mut wr_rest).split_at_mut(if epsd2 { wall_slots } else { 0 });
                 (c_rest, h_rest, o_rest, f_rest, q_rest, wh_rest, wt_rest) = (cr, hr, or, fr, qr, whr, wtr);
                 (r_rest, wr_rest) = (rr, wrr);
                 let out = Chunk { contact_of: cc, history: hc, rolling: rc, other: oc, f: fc, q: qc, has: hasc };
-                parts.push((i0, out, (whc, wtc, wrc, wlc)));
+                parts.push((i0, out, (whc, wtc, wrc, wlc, wnc)));
             }
         }
         let slot_row = list.rows();
@@ -1143,11 +1240,12 @@ impl Contacts {
         let src = if L::SECOND_ORDER { src.with_dash(&self.dash_vel, &self.dash_omega) } else { src };
         let (dash_vel, dash_omega, reach) = (&self.dash_vel, &self.dash_omega, self.dash_reach);
         let rolling_prev = &self.rolling_prev[..];
-        let (bad_slot, bad_wall) = parts
+        let skin = self.list.skin();
+        let (bad_slot, bad_wall, bad_mesh) = parts
             .into_par_iter()
-            .map(|(i0, mut out, (whist, wtouch, wroll, wload))| {
+            .map(|(i0, mut out, (whist, wtouch, wroll, wload, wnormal))| {
                 let s0 = list.row_start[i0] as usize;
-                let (mut bad_slot, mut bad_wall) = (usize::MAX, usize::MAX);
+                let (mut bad_slot, mut bad_wall, mut bad_mesh) = (usize::MAX, usize::MAX, usize::MAX);
                 // Force and torque are written (from zero) only for particles with a contact.
                 out.has.fill(false);
                 // Touching pairs are gathered into batches of LANES, resolved together, and their results
@@ -1240,31 +1338,27 @@ impl Contacts {
                 // each particle's in order, after all its pairs; compiled for planes alone (the common
                 // case, no branch on the shape) and for any walls, chosen once per chunk.
                 let (w0, w1) = (wall_start[i0] as usize, wall_start[i1] as usize);
-                macro_rules! wall_loop {
-                    ($walls:expr) => {
-                        for ws in w0..w1 {
-                            let i = wall_particle[ws] as usize;
-                            let (k, xi, ri) = (i - i0, p.pos[i], p.radius[i]);
-                            let (lw, wall) = (ws - w0, &$walls[wall_ids[ws] as usize]);
-                            // The one query a wall answers: normal, distance, velocity at the contact point.
-                            let wc = wall.contact(xi);
-                            let dist = wc.distance;
-                            let delta = ri - dist;
-                            // As before cohesion: a NaN distance counts as touching (the blow-up is then seen).
-                            #[allow(clippy::neg_cmp_op_on_partial_ord)]
-                            let on = if L::HYSTERESIS {
-                                law.touches(materials.pair(p.material[i], wall.material()), ri, delta, wtouch[lw])
-                            } else if L::SECOND_ORDER {
-                                // A moving wall closes on a particle at its own speed too: its speed at the
-                                // contact point.
-                                !(dist >= ri + (reach + wc.velocity.length() * dt.abs()))
-                            } else {
-                                !(dist >= ri)
-                            };
-                            if !on {
-                                wtouch[lw] = false;
-                                continue;
-                            }
+                // One contact of particle i (chunk index k, centre xi, radius ri) with a wall, in wall slot ws
+                // (chunk index lw).
+                macro_rules! wall_contact {
+                    ($wc:expr, $material:expr, $i:expr, $k:expr, $xi:expr, $ri:expr, $lw:expr, $ws:expr) => {{
+                        let (wc, i, k, xi, ri, lw) = ($wc, $i, $k, $xi, $ri, $lw);
+                        let dist = wc.distance;
+                        let delta = ri - dist;
+                        // As before cohesion: a NaN distance counts as touching (the blow-up is then seen).
+                        #[allow(clippy::neg_cmp_op_on_partial_ord)]
+                        let on = if L::HYSTERESIS {
+                            law.touches(materials.pair(p.material[i], $material), ri, delta, wtouch[lw])
+                        } else if L::SECOND_ORDER {
+                            // A moving wall closes on a particle at its own speed too: its speed at the
+                            // contact point.
+                            !(dist >= ri + (reach + wc.velocity.length() * dt.abs()))
+                        } else {
+                            !(dist >= ri)
+                        };
+                        if !on {
+                            wtouch[lw] = false;
+                        } else {
                             if !wtouch[lw] {
                                 whist[lw] = DVec3::ZERO;
                                 if epsd2 {
@@ -1274,7 +1368,7 @@ impl Contacts {
                             let held = (p.vel[i] - wc.velocity, p.omega[i]);
                             let dash = if L::SECOND_ORDER { (dash_vel[i] - wc.velocity, dash_omega[i]) } else { held };
                             let c = ContactInput::on_wall(wc.normal, delta, (ri, p.mass[i]), held, dash, dt);
-                            let pair = materials.pair(p.material[i], wall.material());
+                            let pair = materials.pair(p.material[i], $material);
                             let res = if epsd2 {
                                 resolve_epsd2(law, pair, &c, &mut whist[lw], &mut wroll[lw], dt)
                             } else {
@@ -1284,24 +1378,74 @@ impl Contacts {
                             out.f[k] += res.force;
                             out.q[k] += res.torque_i;
                             wtouch[lw] = true;
-                            // The reaction: the opposite force, and the opposite of the particle's angular momentum
-                            // change about the origin (x × F plus the torque about its centre, rolling included).
+                            // The reaction: the opposite force, and the opposite of the particle's angular
+                            // momentum change about the origin (x × F plus the torque about its centre,
+                            // rolling included).
                             wload[lw] = [-res.force, -(xi.cross(res.force) + res.torque_i)];
                             if delta > limit * ri && bad_wall == usize::MAX {
-                                bad_wall = ws;
+                                bad_wall = $ws;
                             }
                         }
-                    };
+                    }};
+                }
+                let mut scratch = Vec::new();
+                macro_rules! wall_loop {
+                    ($walls:expr) => {{
+                        let mut ws = w0;
+                        while ws < w1 {
+                            let i = wall_particle[ws] as usize;
+                            let (k, xi, ri) = (i - i0, p.pos[i], p.radius[i]);
+                            let (lw, wall) = (ws - w0, &$walls[wall_ids[ws] as usize]);
+                            if wall.is_mesh() {
+                                // A mesh: its MESH_CONTACTS slots at once, each contact in the slot of the
+                                // previous contact it continues (by its normal), so that its history
+                                // follows it over edges from triangle to triangle.
+                                let posed = wall.posed().expect("a mesh is a posed wall");
+                                let margin = if L::HYSTERESIS || L::SECOND_ORDER { skin } else { 0.0 };
+                                let none = WallContact { normal: DVec3::Z, distance: 0.0, velocity: DVec3::ZERO };
+                                let mut found = [none; MESH_CONTACTS];
+                                let n_found = posed.mesh_contacts(xi, ri + margin, &mut scratch, &mut found);
+                                if n_found > MESH_CONTACTS && bad_mesh == usize::MAX {
+                                    bad_mesh = ws;
+                                }
+                                let nf = n_found.min(MESH_CONTACTS);
+                                let normals = found.map(|c| c.normal);
+                                let group = lw..lw + MESH_CONTACTS;
+                                let slots = mesh::assign(&normals[..nf], &wnormal[group.clone()], &wtouch[group]);
+                                let mut used = [false; MESH_CONTACTS];
+                                for (c, slot) in slots.iter().enumerate().take(nf) {
+                                    let Some((s, continues)) = *slot else { continue };
+                                    used[s] = true;
+                                    if !continues {
+                                        wtouch[lw + s] = false;
+                                    }
+                                    wall_contact!(found[c], wall.material(), i, k, xi, ri, lw + s, ws + s);
+                                    wnormal[lw + s] = found[c].normal;
+                                }
+                                for (s, used) in used.iter().enumerate() {
+                                    if !used {
+                                        wtouch[lw + s] = false;
+                                    }
+                                }
+                                ws += MESH_CONTACTS;
+                                continue;
+                            }
+                            // The one query a wall answers: normal, distance, velocity at the contact point.
+                            wall_contact!(wall.contact(xi), wall.material(), i, k, xi, ri, lw, ws);
+                            ws += 1;
+                        }
+                    }};
                 }
                 match &flat {
                     Some(flat) => wall_loop!(flat),
                     None => wall_loop!(walls),
                 }
-                (bad_slot, bad_wall)
+                (bad_slot, bad_wall, bad_mesh)
             })
-            .reduce(|| (usize::MAX, usize::MAX), |a, b| (a.0.min(b.0), a.1.min(b.1)));
+            .reduce(|| (usize::MAX, usize::MAX, usize::MAX), |a, b| (a.0.min(b.0), a.1.min(b.1), a.2.min(b.2)));
         self.bad_slot = bad_slot;
         self.bad_wall = bad_wall;
+        self.bad_mesh = bad_mesh;
     }
 
     /// What the touching pairs of the last evaluation left for their second particles.
@@ -1352,6 +1496,7 @@ struct WallState {
     touching: Vec<bool>,
     history: Vec<DVec3>,
     rolling: Vec<DVec3>,
+    normal: Vec<DVec3>,
 }
 
 /// The second-particle shares of the touching pairs of one evaluation (see [`Contacts::shares`]).

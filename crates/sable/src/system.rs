@@ -55,6 +55,12 @@ impl std::fmt::Display for Failure {
             Failure::Contact(Violation::WallOverlap { i, wall, ratio }) => {
                 write!(f, "particle {i} overlaps wall {wall} by {:.1}% of its radius", 100.0 * ratio)
             }
+            Failure::Contact(Violation::MeshContacts { i, wall }) => write!(
+                f,
+                "particle {i} touches mesh {wall} at more than {} places at once (a mesh much finer than the \
+                 particles, or folded on itself: coarsen it or split it into several meshes)",
+                crate::mesh::MESH_CONTACTS
+            ),
             Failure::EnergyGrowth { kinetic, available } => write!(
                 f,
                 "the kinetic energy grew to {kinetic:.4e} J, more than twice the {available:.4e} J available to it \

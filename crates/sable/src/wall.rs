@@ -12,12 +12,15 @@
 //! pushed away from the edge), so a cylinder holds particles inside (a drum, a silo) or outside (an
 //! obstacle), and an annulus is a floor with a circular orifice that particles pass through.
 
+use std::sync::Arc;
+
 use glam::{DQuat, DVec3};
 
 use crate::error::ParamError;
+use crate::mesh::{Candidate, MESH_CONTACTS, MeshContact, TriMesh};
 
 /// The geometry of a wall at t = 0 (SI: m).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum Shape {
     /// An infinite plane through `point` with unit `normal` pointing into the domain (one-sided).
     Plane {
@@ -62,6 +65,16 @@ pub enum Shape {
         edge: DVec3,
         /// Half-lengths along `edge` and `normal × edge`, m.
         half: [f64; 2],
+    },
+    /// A triangle mesh ([`TriMesh`], two-sided), placed by a rotation then an offset: a point `x` of the
+    /// mesh is at `rotation · x + offset`.
+    Mesh {
+        /// The triangles, in the mesh's own frame.
+        mesh: Arc<TriMesh>,
+        /// Rotation from the mesh's frame (unit).
+        rotation: DQuat,
+        /// Offset, m.
+        offset: DVec3,
     },
 }
 
@@ -131,6 +144,10 @@ impl Shape {
                 let (a, b) = (q.dot(edge), q.dot(other));
                 off_plane(h, normal, (a - a.clamp(-half[0], half[0])) * edge + (b - b.clamp(-half[1], half[1])) * other)
             }
+            Shape::Mesh { ref mesh, rotation, offset } => {
+                let (normal, distance) = mesh.nearest(rotation.inverse() * (x - offset));
+                Nearest { normal: rotation * normal, distance }
+            }
         }
     }
 
@@ -147,6 +164,7 @@ impl Shape {
             Shape::Rectangle { center, normal, edge, half } => {
                 Shape::Rectangle { center: center + d, normal, edge, half }
             }
+            Shape::Mesh { mesh, rotation, offset } => Shape::Mesh { mesh, rotation, offset: offset + d },
         }
     }
 
@@ -164,6 +182,7 @@ impl Shape {
             Shape::Rectangle { center, normal, edge, half } => {
                 Shape::Rectangle { center: at(center), normal: q * normal, edge: q * edge, half }
             }
+            Shape::Mesh { mesh, rotation, offset } => Shape::Mesh { mesh, rotation: q * rotation, offset: at(offset) },
         }
     }
 
@@ -175,7 +194,7 @@ impl Shape {
             Shape::Plane { point, normal } => Some((point, normal)),
             Shape::Cylinder { point, axis, .. } => Some((point, axis)),
             Shape::Disc { center, normal, .. } => Some((center, normal)),
-            Shape::Rectangle { .. } => None,
+            Shape::Rectangle { .. } | Shape::Mesh { .. } => None,
         }
     }
 
@@ -253,7 +272,7 @@ pub struct WallContact {
 }
 
 /// A wall at one instant ([`Wall::at`]): its shape there, and the velocity field of its surface.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Posed {
     /// The shape at that instant.
     pub shape: Shape,
@@ -294,6 +313,57 @@ impl Posed {
         self.contact_general(x)
     }
 
+    /// Whether the wall is a triangle mesh (its contacts are then [`Posed::mesh_contacts`]).
+    #[inline(always)]
+    pub fn is_mesh(&self) -> bool {
+        matches!(self.shape, Shape::Mesh { .. })
+    }
+
+    /// A mesh seen from the sphere centre `x`: its contacts closer than `range` (m; see
+    /// [`TriMesh::contacts`]), written to `out`, their number returned (it may exceed
+    /// [`MESH_CONTACTS`]; the rest are not written). None for other shapes, or a wall taken away.
+    #[inline(never)]
+    pub fn mesh_contacts(
+        &self,
+        x: DVec3,
+        range: f64,
+        scratch: &mut Vec<Candidate>,
+        out: &mut [WallContact; MESH_CONTACTS],
+    ) -> usize {
+        let Shape::Mesh { ref mesh, rotation, offset } = self.shape else { return 0 };
+        if !self.live {
+            return 0;
+        }
+        let none = MeshContact { normal: DVec3::Z, distance: 0.0, point: DVec3::ZERO, triangle: 0 };
+        let mut found = [none; MESH_CONTACTS];
+        let n = mesh.contacts(rotation.inverse() * (x - offset), range, scratch, &mut found);
+        for (o, c) in out.iter_mut().zip(&found[..n.min(MESH_CONTACTS)]) {
+            let point = rotation * c.point + offset;
+            let velocity = if self.omega == DVec3::ZERO {
+                self.velocity
+            } else {
+                self.velocity + self.omega.cross(point - self.centre)
+            };
+            *o = WallContact { normal: rotation * c.normal, distance: c.distance, velocity };
+        }
+        n
+    }
+
+    /// Every contact of the sphere centred at `x` closer than `range` (m): the one of [`Posed::contact`],
+    /// or each of a mesh's; `scratch` is reused between calls.
+    pub fn each_contact(&self, x: DVec3, range: f64, scratch: &mut Vec<Candidate>, mut f: impl FnMut(WallContact)) {
+        if self.is_mesh() {
+            let mut out = [WallContact { normal: DVec3::Z, distance: 0.0, velocity: DVec3::ZERO }; MESH_CONTACTS];
+            let n = self.mesh_contacts(x, range, scratch, &mut out);
+            out[..n.min(MESH_CONTACTS)].iter().for_each(|&c| f(c));
+        } else {
+            let c = self.contact(x);
+            if c.distance < range {
+                f(c);
+            }
+        }
+    }
+
     #[inline(never)]
     fn contact_general(&self, x: DVec3) -> WallContact {
         if !self.live {
@@ -332,6 +402,10 @@ pub trait WallQuery {
     fn contact(&self, x: DVec3) -> WallContact;
     /// The wall's material index.
     fn material(&self) -> u32;
+    /// Whether the wall is a triangle mesh (see [`Posed::mesh_contacts`]).
+    fn is_mesh(&self) -> bool;
+    /// The wall as a [`Posed`] (for the meshes' contacts).
+    fn posed(&self) -> Option<&Posed>;
 }
 
 impl WallQuery for FlatPlane {
@@ -344,6 +418,16 @@ impl WallQuery for FlatPlane {
     fn material(&self) -> u32 {
         self.material
     }
+
+    #[inline(always)]
+    fn is_mesh(&self) -> bool {
+        false
+    }
+
+    #[inline(always)]
+    fn posed(&self) -> Option<&Posed> {
+        None
+    }
 }
 
 impl WallQuery for Posed {
@@ -355,6 +439,16 @@ impl WallQuery for Posed {
     #[inline(always)]
     fn material(&self) -> u32 {
         self.material
+    }
+
+    #[inline(always)]
+    fn is_mesh(&self) -> bool {
+        Posed::is_mesh(self)
+    }
+
+    #[inline(always)]
+    fn posed(&self) -> Option<&Posed> {
+        Some(self)
     }
 }
 
@@ -371,7 +465,7 @@ pub struct Servo {
 }
 
 /// A wall: a shape, its motion and its material.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Wall {
     /// The geometry at t = 0.
     pub shape: Shape,
@@ -434,7 +528,7 @@ impl Wall {
     pub fn servo_axis(&self) -> Option<DVec3> {
         match self.shape {
             Shape::Plane { normal, .. } | Shape::Disc { normal, .. } | Shape::Rectangle { normal, .. } => Some(normal),
-            Shape::Cylinder { .. } => None,
+            Shape::Cylinder { .. } | Shape::Mesh { .. } => None,
         }
     }
 
@@ -444,7 +538,7 @@ impl Wall {
         let axis = if self.servo.is_some() { self.servo_axis().unwrap_or(DVec3::ZERO) } else { DVec3::ZERO };
         let d = if servo[0] == 0.0 { m.displacement(t) } else { m.displacement(t) + servo[0] * axis };
         let centre = m.center + d;
-        let shape = self.shape.displaced(d);
+        let shape = self.shape.clone().displaced(d);
         let shape = if self.spin_is_symmetry() {
             shape
         } else {
@@ -554,6 +648,11 @@ impl Wall {
                     );
                 }
             }
+            Shape::Mesh { rotation, offset, .. } => {
+                if !(offset.is_finite() && rotation.is_finite() && rotation.is_normalized()) {
+                    return fail(format!("mesh turned by {rotation} and offset by {offset}"), "a unit rotation, a finite offset");
+                }
+            }
         }
         let m = &self.motion;
         if !(m.velocity.is_finite()
@@ -613,6 +712,12 @@ impl Wall {
                 v.extend(normal.to_array());
                 v.extend(edge.to_array());
                 v.extend(half);
+            }
+            Shape::Mesh { ref mesh, rotation, offset } => {
+                v.push(6e300);
+                v.extend(mesh.fingerprint());
+                v.extend(rotation.to_array());
+                v.extend(offset.to_array());
             }
         }
         v.extend(m.velocity.to_array());
@@ -699,7 +804,7 @@ mod tests {
                     }
                 }
             }
-            Shape::Plane { .. } => unreachable!(),
+            Shape::Plane { .. } | Shape::Mesh { .. } => unreachable!(),
         }
         out
     }
@@ -712,9 +817,9 @@ mod tests {
         fn the_nearest_point_is_the_nearest_of_the_surface(
             x in -1.0..1.0f64, y in -1.0..1.0f64, z in -1.0..1.5f64, k in 0usize..5
         ) {
-            let shape = SHAPES[k];
+            let shape = SHAPES[k].clone();
             let c = DVec3::new(x, y, z);
-            let wall = Wall::new(shape, 0);
+            let wall = Wall::new(shape.clone(), 0);
             let got = wall.contact(c, 0.0);
             let brute = samples(&shape).iter().map(|p| (c - *p).length()).fold(f64::INFINITY, f64::min);
             // The grid's spacing is below 0.02: the brute force overestimates by at most its half-diagonal.
@@ -766,7 +871,7 @@ mod tests {
     /// (its candidates are filtered), but moves (it does work); a plane moving along its normal sweeps.
     #[test]
     fn walls_that_move_along_themselves_do_not_sweep() {
-        let drum = Wall::new(SHAPES[1], 0).moving(Motion {
+        let drum = Wall::new(SHAPES[1].clone(), 0).moving(Motion {
             angular_velocity: DVec3::new(3.0, 0.0, 0.0),
             center: DVec3::new(5.0, 0.0, 0.0),
             ..Motion::default()
@@ -780,7 +885,7 @@ mod tests {
         assert!(belt.moves() && !belt.sweeps());
         let piston = Wall::plane(DVec3::ZERO, DVec3::Z, DVec3::new(0.0, 0.0, 1.0), 0);
         assert!(piston.moves() && piston.sweeps());
-        let off_axis = Wall::new(SHAPES[1], 0).moving(Motion {
+        let off_axis = Wall::new(SHAPES[1].clone(), 0).moving(Motion {
             angular_velocity: DVec3::new(3.0, 0.0, 0.0),
             center: DVec3::new(0.0, 0.1, 0.0),
             ..Motion::default()
