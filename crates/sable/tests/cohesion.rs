@@ -184,7 +184,7 @@ fn a_sphere_below_the_sticking_velocity_stays_on_the_wall_and_above_it_rebounds(
     for (factor, sticks) in [(0.9, true), (1.1, false)] {
         let v = factor * v_stick;
         let start = sphere(DVec3::Z * (R + 1e-7), DVec3::Z * -v);
-        let mut sys = system(&[start], mats(), vec![wall], jkr());
+        let mut sys = system(&[start], mats(), vec![wall.clone()], jkr());
         let mut it = Integrator::new(Scheme::LeapfrogDkd, 2e-8).unwrap();
         for _ in 0..400_000 {
             it.step(&mut sys);
@@ -284,7 +284,7 @@ fn rolling_resistance_stops_a_rolling_sphere_at_five_sevenths_mu_r_g() {
     let want = v0 * v0 / (2.0 * 5.0 / 7.0 * mu_r * g);
     for rolling_model in [RollingModel::Constant, RollingModel::Epsd2] {
         let model = ContactModel { rolling: true, rolling_model, ..Default::default() };
-        let mut sys = system_in(&[start], mats(), vec![wall], model, DVec3::Z * -g);
+        let mut sys = system_in(&[start], mats(), vec![wall.clone()], model, DVec3::Z * -g);
         let mut it = Integrator::new(Scheme::LeapfrogDkd, 2e-6).unwrap();
         let steps = (1.3 * v0 / (5.0 / 7.0 * mu_r * g) / 2e-6) as usize;
         let mut stop = None;
