@@ -544,7 +544,8 @@ impl Scenario {
             let r_max = particles.radius.iter().copied().fold(0.0, f64::max);
             for (k, m) in f.meshes.iter().enumerate() {
                 let material = material_index(&m.material, &format!("mesh[{k}]"))?;
-                let wall = walls::build_mesh(m, k, material, base_dir, 1.5 * r_max).map_err(|(key, m)| at_line(&key, m))?;
+                let wall =
+                    walls::build_mesh(m, k, material, base_dir, 1.5 * r_max).map_err(|(key, m)| at_line(&key, m))?;
                 torque_about.push(vec3(m.torque_about));
                 walls.push(wall);
             }

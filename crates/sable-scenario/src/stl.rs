@@ -62,9 +62,10 @@ pub fn parse(bytes: &[u8]) -> Result<Stl, String> {
         let mut words = line.split_whitespace();
         match words.next() {
             Some("vertex") => {
-                let xyz: Vec<f64> = words.map(str::parse).collect::<Result<_, _>>().map_err(|e| {
-                    format!("line {}: '{}' is not a vertex of three numbers ({e})", n + 1, line.trim())
-                })?;
+                let xyz: Vec<f64> = words
+                    .map(str::parse)
+                    .collect::<Result<_, _>>()
+                    .map_err(|e| format!("line {}: '{}' is not a vertex of three numbers ({e})", n + 1, line.trim()))?;
                 if xyz.len() != 3 {
                     return Err(format!("line {}: '{}' is not a vertex of three numbers", n + 1, line.trim()));
                 }
@@ -165,7 +166,8 @@ endsolid square
 
     #[test]
     fn binary_is_read_by_its_size_even_with_a_header_that_starts_with_solid() {
-        let t = [[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], [[1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]]];
+        let t =
+            [[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], [[1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]]];
         for header in [&b"binary"[..], &b"solid exported"[..]] {
             let s = parse(&binary(&t, header)).unwrap();
             assert_eq!(s.vertices.len(), 4);
@@ -177,7 +179,11 @@ endsolid square
     fn what_is_not_an_stl_says_why() {
         let mut b = binary(&[[[0.0; 3]; 3]], b"x");
         b.pop();
-        assert!(parse(&b).unwrap_err().contains("a binary STL of 1 triangles (its header's count) has 134 bytes, this file 133"));
+        assert!(
+            parse(&b)
+                .unwrap_err()
+                .contains("a binary STL of 1 triangles (its header's count) has 134 bytes, this file 133")
+        );
         assert!(parse(b"hello").unwrap_err().contains("not an STL file"));
         let torn = SQUARE.replace("vertex 0.1 0 0", "vertex 0.1 zero 0");
         assert!(parse(torn.as_bytes()).unwrap_err().starts_with("line 5:"));

@@ -252,7 +252,13 @@ pub fn read_stl(path: &Path, scale: f64, offset: DVec3) -> Result<(Vec<DVec3>, V
 
 /// The wall of mesh section `m` (`mesh.<k>` in messages), its file relative to `base_dir`, in material
 /// `material`, with a candidate grid for particles up to `r_max` (m; the contacts widen it as needed).
-pub fn build_mesh(m: &MeshSection, k: usize, material: u32, base_dir: &Path, r_max: f64) -> Result<Wall, (String, String)> {
+pub fn build_mesh(
+    m: &MeshSection,
+    k: usize,
+    material: u32,
+    base_dir: &Path,
+    r_max: f64,
+) -> Result<Wall, (String, String)> {
     let (motion, until) = check_mesh(m, k).map_err(|mut e| e.swap_remove(0))?;
     let key = format!("mesh.{k}.file");
     let path = base_dir.join(&m.file);

@@ -166,3 +166,28 @@ fn the_magnetocapillary_swimmer_example_is_the_exercise() {
     assert!((sys.time - last[0]).abs() < 1e-9);
     assert!((ex.result.velocity - 3.45e-6).abs() < 0.01e-6, "{}", ex.result.velocity);
 }
+
+/// `examples/incline.toml`: on the 25° incline mesh the rough sphere rolls, a = 5/7 g sin θ, the slippery
+/// one slides, a = g (sin θ − μ cos θ), crossing edges and vertices of its triangles; the travel along
+/// the slope after 0.4 s is a t²/2 to 0.2%.
+#[test]
+fn on_the_incline_mesh_one_sphere_rolls_and_the_other_slides() {
+    let s = example("incline.toml");
+    let start: Vec<glam::DVec3> = s.build().unwrap().particles().pos.clone();
+    let sys = run(&s);
+    let theta = 25f64.to_radians();
+    let down = glam::DVec3::new(theta.cos(), 0.0, -theta.sin());
+    let g = 9.81;
+    let t = sys.time;
+    for (k, a) in [(0, 5.0 / 7.0 * g * theta.sin()), (1, g * (theta.sin() - 0.1 * theta.cos()))] {
+        let d = sys.particles().pos[k] - start[k];
+        let s = d.dot(down);
+        let exact = 0.5 * a * t * t;
+        eprintln!(
+            "sphere {k}: travelled {s} m along the slope, a t²/2 = {exact} m; off the slope {}",
+            (d - s * down).length()
+        );
+        assert!((s - exact).abs() < 2e-3 * exact, "sphere {k}: {s} against {exact}");
+        assert!((d - s * down).length() < 1e-5, "sphere {k} stays on its line down the slope");
+    }
+}

@@ -621,3 +621,60 @@ fn an_insertion_region_must_lie_in_the_domain() {
     let err = parse(&insert("[-0.01, 0.0, 0.01]", "[0.02, 0.02, 0.05]")).unwrap_err().to_string();
     assert!(err.contains("insert.0") && err.contains("reaches outside the domain"), "{err}");
 }
+
+/// A `[[mesh]]` whose STL file is missing, not an STL, or has a degenerate or non-finite triangle, and
+/// one that starts overlapping a particle: each refused with the key, the file and the triangle.
+#[test]
+fn bad_meshes_are_refused_with_the_file_and_the_triangle() {
+    let dir = std::env::temp_dir().join(format!("sable-mesh-validation-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let facet = |a: [f64; 3], b: [f64; 3], c: [f64; 3]| {
+        format!(
+            "facet normal 0 0 1\nouter loop\nvertex {} {} {}\nvertex {} {} {}\nvertex {} {} {}\nendloop\nendfacet\n",
+            a[0], a[1], a[2], b[0], b[1], b[2], c[0], c[1], c[2]
+        )
+    };
+    let good = facet([0.0, 0.0, 0.0], [0.02, 0.0, 0.0], [0.0, 0.02, 0.0]);
+    let files = [
+        (
+            "flat.stl",
+            format!("solid s\n{good}{}endsolid s\n", facet([0.02, 0.0, 0.0], [0.02, 0.02, 0.0], [0.0, 0.02, 0.0])),
+        ),
+        (
+            "degenerate.stl",
+            format!("solid s\n{good}{}endsolid s\n", facet([0.0; 3], [0.01, 0.0, 0.0], [0.02, 0.0, 0.0])),
+        ),
+        ("nan.stl", format!("solid s\n{good}{}endsolid s\n", facet([0.0; 3], [f64::NAN, 0.0, 0.0], [0.0, 0.02, 0.0]))),
+        ("picture.stl", "\u{89}PNG not a mesh".to_string()),
+    ];
+    for (name, text) in &files {
+        std::fs::write(dir.join(name), text).unwrap();
+    }
+    let with = |file: &str, z: f64| {
+        GOOD.replace(
+            "[box]",
+            &format!("[[mesh]]\nfile = \"{file}\"\nname = \"plate\"\noffset = [0.0, 0.0, {z}]\n\n[box]"),
+        )
+    };
+    let err = |file: &str, z: f64| match Scenario::from_toml(&with(file, z), &dir, "test") {
+        Err(e) => e.to_string(),
+        Ok(_) => panic!("{file} at z = {z} accepted"),
+    };
+    // Below the particles (the lowest are at z = 0.002 with radius 0.001), it is fine.
+    assert!(Scenario::from_toml(&with("flat.stl", 0.0005), &dir, "test").is_ok());
+    let e = err("missing.stl", 0.0);
+    assert!(e.contains("mesh.0.file") && e.contains("missing.stl") && e.contains("cannot read"), "{e}");
+    let e = err("picture.stl", 0.0);
+    assert!(e.contains("picture.stl") && e.contains("not an STL file"), "{e}");
+    let e = err("degenerate.stl", 0.0);
+    assert!(e.contains("degenerate.stl, triangle 1") && e.contains("degenerate"), "{e}");
+    let e = err("nan.stl", 0.0);
+    assert!(e.contains("nan.stl, triangle 1") && e.contains("not finite"), "{e}");
+    // Moved up through the first layer of particles: the overlaps are named, with the triangle.
+    let e = err("flat.stl", 0.0025);
+    assert!(e.contains("overlaps wall 'plate', triangle") && e.contains("of its STL file"), "{e}");
+    let zero = with("flat.stl", 0.0).replace("offset", "scale = 0.0\noffset");
+    let e = Scenario::from_toml(&zero, &dir, "test").unwrap_err().to_string();
+    assert!(e.contains("mesh.0.scale") && e.contains("factor > 0"), "{e}");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -34,9 +34,9 @@ use crate::domain::{Image, NoImage, Periodic};
 use crate::error::ParamError;
 use crate::kernel::{LANES, Lanes, Sources, lane};
 use crate::material::MaterialTable;
+use crate::mesh::{self, MESH_CONTACTS};
 use crate::neighbor::{NeighborList, csr_rows, remap_csr};
 use crate::state::Particles;
-use crate::mesh::{self, MESH_CONTACTS};
 use crate::wall::{FlatPlane, Posed, Shape, WallContact, WallQuery};
 
 /// Particles per parallel task of a contact evaluation, for `n` particles: a function of `n` alone, so
@@ -788,9 +788,10 @@ impl Contacts {
             }
             if self.wall_touching[s] {
                 let n = self.wall_normal[s];
-                let best = found[..n_found].iter().filter(|c| c.normal.dot(n) > 0.5).max_by(|a, b| {
-                    a.normal.dot(n).total_cmp(&b.normal.dot(n))
-                });
+                let best = found[..n_found]
+                    .iter()
+                    .filter(|c| c.normal.dot(n) > 0.5)
+                    .max_by(|a, b| a.normal.dot(n).total_cmp(&b.normal.dot(n)));
                 if let Some(&wc) = best {
                     f(Some(s), i, wall, wc);
                 }

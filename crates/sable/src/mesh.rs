@@ -239,8 +239,15 @@ impl TriMesh {
         let vertex_pairs: Vec<(u32, u32)> =
             triangles.iter().enumerate().flat_map(|(t, tri)| tri.map(|v| (v, t as u32))).collect();
         let vertex_triangles = Rows::from_pairs(vertices.len(), &vertex_pairs);
-        let mut mesh =
-            TriMesh { vertices, triangles, normals, triangle_edges, edge_triangles, vertex_triangles, grid: Grid::default() };
+        let mut mesh = TriMesh {
+            vertices,
+            triangles,
+            normals,
+            triangle_edges,
+            edge_triangles,
+            vertex_triangles,
+            grid: Grid::default(),
+        };
         mesh.grid = mesh.build_grid(range);
         Ok(mesh)
     }
@@ -296,7 +303,8 @@ impl TriMesh {
         let mut pairs = Vec::new();
         for t in 0..self.triangles.len() {
             let c = self.corners(t);
-            let (tlo, thi) = (c[0].min(c[1]).min(c[2]) - DVec3::splat(range), c[0].max(c[1]).max(c[2]) + DVec3::splat(range));
+            let (tlo, thi) =
+                (c[0].min(c[1]).min(c[2]) - DVec3::splat(range), c[0].max(c[1]).max(c[2]) + DVec3::splat(range));
             let first = ((tlo - lo) / cell).floor().max(DVec3::ZERO);
             let last = ((thi - lo) / cell).floor();
             let cells = [0, 1, 2].map(|a| (first[a] as usize, (last[a] as usize).min(dims[a] - 1)));

@@ -650,7 +650,10 @@ impl Wall {
             }
             Shape::Mesh { rotation, offset, .. } => {
                 if !(offset.is_finite() && rotation.is_finite() && rotation.is_normalized()) {
-                    return fail(format!("mesh turned by {rotation} and offset by {offset}"), "a unit rotation, a finite offset");
+                    return fail(
+                        format!("mesh turned by {rotation} and offset by {offset}"),
+                        "a unit rotation, a finite offset",
+                    );
                 }
             }
         }

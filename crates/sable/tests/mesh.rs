@@ -208,4 +208,3 @@ fn a_turning_mesh_drum_gives_a_sphere_two_sevenths_of_its_surface_speed() {
     eprintln!("v = {v}, 2/7 surface = {}", 2.0 / 7.0 * surface);
     assert!((v.y - 2.0 / 7.0 * surface).abs() < 5e-3 * surface, "v = {v}");
 }
-

@@ -1,0 +1,42 @@
+#!/usr/bin/env python3
+"""Writes the STL files of the examples (ASCII, coordinates with every digit of a double):
+incline.stl, a 25° incline of 250 triangles for examples/incline.toml.
+Run from anywhere: python3 examples/meshes/make.py"""
+import math
+import os
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+def write(name, triangles):
+    with open(os.path.join(HERE, name), "w") as f:
+        f.write(f"solid {name[:-4]}\n")
+        for a, b, c in triangles:
+            u = [b[k] - a[k] for k in range(3)]
+            v = [c[k] - a[k] for k in range(3)]
+            n = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]]
+            norm = math.sqrt(sum(x * x for x in n))
+            f.write("  facet normal %r %r %r\n    outer loop\n" % tuple(x / norm for x in n))
+            for p in (a, b, c):
+                f.write("      vertex %r %r %r\n" % tuple(p))
+            f.write("    endloop\n  endfacet\n")
+        f.write(f"endsolid {name[:-4]}\n")
+
+
+def incline(length=0.5, width=0.1, nx=25, ny=5, theta=math.radians(25.0)):
+    """The strip [0, length] x [-width/2, width/2] tilted by theta about y (descending along +x), in squares
+    cut along alternate diagonals."""
+    def at(i, j):
+        s, y = length * i / nx, width * (j / ny - 0.5)
+        return (s * math.cos(theta), y, -s * math.sin(theta))
+
+    tris = []
+    for j in range(ny):
+        for i in range(nx):
+            a, b, c, d = at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)
+            tris += [(a, b, c), (a, c, d)] if (i + j) % 2 == 0 else [(a, b, d), (b, c, d)]
+    return tris
+
+
+if __name__ == "__main__":
+    write("incline.stl", incline())
