@@ -191,3 +191,43 @@ fn on_the_incline_mesh_one_sphere_rolls_and_the_other_slides() {
         assert!((d - s * down).length() < 1e-5, "sphere {k} stays on its line down the slope");
     }
 }
+
+/// `examples/pour.toml`, reduced to 600 beads and 0.5 s: the poured bed settles (kinetic energy below
+/// 1e-9 J) with a packing fraction in its bulk (1.5 diameters from the walls, the floor and the surface,
+/// sampled on a grid of points) in the random loose to close packing range 0.55–0.64. (The full example
+/// measures 0.617: `python3 bench/pour.py`.)
+#[test]
+fn a_poured_bed_settles_at_a_random_packing_fraction() {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples/pour.toml");
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("count = 1200", "count = 600")
+        .replace("t_end = 0.8", "t_end = 0.5");
+    let s = Scenario::from_toml(&text, path.parent().unwrap(), "pour").unwrap();
+    let mut sim = s.simulation().unwrap();
+    assert_eq!(sim.run(s.steps(), &mut [], None, None).unwrap(), sable::RunEnd::Done);
+    let p = sim.system.particles();
+    assert_eq!(p.len(), 600);
+    assert!(p.kinetic_energy() < 1e-9, "settled: {}", p.kinetic_energy());
+    let d = 2.0 * p.radius.iter().sum::<f64>() / p.len() as f64;
+    let mut z: Vec<f64> = p.pos.iter().map(|x| x.z).collect();
+    z.sort_by(f64::total_cmp);
+    let top = z[(0.95 * z.len() as f64) as usize];
+    let (lo, hi) = (glam::DVec3::splat(1.5 * d), glam::DVec3::new(0.02 - 1.5 * d, 0.02 - 1.5 * d, top - 1.5 * d));
+    let n = 30;
+    let (mut inside, mut all) = (0, 0);
+    for i in 0..n {
+        for j in 0..n {
+            for k in 0..n {
+                let f = |m: usize| (m as f64 + 0.5) / n as f64;
+                let q = lo + (hi - lo) * glam::DVec3::new(f(i), f(j), f(k));
+                all += 1;
+                inside +=
+                    usize::from((0..p.len()).any(|m| (p.pos[m] - q).length_squared() < p.radius[m] * p.radius[m]));
+            }
+        }
+    }
+    let phi = inside as f64 / all as f64;
+    eprintln!("bed {:.2} cm high, packing fraction {phi:.3} in the bulk", top * 100.0);
+    assert!((0.55..=0.64).contains(&phi), "packing fraction {phi}");
+}
