@@ -9,7 +9,7 @@ lambda = D / (4 mu_w K). Fits rho_b and lambda (least squares over a grid), prin
 
     python3 bench/janssen.py [--sable target/release/sable] [--out /tmp/janssen]
 """
-import argparse, csv, math, os, subprocess, sys
+import argparse, csv, math, os, re, subprocess, sys
 
 sys.path.insert(0, os.path.dirname(__file__))
 from vtp import read_particles  # noqa: E402
@@ -26,56 +26,11 @@ LAYER, EVERY, DT = 900, 40000, 1e-5
 # The run ends 0.005 s before layer layers+1 would arrive, with a snapshot then (the fill at rest).
 t_end = (a.layers + 1) * EVERY * DT - 0.005
 
-text = f"""
-[simulation]
-dt = {DT}
-t_end = {t_end}
-
-[fields]
-gravity = [0.0, 0.0, -9.81]
-
-[[material]]
-name = "glass"
-young = 2e6
-poisson = 0.25
-density = 2500.0
-restitution = 0.5
-friction = {MU}
-
-[domain]
-min = [-0.015, -0.015, -0.01]
-max = [0.015, 0.015, 0.3]
-
-[[wall]]
-kind = "cylinder"
-name = "silo"
-point = [0.0, 0.0, 0.0]
-axis = [0.0, 0.0, 1.0]
-radius = {R}
-length = 0.3
-
-[[wall]]
-name = "floor"
-point = [0.0, 0.0, 0.0]
-normal = [0.0, 0.0, 1.0]
-
-[[insert]]
-region = "cylinder"
-point = [0.0, 0.0, 0.22]
-axis = [0.0, 0.0, 1.0]
-region_radius = {R - 0.0005}
-length = 0.07
-per_event = {LAYER}
-every = {EVERY}
-start = 0.0
-radius_min = 0.0009
-radius_max = 0.0011
-seed = 4
-
-[output]
-series_every = 500
-vtk_every = {int(round(t_end / DT))}
-"""
+# The scenario is examples/janssen.toml, with t_end (and the one snapshot) set for the number of layers.
+example = os.path.join(os.path.dirname(__file__), "..", "examples", "janssen.toml")
+text = open(example).read()
+text = re.sub(r"(?m)^t_end = .*$", f"t_end = {t_end}", text)
+text = re.sub(r"(?m)^vtk_every = .*$", f"vtk_every = {int(round(t_end / DT))}", text)
 os.makedirs(a.out, exist_ok=True)
 for old in os.listdir(a.out):  # snapshots of an earlier run would be mistaken for this one's
     if old.startswith("particles_") and old.endswith(".vtp"):

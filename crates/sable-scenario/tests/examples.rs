@@ -231,3 +231,23 @@ fn a_poured_bed_settles_at_a_random_packing_fraction() {
     eprintln!("bed {:.2} cm high, packing fraction {phi:.3} in the bulk", top * 100.0);
     assert!((0.55..=0.64).contains(&phi), "packing fraction {phi}");
 }
+
+/// `examples/servo.toml`: the servo lid comes down on the settled bed and, from 0.4 s on, holds the
+/// target force of 0.2 N (500 Pa) within 1% at every step.
+#[test]
+fn the_servo_lid_holds_its_target_force_within_one_percent() {
+    let s = example("servo.toml");
+    let lid = s.granular.as_ref().unwrap().wall_names.iter().position(|n| n == "lid").unwrap();
+    let mut sys = s.build().unwrap();
+    let mut it = Integrator::new(s.scheme, s.dt).unwrap();
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for _ in 0..s.steps() {
+        it.step(&mut sys);
+        if sys.time >= 0.4 {
+            let f = sys.contacts().unwrap().wall_loads(glam::DVec3::ZERO)[lid].force.z;
+            (lo, hi) = (lo.min(f), hi.max(f));
+        }
+    }
+    eprintln!("lid force from 0.4 s: {lo} to {hi} N");
+    assert!(lo > 0.198 && hi < 0.202, "{lo} to {hi} N against 0.2 N");
+}
