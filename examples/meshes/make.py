@@ -1,6 +1,8 @@
 #!/usr/bin/env python3
 """Writes the STL files of the examples (ASCII, coordinates with every digit of a double):
-incline.stl, a 25° incline of 250 triangles for examples/incline.toml.
+incline.stl, a 25° incline of 250 triangles for examples/incline.toml;
+hopper.stl, the conical bottom of a hopper (half-angle 30° from the vertical, an orifice of 12 mm, 30 mm
+across at the top) for examples/hopper.toml.
 Run from anywhere: python3 examples/meshes/make.py"""
 import math
 import os
@@ -38,5 +40,23 @@ def incline(length=0.5, width=0.1, nx=25, ny=5, theta=math.radians(25.0)):
     return tris
 
 
+def cone(r_bottom=0.006, r_top=0.015, half_angle=math.radians(30.0), n=48):
+    """The side of a cone frustum about the z axis from z = 0 (radius r_bottom) up to radius r_top, opening
+    at half_angle from the vertical, in n segments."""
+    h = (r_top - r_bottom) / math.tan(half_angle)
+
+    def ring(r, z, k):
+        a = 2 * math.pi * (k % n) / n  # the last ring point is the first (one welded seam)
+        return (r * math.cos(a), r * math.sin(a), z)
+
+    tris = []
+    for k in range(n):
+        a, b = ring(r_bottom, 0.0, k), ring(r_bottom, 0.0, k + 1)
+        c, d = ring(r_top, h, k + 1), ring(r_top, h, k)
+        tris += [(a, b, c), (a, c, d)]
+    return tris
+
+
 if __name__ == "__main__":
     write("incline.stl", incline())
+    write("hopper.stl", cone())

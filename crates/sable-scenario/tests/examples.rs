@@ -251,3 +251,56 @@ fn the_servo_lid_holds_its_target_force_within_one_percent() {
     eprintln!("lid force from 0.4 s: {lo} to {hi} N");
     assert!(lo > 0.198 && hi < 0.202, "{lo} to {hi} N against 0.2 N");
 }
+
+/// The mean vertical force on walls `cone`, `bin`, `gate` over a time window (N).
+struct Loads {
+    walls: [usize; 3],
+    window: (f64, f64),
+    sum: [f64; 3],
+    n: f64,
+}
+
+impl sable::Output for Loads {
+    fn record(&mut self, _: u64, sys: &System, _: &Integrator) -> Result<(), sable::run::OutputError> {
+        if (self.window.0..self.window.1).contains(&sys.time) {
+            let loads = sys.contacts().unwrap().wall_loads(glam::DVec3::ZERO);
+            for k in 0..3 {
+                self.sum[k] += loads[self.walls[k]].force.z;
+            }
+            self.n += 1.0;
+        }
+        Ok(())
+    }
+}
+
+/// `examples/hopper.toml`, reduced to 300 beads: at rest on the closed gate, the cone mesh, the bin and
+/// the gate carry the beads' weight (to 1% over 50 ms, the cone more than half of it); once the gate
+/// opens every bead leaves through the orifice, and the count and mass removed are those of the fill.
+#[test]
+fn the_hopper_mesh_carries_the_fill_then_lets_it_all_out() {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples/hopper.toml");
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("count = 1500", "count = 300")
+        .replace("region_max = [0.0105, 0.0105, 0.1]", "region_max = [0.0105, 0.0105, 0.04]")
+        .replace("until = 0.3 ", "until = 0.25")
+        .replace("t_end = 1.0", "t_end = 0.55");
+    let s = Scenario::from_toml(&text, path.parent().unwrap(), "hopper").unwrap();
+    let names = s.granular.as_ref().unwrap().wall_names.clone();
+    let wall = |n: &str| names.iter().position(|x| x == n).unwrap();
+    let mut sim = s.simulation().unwrap();
+    let mass: f64 = sim.system.particles().mass.iter().sum();
+    // Before the gate opens (at 0.25 s), the fill at rest (averaged over 50 ms, as the beads still shift).
+    let mut loads =
+        Loads { walls: [wall("cone"), wall("bin"), wall("gate")], window: (0.195, 0.245), sum: [0.0; 3], n: 0.0 };
+    assert_eq!(sim.run(s.steps(), &mut [&mut loads], None, None).unwrap(), sable::RunEnd::Done);
+    let [cone, bin, gate] = loads.sum.map(|f| f / loads.n);
+    let weight = mass * 9.81;
+    eprintln!("at rest: cone {cone:.4e} N, bin {bin:.4e} N, gate {gate:.4e} N, weight {weight:.4e} N");
+    assert!((-(cone + bin + gate) - weight).abs() < 0.01 * weight);
+    assert!(-cone > 0.5 * weight, "the cone carries most of it");
+    // Everything left.
+    let removed = sim.system.removed();
+    assert_eq!((sim.system.particles().len(), removed.count), (0, 300));
+    assert!((removed.mass - mass).abs() < 1e-12 * mass);
+}
