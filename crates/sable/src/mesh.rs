@@ -214,7 +214,12 @@ impl TriMesh {
             let n = (b - a).cross(c - a);
             let size = (b - a).length().max((c - a).length()).max((c - b).length());
             // Zero area, to round-off: the normal is then meaningless.
-            if tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] || !(n.length() > 1e-12 * size * size) {
+            if tri[0] == tri[1]
+                || tri[1] == tri[2]
+                || tri[0] == tri[2]
+                || n.length().is_nan()
+                || n.length() <= 1e-12 * size * size
+            {
                 return bad(format!("degenerate (no area): vertices {a}, {b}, {c}"));
             }
             normals.push(n.normalize());
@@ -359,7 +364,7 @@ impl TriMesh {
                     Feature::Edge(_) => 1,
                     Feature::Vertex(_) => 2,
                 };
-                if rank != pass || !(c.distance < range) {
+                if rank != pass || c.distance.is_nan() || c.distance >= range {
                     continue;
                 }
                 // Distances of one point computed by two triangles differ by round-off only (a few ulp).
@@ -471,12 +476,12 @@ pub fn assign(found: &[DVec3], normals: &[DVec3], touching: &[bool]) -> [Option<
             taken[s] = true;
         }
     }
-    for c in 0..found.len().min(MESH_CONTACTS) {
-        if slot[c].is_none() {
+    for slot in slot.iter_mut().take(found.len()) {
+        if slot.is_none() {
             // A new contact takes a slot not touching before (a slot left by a contact that ended).
             if let Some(s) = (0..slots).find(|&s| !taken[s] && !touching[s]).or_else(|| (0..slots).find(|&s| !taken[s]))
             {
-                slot[c] = Some((s, false));
+                *slot = Some((s, false));
                 taken[s] = true;
             }
         }
