@@ -1,6 +1,8 @@
 #!/usr/bin/env python3
 """Writes the STL files of the examples (ASCII, coordinates with every digit of a double):
 incline.stl, a 25° incline of 250 triangles for examples/incline.toml;
+drum.stl, a cylinder of radius 30 mm about the y axis in 96 facets, from y = -1 mm to 11 mm, for
+bench/drum_liggghts.py (the same drum in sable and LIGGGHTS);
 hopper.stl, the conical bottom of a hopper (half-angle 30° from the vertical, an orifice of 12 mm, 30 mm
 across at the top) for examples/hopper.toml.
 Run from anywhere: python3 examples/meshes/make.py"""
@@ -57,6 +59,20 @@ def cone(r_bottom=0.006, r_top=0.015, half_angle=math.radians(30.0), n=48):
     return tris
 
 
+def cylinder(radius=0.03, y0=-0.001, y1=0.011, n=96):
+    """The side of a cylinder about the y axis, its n vertices on the circle of `radius`."""
+    def at(k, y):
+        a = 2 * math.pi * (k % n) / n
+        return (radius * math.cos(a), y, radius * math.sin(a))
+
+    tris = []
+    for k in range(n):
+        a, b, c, d = at(k, y0), at(k + 1, y0), at(k + 1, y1), at(k, y1)
+        tris += [(a, b, c), (a, c, d)]
+    return tris
+
+
 if __name__ == "__main__":
     write("incline.stl", incline())
     write("hopper.stl", cone())
+    write("drum.stl", cylinder())

@@ -436,7 +436,14 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
     }
     let mut outputs: Vec<Box<dyn Output>> = Vec::new();
     if let (Some(every), Some(d)) = (vtk_every, &dir) {
-        outputs.push(Box::new(VtkOutput { dir: d.clone(), every, pvd }));
+        // The meshes' snapshots are at the particles' steps: on resume, those of the kept particle snapshots.
+        let meshes = vtk::has_meshes(&sim.system).then(|| {
+            pvd.iter()
+                .map(|(t, f)| (*t, f.replace("particles_", "meshes_")))
+                .filter(|(_, f)| d.join(f).exists())
+                .collect()
+        });
+        outputs.push(Box::new(VtkOutput { dir: d.clone(), every, pvd, meshes }));
     }
     let show_progress = !opts.quiet && std::io::stderr().is_terminal();
     let mut progress =
@@ -588,6 +595,8 @@ struct VtkOutput {
     dir: PathBuf,
     every: u64,
     pvd: PvdEntries,
+    /// With triangle meshes: their surfaces at the same steps (`meshes_<step>.vtp`, `meshes.pvd`).
+    meshes: Option<PvdEntries>,
 }
 
 impl Output for VtkOutput {
@@ -597,6 +606,12 @@ impl Output for VtkOutput {
             vtk::write_vtp(&self.dir.join(&name), sys, &it.contact_forces()).map_err(output_error)?;
             self.pvd.push((sys.time, name));
             vtk::write_pvd(&self.dir.join("particles.pvd"), &self.pvd).map_err(output_error)?;
+            if let Some(meshes) = &mut self.meshes {
+                let name = format!("meshes_{step:09}.vtp");
+                vtk::write_meshes(&self.dir.join(&name), sys).map_err(output_error)?;
+                meshes.push((sys.time, name));
+                vtk::write_pvd(&self.dir.join("meshes.pvd"), meshes).map_err(output_error)?;
+            }
         }
         Ok(())
     }

@@ -1,5 +1,5 @@
-//! VTK XML PolyData (`.vtp`) particle snapshots and the `.pvd` collection that lists them with their times,
-//! as ParaView and OVITO open them. Arrays are written inline in binary (base64, UInt64 headers).
+//! VTK XML PolyData (`.vtp`) particle snapshots (and the meshes' surfaces) and the `.pvd` collection that
+//! lists them with their times, as ParaView and OVITO open them. Arrays are written inline in binary (base64, UInt64 headers).
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -9,6 +9,7 @@ use base64::engine::general_purpose::STANDARD;
 use glam::DVec3;
 
 use sable::System;
+use sable::wall::Shape;
 
 use crate::CliError;
 use crate::output::write_atomic;
@@ -82,5 +83,49 @@ pub fn write_pvd(path: &Path, entries: &[(f64, String)]) -> Result<(), CliError>
         let _ = writeln!(s, "<DataSet timestep=\"{t:e}\" part=\"0\" file=\"{file}\"/>");
     }
     s.push_str("</Collection>\n</VTKFile>\n");
+    write_atomic(path, s.as_bytes())
+}
+
+/// Whether `sys` has triangle meshes among its walls (their surfaces then go to `meshes_<step>.vtp`).
+pub fn has_meshes(sys: &System) -> bool {
+    sys.contacts().is_some_and(|c| c.walls().iter().any(|w| matches!(w.shape, Shape::Mesh { .. })))
+}
+
+/// Writes the triangle meshes among the walls of `sys`, where their motions have taken them at its time,
+/// to `path`: one polygon per triangle, with the wall's index as cell data (`wall`), so that ParaView
+/// shows a moving drum or hopper beside the particles.
+pub fn write_meshes(path: &Path, sys: &System) -> Result<(), CliError> {
+    let (mut points, mut conn, mut wall) = (Vec::new(), Vec::new(), Vec::new());
+    for (k, w) in sys.contacts().map(|c| c.walls()).unwrap_or_default().iter().enumerate() {
+        let Shape::Mesh { mesh, rotation, offset } = w.at(sys.time).shape else { continue };
+        let first = points.len() as i64;
+        points.extend(mesh.vertices().iter().map(|&v| rotation * v + offset));
+        for t in mesh.triangles() {
+            conn.extend(t.map(|v| first + i64::from(v)));
+            wall.push(k as i32);
+        }
+    }
+    let (n, m) = (points.len(), wall.len());
+    let mut s = String::with_capacity(n * 80 + m * 40 + 1024);
+    s.push_str("<?xml version=\"1.0\"?>\n");
+    s.push_str(
+        "<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n<PolyData>\n",
+    );
+    let _ = writeln!(
+        s,
+        "<Piece NumberOfPoints=\"{n}\" NumberOfVerts=\"0\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"{m}\">"
+    );
+    let ids: Vec<u8> = wall.iter().flat_map(|w| w.to_le_bytes()).collect();
+    s.push_str("<CellData Scalars=\"wall\">\n");
+    let _ = writeln!(s, "<DataArray type=\"Int32\" Name=\"wall\" format=\"binary\">{}</DataArray>", encode(&ids));
+    s.push_str("</CellData>\n<Points>\n");
+    vec_array(&mut s, "Points", &points);
+    s.push_str("</Points>\n<Polys>\n");
+    let conn: Vec<u8> = conn.iter().flat_map(|c| c.to_le_bytes()).collect();
+    let offs: Vec<u8> = (1..=m as i64).flat_map(|k| (3 * k).to_le_bytes()).collect();
+    let _ =
+        writeln!(s, "<DataArray type=\"Int64\" Name=\"connectivity\" format=\"binary\">{}</DataArray>", encode(&conn));
+    let _ = writeln!(s, "<DataArray type=\"Int64\" Name=\"offsets\" format=\"binary\">{}</DataArray>", encode(&offs));
+    s.push_str("</Polys>\n</Piece>\n</PolyData>\n</VTKFile>\n");
     write_atomic(path, s.as_bytes())
 }

@@ -387,3 +387,95 @@ fn a_pour_resumes_bit_for_bit_and_inserts_at_its_rate() {
     }
     assert_eq!(rows.last().unwrap()[13], 400.0);
 }
+
+/// A turning drum made of a triangle mesh (`examples/meshes/drum.stl`, 96 facets), 300 beads tumbling
+/// in it, closed by two end plates.
+fn mesh_drum(t_end: f64) -> String {
+    let stl = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/meshes/drum.stl");
+    format!(
+        r#"
+[simulation]
+dt = 1e-5
+t_end = {t_end:e}
+threads = 2
+
+[fields]
+gravity = [0.0, 0.0, -9.81]
+
+[[material]]
+name = "glass"
+young = 1e7
+poisson = 0.25
+density = 2500.0
+restitution = 0.5
+friction = 0.5
+
+[[mesh]]
+file = "{}"
+name = "drum"
+angular_velocity = [0.0, 3.0, 0.0]
+
+[[wall]]
+name = "front"
+point = [0.0, 0.0, 0.0]
+normal = [0.0, 1.0, 0.0]
+
+[[wall]]
+name = "back"
+point = [0.0, 0.01, 0.0]
+normal = [0.0, -1.0, 0.0]
+
+[[particles]]
+kind = "random"
+material = "glass"
+count = 300
+region_min = [-0.02, 0.001, -0.02]
+region_max = [0.02, 0.009, 0.0]
+radius_min = 0.0009
+radius_max = 0.0011
+seed = 2
+
+[output]
+series_every = 500
+vtk_every = 5000
+checkpoint_every = 2000
+"#,
+        stl.display()
+    )
+}
+
+/// The mesh drum stopped at 0.1 s and resumed to 0.2 s is the uninterrupted run bit for bit: the
+/// meshes' contact normals (which carry each contact's history from facet to facet) and the time the
+/// wall candidates were found (a turning mesh asks for new ones once it has moved half the skin) are in
+/// the checkpoint. Its surfaces are written beside the particles for ParaView (`meshes_<step>.vtp`,
+/// `meshes.pvd`), turned as the drum turns.
+#[test]
+fn a_mesh_drum_resumes_bit_for_bit_and_is_written_for_paraview() {
+    let dir = tmp("restart_mesh_drum");
+    let file = write(&dir, "drum.toml", &mesh_drum(0.2));
+    full_run(&file, &dir.join("full"));
+    let first = write(&dir, "drum-first.toml", &mesh_drum(0.1));
+    let o = sable(&["run", first.to_str().unwrap(), "--out", dir.join("cut").to_str().unwrap(), "--quiet"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = resume(&file, &dir.join("cut"));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in ["checkpoint.bin", "series.csv", "walls.csv", "particles_000020000.vtp", "meshes.pvd"] {
+        same_file(&dir.join("full").join(f), &dir.join("cut").join(f));
+    }
+    let pvd = std::fs::read_to_string(dir.join("full").join("meshes.pvd")).unwrap();
+    assert_eq!(pvd.matches("<DataSet").count(), 5, "{pvd}");
+    // The drum at t = 0 and turned by 3 rad/s × 0.2 s = 0.6 rad about y: the same 96 × 2 triangles, their
+    // points turned (the first vertex, (R, y, 0) at t = 0, is at (R cos 0.6, y, −R sin 0.6)).
+    for (step, angle) in [(0, 0.0f64), (20000, 0.6f64)] {
+        let text = std::fs::read_to_string(dir.join("full").join(format!("meshes_{step:09}.vtp"))).unwrap();
+        assert!(text.contains("NumberOfPolys=\"192\""), "{}", &text[..300]);
+        let points = text.split("Name=\"Points\"").nth(1).unwrap();
+        let b64 = points.split('>').nth(1).unwrap().split('<').next().unwrap();
+        let raw = base64::Engine::decode(&base64::engine::general_purpose::STANDARD, b64.trim()).unwrap();
+        let x: Vec<f64> = raw[8..8 + 24].chunks(8).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect();
+        let want = [0.03 * angle.cos(), -0.001, -0.03 * angle.sin()];
+        for k in 0..3 {
+            assert!((x[k] - want[k]).abs() < 1e-12, "step {step}: first vertex {x:?}, expected {want:?}");
+        }
+    }
+}

@@ -324,8 +324,9 @@ pub fn encode(sys: &System, it: &Integrator) -> Vec<u8> {
     // The servo walls' displacement and velocity, two numbers per wall.
     let servo: Vec<f64> = sys.contacts().map_or(Vec::new(), |c| c.servo_state().iter().flatten().copied().collect());
     w.f64s(&servo);
-    // Format 8: the meshes' contact normals, per wall slot.
+    // Format 8: the meshes' contact normals, per wall slot, and when the wall slots were built.
     w.vec3s(sys.contacts().map_or(&[][..], |c| c.wall_normals()));
+    w.f64(sys.contacts().map_or(f64::NAN, |c| c.walls_built_at()));
     let payload = w.buf;
     let mut out = Vec::with_capacity(HEADER + payload.len());
     out.extend_from_slice(MAGIC);
@@ -478,8 +479,12 @@ pub fn decode_allowing(
     }
     if version >= 8 {
         let normals = r.vec3s()?;
+        let built = r.f64()?;
         let ok = match contacts.as_mut() {
-            Some(c) => c.set_wall_normals(normals),
+            Some(c) => {
+                c.set_walls_built_at(built);
+                c.set_wall_normals(normals)
+            }
             None => normals.is_empty(),
         };
         if !ok {
@@ -593,7 +598,7 @@ mod tests {
         let n = sys.particles().len();
         let walls = sys.contacts().unwrap().walls().len();
         let slots = sys.contacts().unwrap().wall_slots().count();
-        let tail = 4 * (8 + 8 * n) + (8 + 4 * n) + 8 + 8 + 1 + 2 * 16 + 2 * 8 + 8 + 16 * walls + 8 + 24 * slots;
+        let tail = 4 * (8 + 8 * n) + (8 + 4 * n) + 8 + 8 + 1 + 2 * 16 + 2 * 8 + 8 + 16 * walls + 8 + 24 * slots + 8;
         let payload = &bytes[HEADER..bytes.len() - tail - (8 + 8 * n + 1 + 8)];
         let mut old = Vec::new();
         old.extend_from_slice(MAGIC);

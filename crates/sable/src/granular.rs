@@ -175,6 +175,9 @@ pub struct Contacts {
     /// contacts to the slots ([`mesh::assign`]), so that a contact keeps its history from triangle to
     /// triangle; zero for other walls.
     wall_normal: Vec<DVec3>,
+    /// Time of the last build of the wall slots, s (NaN: none yet): a moving mesh's candidates are the
+    /// particles near where it was then, and it forces a rebuild once it has moved half the skin since.
+    walls_built_at: f64,
     /// Per wall: the servo's displacement along its axis (m) and velocity (m/s); zeros for walls without
     /// a servo.
     servo: Vec<[f64; 2]>,
@@ -249,6 +252,7 @@ impl Contacts {
             wall_history: Vec::new(),
             wall_load: Vec::new(),
             wall_normal: Vec::new(),
+            walls_built_at: f64::NAN,
             servo,
             wall_rolling: Vec::new(),
             max_overlap: DEFAULT_MAX_OVERLAP,
@@ -1012,6 +1016,7 @@ impl Contacts {
         let n = p.len();
         let rebuild = self.rebuild_due.take().unwrap_or_else(|| self.list.needs_rebuild(&p.pos));
         debug_assert_eq!(rebuild, self.list.needs_rebuild(&p.pos), "stale rebuild test");
+        let rebuild = rebuild || self.meshes_moved(t);
         if rebuild {
             // Keep only what the merge of the contact indices needs of the old list.
             let old_rows = std::mem::take(&mut self.list.row_start);
@@ -1098,10 +1103,44 @@ impl Contacts {
         }
     }
 
+    /// Whether a moving mesh has moved more than half the skin since the last build of the wall slots
+    /// (an upper bound on its points' displacement: the turn times the radius of its bounding sphere, plus
+    /// the displacement of that sphere's centre): its candidates must then be found again.
+    fn meshes_moved(&self, t: f64) -> bool {
+        if self.walls_built_at.is_nan() {
+            return false;
+        }
+        let half_skin = 0.5 * self.list.skin();
+        self.walls.iter().filter(|w| w.moves()).any(|w| {
+            let (Shape::Mesh { mesh, .. }, then, now) = (&w.shape, w.at(self.walls_built_at), w.at(t)) else {
+                return false;
+            };
+            let (Shape::Mesh { rotation: r0, offset: o0, .. }, Shape::Mesh { rotation: r1, offset: o1, .. }) =
+                (then.shape, now.shape)
+            else {
+                return false;
+            };
+            let (lo, hi) = mesh.bounds();
+            let (c, rho) = (0.5 * (lo + hi), 0.5 * (hi - lo).length());
+            r1.angle_between(r0) * rho + ((r1 * c + o1) - (r0 * c + o0)).length() > half_skin
+        })
+    }
+
+    /// When the wall slots were last built, s (NaN: never), and setting it (a checkpoint's).
+    pub(crate) fn walls_built_at(&self) -> f64 {
+        self.walls_built_at
+    }
+
+    pub(crate) fn set_walls_built_at(&mut self, t: f64) {
+        self.walls_built_at = t;
+    }
+
     /// Finds each particle's candidate walls (a wall whose surface stays in place closer than radius +
-    /// skin: the particle moves less than skin/2 before the next build; every wall whose surface sweeps
-    /// through space, [`Wall::sweeps`]) and carries the wall history over.
+    /// skin: the particle moves less than skin/2 before the next build; a mesh too, moving or not, as it
+    /// forces a build once it has moved skin/2, [`Contacts::meshes_moved`]; every other wall whose surface
+    /// sweeps through space, [`Wall::sweeps`]) and carries the wall history over.
     fn build_wall_slots(&mut self, p: &Particles, t: f64) {
+        self.walls_built_at = t;
         let old_start = std::mem::take(&mut self.wall_start);
         let old_ids = std::mem::take(&mut self.wall_ids);
         let skin = self.list.skin();
@@ -1120,7 +1159,7 @@ impl Contacts {
         let walls: Vec<(bool, Posed)> = self.walls.iter().map(|w| (w.sweeps(), w.at(t))).collect();
         for i in 0..p.len() {
             for (w, (sweeps, wall)) in walls.iter().enumerate() {
-                if *sweeps || wall.contact(p.pos[i]).distance < p.radius[i] + skin {
+                if (*sweeps && !wall.is_mesh()) || wall.contact(p.pos[i]).distance < p.radius[i] + skin {
                     // A mesh gets a slot for each of the contacts a particle may have with it at once.
                     let slots = if wall.is_mesh() { MESH_CONTACTS } else { 1 };
                     self.wall_ids.extend(std::iter::repeat_n(w as u32, slots));

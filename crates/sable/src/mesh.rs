@@ -344,14 +344,25 @@ impl TriMesh {
     /// `out.len()`: the rest are not written). `scratch` is reused between calls.
     pub fn contacts(&self, x: DVec3, range: f64, scratch: &mut Vec<Candidate>, out: &mut [MeshContact]) -> usize {
         scratch.clear();
+        let mut any = false;
         for &t in self.near(x) {
-            let (point, feature) = nearest_on_triangle(x, self.corners(t as usize));
+            let corners = self.corners(t as usize);
+            // A triangle whose plane is out of range is: its nearest point is no nearer than its plane. (It
+            // cannot matter to the tests below either: the edges and vertices they ask about are in range.)
+            if (x - corners[0]).dot(self.normals[t as usize]).abs() >= range {
+                continue;
+            }
+            let (point, feature) = nearest_on_triangle(x, corners);
             let distance = if feature == Feature::Face {
                 (x - point).dot(self.normals[t as usize]).abs()
             } else {
                 (x - point).length()
             };
+            any |= distance < range;
             scratch.push(Candidate { triangle: t, feature, point, distance });
+        }
+        if !any {
+            return 0;
         }
         let mut found = 0;
         let distance_of = |t: u32| scratch.iter().find(|c| c.triangle == t);
