@@ -8,7 +8,7 @@ frictionless end plates 10 mm apart; 1000 glass beads (radius 0.9 to 1.1 mm, E =
 e = 0.5), the same initial positions in both codes (random, seed 1), dt = 1e-5 s, Hertz-Mindlin with
 tangential history. Both codes turn the mesh itself (sable: the mesh's angular_velocity; LIGGGHTS: fix
 move/mesh rotate) and run 2 s; the angle is measured as in bench/drum.py on the snapshots of the last
-0.5 s (tops of the particle centres in 2 mm bins over |x| < 0.6 R, a least-squares line).
+1 s, 20 snapshots (tops of the particle centres in 2 mm bins over |x| < 0.6 R, a least-squares line).
 
     python3 bench/drum_liggghts.py [--sable target/release/sable] [--out /tmp/drum-liggghts] [--frictions 0.3,0.6]
 """
@@ -126,7 +126,7 @@ series_every = {every}
     t0 = time.time()
     subprocess.run([a.sable, "run", f, "--out", out, "--quiet", "--threads", "1"], check=True, stdout=subprocess.DEVNULL)
     wall = time.time() - t0
-    snaps = sorted(glob.glob(os.path.join(out, "particles_*.vtp")))[-10:]
+    snaps = sorted(glob.glob(os.path.join(out, "particles_*.vtp")))[-20:]
     return [surface_angle(read_particles(s)[0]) for s in snaps], wall
 
 
@@ -175,7 +175,7 @@ run             {steps}
     subprocess.run(["mpirun", *root, "-np", "1", "liggghts", "-in", "in.drum", "-log", "log.txt"], cwd=out,
                    check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     wall = time.time() - t0
-    dumps = sorted(glob.glob(os.path.join(out, "dump.*.txt")), key=lambda s: int(s.split(".")[-2]))[-10:]
+    dumps = sorted(glob.glob(os.path.join(out, "dump.*.txt")), key=lambda s: int(s.split(".")[-2]))[-20:]
     angles = []
     for d in dumps:
         lines = open(d).read().splitlines()
