@@ -127,6 +127,12 @@ pub enum Violation {
 /// Largest overlap allowed before a run is stopped, as a fraction of the smaller radius, by default.
 pub const DEFAULT_MAX_OVERLAP: f64 = 0.5;
 
+/// Runs `f` in a function of its own, so that its code stays out of the caller's loop.
+#[inline(never)]
+fn out_of_line<R>(f: impl FnOnce() -> R) -> R {
+    f()
+}
+
 /// Materials, contact model, walls and the contact state of a granular system.
 #[derive(Debug, Clone)]
 pub struct Contacts {
@@ -1439,34 +1445,37 @@ impl Contacts {
                             if wall.is_mesh() {
                                 // A mesh: its MESH_CONTACTS slots at once, each contact in the slot of the
                                 // previous contact it continues (by its normal), so that its history
-                                // follows it over edges from triangle to triangle.
-                                let posed = wall.posed().expect("a mesh is a posed wall");
-                                let margin = if L::HYSTERESIS || L::SECOND_ORDER { skin } else { 0.0 };
-                                let none = WallContact { normal: DVec3::Z, distance: 0.0, velocity: DVec3::ZERO };
-                                let mut found = [none; MESH_CONTACTS];
-                                let n_found = posed.mesh_contacts(xi, ri + margin, &mut scratch, &mut found);
-                                if n_found > MESH_CONTACTS && bad_mesh == usize::MAX {
-                                    bad_mesh = ws;
-                                }
-                                let nf = n_found.min(MESH_CONTACTS);
-                                let normals = found.map(|c| c.normal);
-                                let group = lw..lw + MESH_CONTACTS;
-                                let slots = mesh::assign(&normals[..nf], &wnormal[group.clone()], &wtouch[group]);
-                                let mut used = [false; MESH_CONTACTS];
-                                for (c, slot) in slots.iter().enumerate().take(nf) {
-                                    let Some((s, continues)) = *slot else { continue };
-                                    used[s] = true;
-                                    if !continues {
-                                        wtouch[lw + s] = false;
+                                // follows it over edges from triangle to triangle. Out of line: its code
+                                // in the loop would slow the planes' loop down (1.3%, code layout).
+                                out_of_line(|| {
+                                    let posed = wall.posed().expect("a mesh is a posed wall");
+                                    let margin = if L::HYSTERESIS || L::SECOND_ORDER { skin } else { 0.0 };
+                                    let none = WallContact { normal: DVec3::Z, distance: 0.0, velocity: DVec3::ZERO };
+                                    let mut found = [none; MESH_CONTACTS];
+                                    let n_found = posed.mesh_contacts(xi, ri + margin, &mut scratch, &mut found);
+                                    if n_found > MESH_CONTACTS && bad_mesh == usize::MAX {
+                                        bad_mesh = ws;
                                     }
-                                    wall_contact!(found[c], wall.material(), i, k, xi, ri, lw + s, ws + s);
-                                    wnormal[lw + s] = found[c].normal;
-                                }
-                                for (s, used) in used.iter().enumerate() {
-                                    if !used {
-                                        wtouch[lw + s] = false;
+                                    let nf = n_found.min(MESH_CONTACTS);
+                                    let normals = found.map(|c| c.normal);
+                                    let group = lw..lw + MESH_CONTACTS;
+                                    let slots = mesh::assign(&normals[..nf], &wnormal[group.clone()], &wtouch[group]);
+                                    let mut used = [false; MESH_CONTACTS];
+                                    for (c, slot) in slots.iter().enumerate().take(nf) {
+                                        let Some((s, continues)) = *slot else { continue };
+                                        used[s] = true;
+                                        if !continues {
+                                            wtouch[lw + s] = false;
+                                        }
+                                        wall_contact!(found[c], wall.material(), i, k, xi, ri, lw + s, ws + s);
+                                        wnormal[lw + s] = found[c].normal;
                                     }
-                                }
+                                    for (s, used) in used.iter().enumerate() {
+                                        if !used {
+                                            wtouch[lw + s] = false;
+                                        }
+                                    }
+                                });
                                 ws += MESH_CONTACTS;
                                 continue;
                             }
