@@ -148,7 +148,21 @@ fn one_line(err: &clap::Error) -> String {
     line
 }
 
+/// Lets a closed pipe end the process quietly, as it does other command-line tools (`sable check FILE |
+/// head`): Rust ignores SIGPIPE, so a write to a closed pipe would otherwise fail and `println!` panic.
+fn die_quietly_on_sigpipe() {
+    use signal_hook::consts::SIGPIPE;
+    // SAFETY: the handler only restores the default action and raises the signal again, which is what
+    // `emulate_default_handler` is documented to do from inside a handler.
+    let _ = unsafe {
+        signal_hook::low_level::register(SIGPIPE, || {
+            let _ = signal_hook::low_level::emulate_default_handler(SIGPIPE);
+        })
+    };
+}
+
 fn main() -> ExitCode {
+    die_quietly_on_sigpipe();
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {

@@ -323,6 +323,17 @@ pub fn check(a: CheckArgs) -> Result<(), CliError> {
                 g.walls.len(),
                 g.skin
             );
+            // Each mesh's size, so that a wrong scale (a file in mm read as m) shows at once.
+            for (w, name) in g.walls.iter().zip(&g.wall_names) {
+                if let sable::wall::Shape::Mesh { mesh, .. } = &w.shape {
+                    let (lo, hi) = mesh.bounds();
+                    println!(
+                        "  mesh '{name}': {} triangles, {} vertices, from {lo} to {hi} m",
+                        mesh.triangles().len(),
+                        mesh.vertices().len()
+                    );
+                }
+            }
             if let Some(b) = &s.periodic {
                 let axes: Vec<&str> =
                     ["x", "y", "z"].into_iter().zip(b.axes()).filter(|(_, p)| *p).map(|(a, _)| a).collect();

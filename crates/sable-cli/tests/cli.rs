@@ -282,3 +282,25 @@ fn verify_passes_every_case_with_the_fixed_json_shape_and_writes_a_report() {
     assert_eq!(&std::fs::read(dir.join("convergence_dipole.png")).unwrap()[..4], b"\x89PNG");
     assert_eq!(&std::fs::read(dir.join("restitution.png")).unwrap()[..4], b"\x89PNG");
 }
+
+/// Output into a pipe that is already closed (`sable check FILE | head`, once `head` has exited) ends
+/// the process by SIGPIPE, as other tools, not with a panic.
+#[test]
+fn a_closed_pipe_ends_the_output_quietly() {
+    use std::os::unix::process::ExitStatusExt;
+    let example = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples/hopper.toml");
+    for _ in 0..3 {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_sable"))
+            .args(["check", example.to_str().unwrap()])
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take());
+        let out = child.wait_with_output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!stderr.contains("panicked"), "{stderr}");
+        // Killed by SIGPIPE (13) at its first line, or done before the pipe closed.
+        assert!(out.status.signal() == Some(13) || out.status.success(), "{:?}: {stderr}", out.status);
+    }
+}

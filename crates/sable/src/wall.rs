@@ -1,10 +1,11 @@
 //! Walls: the fixed or moving geometry particles touch. A wall is a [`Shape`] (an infinite plane, a
-//! cylinder, a disc or annulus, a rectangle) carried by a prescribed [`Motion`] (translation, rotation
-//! about an axis, sinusoidal oscillation, any combination), with a material. Each wall answers one query,
-//! [`Wall::contact`]: for a sphere centre, the unit normal from the wall to the centre, the distance of the
-//! centre from the wall's surface, and the wall's velocity at the contact point. The contact loop
-//! (`granular`) asks only that, so a new shape (a triangle mesh) is a new variant of [`Shape`] and its arm
-//! in each method below, nothing else.
+//! cylinder, a disc or annulus, a rectangle, a triangle mesh) carried by a prescribed [`Motion`]
+//! (translation, rotation about an axis, sinusoidal oscillation, any combination), with a material. Each
+//! wall answers one query, [`Posed::contact`]: for a sphere centre, the unit normal from the wall to the
+//! centre, the distance of the centre from the wall's surface, and the wall's velocity at the contact
+//! point. A mesh may touch a sphere at several places at once and also answers
+//! [`Posed::mesh_contacts`] (one contact per place, [`crate::mesh`]), which the contact loop (`granular`)
+//! asks instead, with a history slot per contact.
 //!
 //! The infinite plane is one-sided: particles are on the side its normal points to, and one that crosses
 //! it overlaps it more and more (the overlap limit stops the run). The bounded shapes are thin two-sided
