@@ -304,3 +304,56 @@ fn the_hopper_mesh_carries_the_fill_then_lets_it_all_out() {
     assert_eq!((sim.system.particles().len(), removed.count), (0, 300));
     assert!((removed.mass - mass).abs() < 1e-12 * mass);
 }
+
+/// The dynamic angle of repose of a drum's bed (degrees): the highest centre in bins of `bin` (m) across
+/// the middle 60% of the drum of radius `r`, fitted by a line (as `bench/drum.py`).
+fn surface_angle(pos: &[glam::DVec3], r: f64, bin: f64) -> f64 {
+    let mut tops = std::collections::BTreeMap::new();
+    for x in pos.iter().filter(|x| x.x.abs() < 0.6 * r) {
+        let top = tops.entry((x.x / bin).floor() as i64).or_insert(f64::NEG_INFINITY);
+        *top = f64::max(*top, x.z);
+    }
+    let pts: Vec<(f64, f64)> = tops.iter().map(|(&k, &z)| ((k as f64 + 0.5) * bin, z)).collect();
+    let n = pts.len() as f64;
+    let (xm, zm) = (pts.iter().map(|p| p.0).sum::<f64>() / n, pts.iter().map(|p| p.1).sum::<f64>() / n);
+    let num: f64 = pts.iter().map(|p| (p.0 - xm) * (p.1 - zm)).sum();
+    let den: f64 = pts.iter().map(|p| (p.0 - xm).powi(2)).sum();
+    (num / den).atan().to_degrees().abs()
+}
+
+/// `examples/drum.toml`, reduced (250 beads twice the size in a slice twice as wide, 3 rad/s, dt 2e-5 s,
+/// 1.5 s): the mean dynamic angle of repose over the last 0.5 s is far higher with friction 0.6 than with
+/// 0.1 (measured 25.8° and 9.1°; the full drum: 18.0° and 25.6° for 0.3 and 0.6, `python3 bench/drum.py`,
+/// and the same drum in LIGGGHTS, `python3 bench/drum_liggghts.py`).
+#[test]
+fn a_rougher_bed_stands_steeper_in_the_drum() {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples/drum.toml");
+    let mut angles = Vec::new();
+    for mu in ["0.1", "0.6"] {
+        let text = std::fs::read_to_string(&path)
+            .unwrap()
+            .replace("friction = 0.5", &format!("friction = {mu}"))
+            .replace("count = 1000", "count = 250")
+            .replace("radius_min = 0.0009", "radius_min = 0.0018")
+            .replace("radius_max = 0.0011", "radius_max = 0.0022")
+            .replace("max = [0.035, 0.01, 0.035]", "max = [0.035, 0.02, 0.035]")
+            .replace("region_max = [0.02, 0.01, 0.02]", "region_max = [0.02, 0.02, 0.02]")
+            .replace("angular_velocity = [0.0, 2.0, 0.0]", "angular_velocity = [0.0, 3.0, 0.0]")
+            .replace("dt = 4e-6", "dt = 2e-5");
+        let s = Scenario::from_toml(&text, path.parent().unwrap(), "drum").unwrap();
+        assert_eq!(s.steps(), 75_000);
+        let mut sys = s.build().unwrap();
+        let mut it = Integrator::new(s.scheme, s.dt).unwrap();
+        let mut seen = Vec::new();
+        for step in 1..=s.steps() {
+            it.step(&mut sys);
+            if step > 50_000 && step % 2500 == 0 {
+                seen.push(surface_angle(&sys.particles().pos, 0.03, 0.004));
+            }
+        }
+        angles.push(seen.iter().sum::<f64>() / seen.len() as f64);
+    }
+    eprintln!("angles of repose: {:.1}° (μ = 0.1), {:.1}° (μ = 0.6)", angles[0], angles[1]);
+    assert!(angles[1] > angles[0] + 8.0, "{angles:?}");
+    assert!((3.0..40.0).contains(&angles[0]) && (15.0..40.0).contains(&angles[1]), "{angles:?}");
+}
