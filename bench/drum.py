@@ -10,9 +10,10 @@ snapshot's mean and spread per friction.
 
     python3 bench/drum.py [--sable target/release/sable] [--out /tmp/drum-angle]
 """
-import argparse, math, os, statistics, subprocess, sys
+import argparse, os, statistics, subprocess, sys
 
 sys.path.insert(0, os.path.dirname(__file__))
+from surface import surface_angle  # noqa: E402
 from vtp import read_particles  # noqa: E402
 
 p = argparse.ArgumentParser()
@@ -21,19 +22,6 @@ p.add_argument("--out", default="/tmp/drum-angle")
 p.add_argument("--frictions", default="0.3,0.6")
 a = p.parse_args()
 R = 0.03
-
-
-def surface_angle(points):
-    bins = {}
-    for x, _, z in points:
-        if abs(x) < 0.6 * R:
-            k = math.floor(x / 0.002)
-            bins[k] = max(bins.get(k, -1.0), z)
-    xs = [(k + 0.5) * 0.002 for k in bins]
-    zs = list(bins.values())
-    xm, zm = sum(xs) / len(xs), sum(zs) / len(zs)
-    slope = sum((x - xm) * (z - zm) for x, z in zip(xs, zs)) / sum((x - xm) ** 2 for x in xs)
-    return math.degrees(math.atan(abs(slope)))
 
 
 base = open(os.path.join(os.path.dirname(__file__), "..", "examples", "drum.toml")).read()
@@ -48,6 +36,6 @@ for mu in a.frictions.split(","):
     subprocess.run([a.sable, "run", f, "--out", out, "--quiet"], check=True, stdout=subprocess.DEVNULL)
     # Snapshots every 12500 steps (0.05 s): the last second is the last 20.
     snaps = sorted(x for x in os.listdir(out) if x.startswith("particles_") and x.endswith(".vtp"))[-20:]
-    angles = [surface_angle(read_particles(os.path.join(out, s))[0]) for s in snaps]
+    angles = [surface_angle(read_particles(os.path.join(out, s))[0], R) for s in snaps]
     print(f"friction {mu}: dynamic angle of repose {statistics.mean(angles):.1f} deg "
           f"(standard deviation {statistics.stdev(angles):.1f} deg over {len(angles)} snapshots of the last second)")

@@ -15,6 +15,7 @@ move/mesh rotate) and run 2 s; the angle is measured as in bench/drum.py on the 
 import argparse, glob, math, os, random, shutil, statistics, subprocess, sys, time
 
 sys.path.insert(0, os.path.dirname(__file__))
+from surface import surface_angle  # noqa: E402
 from vtp import read_particles  # noqa: E402
 
 p = argparse.ArgumentParser()
@@ -43,19 +44,6 @@ with open(os.path.join(a.out, "beads.csv"), "w") as f:
     f.write("x,y,z,r\n")
     for x, y, z, r in beads:
         f.write(f"{x!r},{y!r},{z!r},{r!r}\n")
-
-
-def surface_angle(points):
-    bins = {}
-    for x, _, z in points:
-        if abs(x) < 0.6 * R:
-            k = math.floor(x / 0.002)
-            bins[k] = max(bins.get(k, -1.0), z)
-    xs = [(k + 0.5) * 0.002 for k in bins]
-    zs = list(bins.values())
-    xm, zm = sum(xs) / len(xs), sum(zs) / len(zs)
-    slope = sum((x - xm) * (z - zm) for x, z in zip(xs, zs)) / sum((x - xm) ** 2 for x in xs)
-    return math.degrees(math.atan(abs(slope)))
 
 
 def sable(mu):
@@ -127,7 +115,7 @@ series_every = {every}
     subprocess.run([a.sable, "run", f, "--out", out, "--quiet", "--threads", "1"], check=True, stdout=subprocess.DEVNULL)
     wall = time.time() - t0
     snaps = sorted(glob.glob(os.path.join(out, "particles_*.vtp")))[-20:]
-    return [surface_angle(read_particles(s)[0]) for s in snaps], wall
+    return [surface_angle(read_particles(s)[0], R) for s in snaps], wall
 
 
 def liggghts(mu):
@@ -181,7 +169,7 @@ run             {steps}
         lines = open(d).read().splitlines()
         k = lines.index(next(l for l in lines if l.startswith("ITEM: ATOMS")))
         pts = [tuple(map(float, l.split()[1:4])) for l in lines[k + 1:] if l.strip()]
-        angles.append(surface_angle(pts))
+        angles.append(surface_angle(pts, R))
     lost = N - len(pts)
     return angles, wall, lost
 

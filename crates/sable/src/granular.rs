@@ -1126,8 +1126,7 @@ impl Contacts {
             else {
                 return false;
             };
-            let (lo, hi) = mesh.bounds();
-            let (c, rho) = (0.5 * (lo + hi), 0.5 * (hi - lo).length());
+            let (c, rho) = mesh.bounding_sphere();
             r1.angle_between(r0) * rho + ((r1 * c + o1) - (r0 * c + o0)).length() > half_skin
         })
     }

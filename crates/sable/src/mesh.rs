@@ -155,6 +155,8 @@ pub struct TriMesh {
     edge_triangles: Rows,
     /// The triangles of each vertex.
     vertex_triangles: Rows,
+    /// A sphere holding every vertex: centre and radius, m (the bounding box's centre and half-diagonal).
+    sphere: (DVec3, f64),
     grid: Grid,
 }
 
@@ -244,6 +246,8 @@ impl TriMesh {
         let vertex_pairs: Vec<(u32, u32)> =
             triangles.iter().enumerate().flat_map(|(t, tri)| tri.map(|v| (v, t as u32))).collect();
         let vertex_triangles = Rows::from_pairs(vertices.len(), &vertex_pairs);
+        let (lo, hi) =
+            vertices.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)));
         let mut mesh = TriMesh {
             vertices,
             triangles,
@@ -251,6 +255,7 @@ impl TriMesh {
             triangle_edges,
             edge_triangles,
             vertex_triangles,
+            sphere: (0.5 * (lo + hi), 0.5 * (hi - lo).length()),
             grid: Grid::default(),
         };
         mesh.grid = mesh.build_grid(range);
@@ -293,6 +298,33 @@ impl TriMesh {
     /// The lower and upper corners of the mesh's bounding box, m.
     pub fn bounds(&self) -> (DVec3, DVec3) {
         self.vertices.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)))
+    }
+
+    /// A sphere holding every vertex (the bounding box's centre and half-diagonal), m.
+    pub fn bounding_sphere(&self) -> (DVec3, f64) {
+        self.sphere
+    }
+
+    /// Triangle `t`'s nearest point to `x`, where it lies on the triangle, and its distance (for a face
+    /// point, along the triangle's normal).
+    #[inline]
+    fn candidate(&self, x: DVec3, t: u32) -> Candidate {
+        let (point, feature) = nearest_on_triangle(x, self.corners(t as usize));
+        let n = self.normals[t as usize];
+        let distance = if feature == Feature::Face { (x - point).dot(n).abs() } else { (x - point).length() };
+        Candidate { triangle: t, feature, point, distance }
+    }
+
+    /// The contact normal of candidate `c` for the centre `x`: the face's normal on the centre's side, or
+    /// from an edge or vertex point to the centre (exactly on it: any normal of the triangle is as good).
+    #[inline]
+    fn normal_of(&self, x: DVec3, c: &Candidate) -> DVec3 {
+        let n = self.normals[c.triangle as usize];
+        if c.feature == Feature::Face || c.distance == 0.0 {
+            if (x - c.point).dot(n) < 0.0 { -n } else { n }
+        } else {
+            (x - c.point) / c.distance
+        }
     }
 
     fn build_grid(&self, range: f64) -> Grid {
@@ -352,14 +384,9 @@ impl TriMesh {
             if (x - corners[0]).dot(self.normals[t as usize]).abs() >= range {
                 continue;
             }
-            let (point, feature) = nearest_on_triangle(x, corners);
-            let distance = if feature == Feature::Face {
-                (x - point).dot(self.normals[t as usize]).abs()
-            } else {
-                (x - point).length()
-            };
-            any |= distance < range;
-            scratch.push(Candidate { triangle: t, feature, point, distance });
+            let c = self.candidate(x, t);
+            any |= c.distance < range;
+            scratch.push(c);
         }
         if !any {
             return 0;
@@ -410,15 +437,7 @@ impl TriMesh {
                     continue;
                 }
                 if found < out.len() {
-                    let normal = match c.feature {
-                        Feature::Face => {
-                            let n = self.normals[tri];
-                            if (x - c.point).dot(n) < 0.0 { -n } else { n }
-                        }
-                        // Exactly on an edge or a vertex: any normal of a triangle there is as good.
-                        _ if c.distance == 0.0 => self.normals[tri],
-                        _ => (x - c.point) / c.distance,
-                    };
+                    let normal = self.normal_of(x, c);
                     out[found] = MeshContact { normal, distance: c.distance, point: c.point, triangle: c.triangle };
                 }
                 found += 1;
@@ -436,21 +455,9 @@ impl TriMesh {
     /// The triangle of the nearest point of the mesh to `x` within its range (mesh frame), with the
     /// normal and the distance there.
     pub fn nearest_triangle(&self, x: DVec3) -> Option<(u32, DVec3, f64)> {
-        let mut best: Option<(u32, DVec3, f64)> = None;
-        for &t in self.near(x) {
-            let (q, feature) = nearest_on_triangle(x, self.corners(t as usize));
-            let n = self.normals[t as usize];
-            let d = if feature == Feature::Face { (x - q).dot(n).abs() } else { (x - q).length() };
-            if best.is_none_or(|b| d < b.2) {
-                let normal = if feature == Feature::Face || d == 0.0 {
-                    if (x - q).dot(n) < 0.0 { -n } else { n }
-                } else {
-                    (x - q) / d
-                };
-                best = Some((t, normal, d));
-            }
-        }
-        best
+        let near = self.near(x).iter().map(|&t| self.candidate(x, t));
+        let best = near.min_by(|a, b| a.distance.total_cmp(&b.distance))?;
+        Some((best.triangle, self.normal_of(x, &best), best.distance))
     }
 
     /// The numbers that define the mesh (vertices of each triangle, in order), for fingerprints.
