@@ -357,3 +357,72 @@ fn a_rougher_bed_stands_steeper_in_the_drum() {
     assert!(angles[1] > angles[0] + 8.0, "{angles:?}");
     assert!((3.0..40.0).contains(&angles[0]) && (15.0..40.0).contains(&angles[1]), "{angles:?}");
 }
+
+/// The floor's and the silo wall's vertical loads (N) and the mass inside (kg), at given steps.
+struct Fill {
+    walls: [usize; 2],
+    at: Vec<u64>,
+    rows: Vec<(f64, f64, f64)>,
+}
+
+impl sable::Output for Fill {
+    fn record(&mut self, step: u64, sys: &System, _: &Integrator) -> Result<(), sable::run::OutputError> {
+        if self.at.contains(&step) {
+            let loads = sys.contacts().unwrap().wall_loads(glam::DVec3::ZERO);
+            let mass = sys.particles().mass.iter().sum::<f64>();
+            self.rows.push((mass, -loads[self.walls[0]].force.z, -loads[self.walls[1]].force.z));
+        }
+        Ok(())
+    }
+}
+
+/// `examples/janssen.toml`, reduced (a silo of 5 bead diameters, layers of 110 beads every 0.2 s, dt 2e-5
+/// s, 1.8 s): once four layers are in, the floor's load stops growing (measured 0.0349 N after the fourth,
+/// 0.0350 N after the eighth, while the weight doubles) and the wall carries the rest; floor and wall
+/// together carry the weight within 1.5%. The full silo: `python3 bench/janssen.py` (docs/GRANULAR.md).
+#[test]
+fn the_silo_floor_load_saturates_while_the_wall_carries_the_rest() {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples/janssen.toml");
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("dt = 1e-05", "dt = 2e-05")
+        .replace("t_end = 3.595", "t_end = 1.795")
+        .replace("min = [-0.015, -0.015, -0.01]", "min = [-0.006, -0.006, -0.01]")
+        .replace("max = [0.015, 0.015, 0.3]", "max = [0.006, 0.006, 0.12]")
+        .replace("radius = 0.012", "radius = 0.005")
+        .replace("length = 0.3", "length = 0.12")
+        .replace("point = [0.0, 0.0, 0.22]", "point = [0.0, 0.0, 0.06]")
+        .replace("region_radius = 0.0115", "region_radius = 0.0045")
+        .replace("length = 0.07", "length = 0.03")
+        .replace("per_event = 900", "per_event = 110")
+        .replace("every = 40000", "every = 10000");
+    let s = Scenario::from_toml(&text, path.parent().unwrap(), "janssen").unwrap();
+    assert_eq!(s.steps(), 89_750);
+    let names = s.granular.as_ref().unwrap().wall_names.clone();
+    let wall = |n: &str| names.iter().position(|x| x == n).unwrap();
+    let mut sim = s.simulation().unwrap();
+    // Just before each new layer arrives (every 10 000 steps), the previous one has settled.
+    let mut fill = Fill {
+        walls: [wall("floor"), wall("silo")],
+        at: (1..=8).map(|k| (k + 1) * 10_000 - 250).collect(),
+        rows: vec![],
+    };
+    assert_eq!(sim.run(s.steps(), &mut [&mut fill], None, None).unwrap(), sable::RunEnd::Done);
+    assert_eq!(fill.rows.len(), 8);
+    for (k, &(m, floor, silo)) in fill.rows.iter().enumerate() {
+        eprintln!(
+            "layer {}: weight {:.4} N, floor {floor:.4} N, silo wall {silo:.4} N ({:.3} of the weight)",
+            k + 1,
+            m * 9.81,
+            (floor + silo) / (m * 9.81)
+        );
+    }
+    let (m4, floor4, _) = fill.rows[3];
+    let (m8, floor8, silo8) = fill.rows[7];
+    assert!(m8 > 1.8 * m4, "the fill grows: {m4} to {m8} kg");
+    assert!((floor8 - floor4).abs() < 0.03 * floor4, "the floor's load saturates: {floor4} then {floor8} N");
+    assert!(floor8 < 0.55 * m8 * 9.81 && silo8 > 0.45 * m8 * 9.81, "the wall carries the rest: {silo8} N");
+    for &(m, floor, silo) in &fill.rows[3..] {
+        assert!((floor + silo - m * 9.81).abs() < 0.015 * m * 9.81, "the weight is carried: {floor} + {silo} N");
+    }
+}
