@@ -259,9 +259,24 @@ pub fn run(a: RunArgs) -> Result<(), CliError> {
         print_summary(&summary);
         if let Some(d) = out_dir {
             println!("outputs in {}", d.display());
+            if s.output.vtk_every.unwrap_or(0) > 0 {
+                println!("{}", paraview_hint(&d));
+            }
         }
     }
     Ok(())
+}
+
+/// How to see the particles of `dir` in ParaView as spheres of their radius. Point Gaussian's defaults
+/// (no scale array, or one passed through a scale function) draw every particle at one size, about a metre
+/// across for sable's SI radii.
+fn paraview_hint(dir: &std::path::Path) -> String {
+    format!(
+        "  ParaView: open {}; Representation \"Point Gaussian\", Shader Preset \"Sphere\", Gaussian Radius 1, \
+         \"Scale By Array\" on with Scale Array \"radius\", \"Use Scale Function\" off (advanced properties, \
+         the gear icon)",
+        dir.join("particles.pvd").display()
+    )
 }
 
 /// Refuses a `--resume DIR` that cannot be resumed, before anything is read or created: DIR missing or

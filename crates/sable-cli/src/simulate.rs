@@ -374,6 +374,7 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
     if let Some(d) = &dir {
         if !opts.resume {
             output::ensure_dir(d)?;
+            note_cleared(d, &vtk::clear_snapshots(d, None)?);
         }
         let mut kept = Vec::new();
         if opts.resume {
@@ -393,6 +394,8 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
             }
             first_step = sys.steps + 1;
             (pvd, kept) = truncate_outputs(d, sys.steps, scenario)?;
+            // Snapshots after the checkpoint are the interrupted run's; this run writes its own.
+            note_cleared(d, &vtk::clear_snapshots(d, Some(sys.steps))?);
         }
         if let Some(every) = series_every {
             let mut kept = kept.into_iter();
@@ -443,7 +446,7 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
                 .filter(|(_, f)| d.join(f).exists())
                 .collect()
         });
-        outputs.push(Box::new(VtkOutput { dir: d.clone(), every, pvd, meshes }));
+        outputs.push(Box::new(VtkOutput { dir: d.clone(), every, last: steps, pvd, meshes }));
     }
     let show_progress = !opts.quiet && std::io::stderr().is_terminal();
     let mut progress =
@@ -580,6 +583,19 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
     Ok((summary, sys))
 }
 
+/// Says on stderr which files of an earlier run [`vtk::clear_snapshots`] removed from `dir`.
+fn note_cleared(dir: &Path, removed: &[String]) {
+    match removed {
+        [] => {}
+        [one] => eprintln!("note: removed {one}, which an earlier run left in {}", dir.display()),
+        [first, .., last] => eprintln!(
+            "note: removed {} files an earlier run left in {} ({first} … {last})",
+            removed.len(),
+            dir.display()
+        ),
+    }
+}
+
 fn output_error(e: CliError) -> OutputError {
     match e {
         CliError::Output(m)
@@ -590,10 +606,12 @@ fn output_error(e: CliError) -> OutputError {
     }
 }
 
-/// The `.vtp` snapshots and their `.pvd` collection, every `every` steps.
+/// The `.vtp` snapshots and their `.pvd` collection, every `every` steps and at the run's last step.
 struct VtkOutput {
     dir: PathBuf,
     every: u64,
+    /// The run's last step: the final state is written whatever `every` is.
+    last: u64,
     pvd: PvdEntries,
     /// With triangle meshes: their surfaces at the same steps (`meshes_<step>.vtp`, `meshes.pvd`).
     meshes: Option<PvdEntries>,
@@ -601,7 +619,7 @@ struct VtkOutput {
 
 impl Output for VtkOutput {
     fn record(&mut self, step: u64, sys: &System, it: &Integrator) -> Result<(), OutputError> {
-        if step.is_multiple_of(self.every) {
+        if step.is_multiple_of(self.every) || step == self.last {
             let name = format!("particles_{step:09}.vtp");
             vtk::write_vtp(&self.dir.join(&name), sys, &it.contact_forces()).map_err(output_error)?;
             self.pvd.push((sys.time, name));

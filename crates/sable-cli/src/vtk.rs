@@ -30,6 +30,15 @@ fn f64_array(out: &mut String, name: &str, comps: usize, values: impl Iterator<I
     );
 }
 
+/// An integer array: `vtk_type` names the type of the little-endian `bytes` (`Int32`, `Int64`).
+fn int_array(out: &mut String, name: &str, vtk_type: &str, bytes: &[u8]) {
+    let _ = writeln!(
+        out,
+        "<DataArray type=\"{vtk_type}\" Name=\"{name}\" NumberOfComponents=\"1\" format=\"binary\">{}</DataArray>",
+        encode(bytes)
+    );
+}
+
 fn vec_array(out: &mut String, name: &str, v: &[DVec3]) {
     f64_array(out, name, 3, v.iter().flat_map(|x| x.to_array()));
 }
@@ -57,8 +66,12 @@ pub fn write_vtp(path: &Path, sys: &System, force: &[DVec3]) -> Result<(), CliEr
     } else {
         f64_array(&mut s, "force", 3, std::iter::repeat_n(0.0, 3 * n));
     }
-    f64_array(&mut s, "material", 1, p.material.iter().map(|&m| m as f64));
-    f64_array(&mut s, "id", 1, p.id.iter().map(|&i| i as f64));
+    // Integers, so that ParaView's thresholds and colour maps treat them as categories and exact ids.
+    let material: Vec<u8> =
+        p.material.iter().flat_map(|&m| i32::try_from(m).unwrap_or(i32::MAX).to_le_bytes()).collect();
+    int_array(&mut s, "material", "Int32", &material);
+    let id: Vec<u8> = p.id.iter().flat_map(|&i| i64::try_from(i).unwrap_or(i64::MAX).to_le_bytes()).collect();
+    int_array(&mut s, "id", "Int64", &id);
     s.push_str("</PointData>\n<Points>\n");
     // In a periodic box the positions are written wrapped into it (between neighbour-list builds a
     // particle may be up to half the skin beyond a periodic face).
@@ -76,11 +89,17 @@ pub fn write_vtp(path: &Path, sys: &System, force: &[DVec3]) -> Result<(), CliEr
     write_atomic(path, s.as_bytes())
 }
 
-/// Writes the `.pvd` collection of `(time, file name)` snapshots.
+/// A simulated time as ParaView's time axis shows it: the clock's sum of steps rounded to 12 significant
+/// digits (0.3 rather than 0.30000000000021737; steps of 1e-12 of the time are still told apart).
+pub fn tidy_time(t: f64) -> f64 {
+    format!("{t:.11e}").parse().unwrap_or(t)
+}
+
+/// Writes the `.pvd` collection of `(time, file name)` snapshots (times as [`tidy_time`]).
 pub fn write_pvd(path: &Path, entries: &[(f64, String)]) -> Result<(), CliError> {
     let mut s = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n");
     for (t, file) in entries {
-        let _ = writeln!(s, "<DataSet timestep=\"{t:e}\" part=\"0\" file=\"{file}\"/>");
+        let _ = writeln!(s, "<DataSet timestep=\"{:e}\" part=\"0\" file=\"{file}\"/>", tidy_time(*t));
     }
     s.push_str("</Collection>\n</VTKFile>\n");
     write_atomic(path, s.as_bytes())
@@ -128,4 +147,35 @@ pub fn write_meshes(path: &Path, sys: &System) -> Result<(), CliError> {
     let _ = writeln!(s, "<DataArray type=\"Int64\" Name=\"offsets\" format=\"binary\">{}</DataArray>", encode(&offs));
     s.push_str("</Polys>\n</Piece>\n</PolyData>\n</VTKFile>\n");
     write_atomic(path, s.as_bytes())
+}
+
+/// The step of a snapshot file this module writes (`particles_<step>.vtp`, `meshes_<step>.vtp`, the step
+/// in 9 or more digits), `None` for any other name.
+pub fn snapshot_step(name: &str) -> Option<u64> {
+    let digits = name.strip_prefix("particles_").or_else(|| name.strip_prefix("meshes_"))?.strip_suffix(".vtp")?;
+    (digits.len() >= 9 && digits.bytes().all(|b| b.is_ascii_digit())).then(|| digits.parse().ok()).flatten()
+}
+
+/// Removes from `dir` the snapshots (see [`snapshot_step`]) of steps after `after` (`None`: all of them,
+/// and the `.pvd` collections): those of an earlier run, which ParaView would show with this one's. Returns
+/// the names removed, sorted.
+pub fn clear_snapshots(dir: &Path, after: Option<u64>) -> Result<Vec<String>, CliError> {
+    let Ok(entries) = std::fs::read_dir(dir) else { return Ok(Vec::new()) };
+    let mut removed = Vec::new();
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let stale = match (snapshot_step(&name), after) {
+            (Some(step), Some(after)) => step > after,
+            (Some(_), None) => true,
+            (None, None) => name == "particles.pvd" || name == "meshes.pvd",
+            (None, Some(_)) => false,
+        };
+        if stale && e.file_type().is_ok_and(|t| t.is_file()) {
+            std::fs::remove_file(e.path())
+                .map_err(|err| CliError::Output(format!("cannot remove {}: {err}", e.path().display())))?;
+            removed.push(name);
+        }
+    }
+    removed.sort();
+    Ok(removed)
 }

@@ -99,6 +99,62 @@ fn run_writes_vtp_pvd_series_plot_and_snapshot() {
     }
 }
 
+/// The binary payload of a `.vtp` array (after its UInt64 length header) and its declared type.
+fn vtp_array(vtp: &str, name: &str) -> (String, Vec<u8>) {
+    let tag = vtp.split("<DataArray").find(|a| a.contains(&format!("Name=\"{name}\""))).expect(name);
+    let ty = tag.split("type=\"").nth(1).unwrap().split('"').next().unwrap().to_string();
+    let b64 = tag.split('>').nth(1).unwrap().split('<').next().unwrap();
+    let raw = base64::Engine::decode(&base64::engine::general_purpose::STANDARD, b64.trim()).unwrap();
+    (ty, raw[8..].to_vec())
+}
+
+/// The final state is written whatever `vtk_every` is; snapshot times are the step's time as written in
+/// the scenario (1e-4, not 1.0000000000000972e-4); material and id are integer arrays; the snapshots an
+/// earlier run left in the directory are removed and named (other files kept), and the summary says how to
+/// see the particles in ParaView.
+#[test]
+fn run_writes_the_final_state_exact_times_integer_ids_and_clears_stale_snapshots() {
+    let dir = tmp("run_final_state");
+    let file = write(&dir, "two.toml", &TWO_SPHERES.replace("vtk_every = 250", "vtk_every = 200"));
+    let out = dir.join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    for stale in ["particles_000000300.vtp", "meshes_000000200.vtp", "particles.pvd", "notes.txt"] {
+        std::fs::write(out.join(stale), "an earlier run's").unwrap();
+    }
+    let o = sable(&["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("removed 3 files an earlier run left in")
+            && err.contains("meshes_000000200.vtp … particles_000000300.vtp"),
+        "{err}"
+    );
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("\"Scale By Array\" on") && stdout.contains("\"Use Scale Function\" off"), "{stdout}");
+    assert_eq!(std::fs::read_to_string(out.join("notes.txt")).unwrap(), "an earlier run's");
+    let mut names: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".vtp"))
+        .collect();
+    names.sort();
+    assert_eq!(
+        names,
+        ["particles_000000000.vtp", "particles_000000200.vtp", "particles_000000400.vtp", "particles_000000500.vtp"]
+    );
+    let pvd = std::fs::read_to_string(out.join("particles.pvd")).unwrap();
+    for (t, step) in [("0e0", 0), ("4e-5", 200), ("8e-5", 400), ("1e-4", 500)] {
+        let entry = format!("<DataSet timestep=\"{t}\" part=\"0\" file=\"particles_{step:09}.vtp\"/>");
+        assert!(pvd.contains(&entry), "{entry} in {pvd}");
+    }
+    let vtp = std::fs::read_to_string(out.join("particles_000000500.vtp")).unwrap();
+    let (ty, material) = vtp_array(&vtp, "material");
+    assert_eq!((ty.as_str(), material), ("Int32", vec![0; 8]));
+    let (ty, id) = vtp_array(&vtp, "id");
+    let ids: Vec<i64> = id.chunks(8).map(|c| i64::from_le_bytes(c.try_into().unwrap())).collect();
+    assert_eq!((ty.as_str(), ids), ("Int64", vec![0, 1]));
+}
+
 #[test]
 fn check_reports_unknown_keys_with_their_line() {
     let dir = tmp("check_bad");

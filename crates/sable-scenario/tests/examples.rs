@@ -426,3 +426,83 @@ fn the_silo_floor_load_saturates_while_the_wall_carries_the_rest() {
         assert!((floor + silo - m * 9.81).abs() < 0.015 * m * 9.81, "the weight is carried: {floor} + {silo} N");
     }
 }
+
+/// The discharged mass (kg) against time (s) every `every` steps, and the bulk density (kg/m³) of the fill
+/// at step `fill_at`: the particle volume with centres in the middle half of the bed's height, over that
+/// slab of a cylinder of radius `radius` (m) (as `bench/beverloo.py`).
+struct Discharge {
+    every: u64,
+    fill_at: u64,
+    radius: f64,
+    density: f64,
+    rows: Vec<(f64, f64)>,
+    bulk_density: f64,
+}
+
+impl sable::Output for Discharge {
+    fn record(&mut self, step: u64, sys: &System, _: &Integrator) -> Result<(), sable::run::OutputError> {
+        if step.is_multiple_of(self.every) {
+            self.rows.push((sys.time, sys.removed().mass));
+        }
+        if step == self.fill_at {
+            let p = sys.particles();
+            let top = p.pos.iter().map(|x| x.z).fold(0.0, f64::max);
+            let (lo, hi) = (0.25 * top, 0.75 * top);
+            let volume: f64 = (0..p.len())
+                .filter(|&i| (lo..=hi).contains(&p.pos[i].z))
+                .map(|i| 4.0 / 3.0 * std::f64::consts::PI * p.radius[i].powi(3))
+                .sum();
+            self.bulk_density = self.density * volume / (std::f64::consts::PI * self.radius.powi(2) * (hi - lo));
+        }
+        Ok(())
+    }
+}
+
+/// The least-squares slope of the discharged mass against time while `from` to `to` of `total` (kg) has
+/// left (kg/s).
+fn discharge_rate(rows: &[(f64, f64)], total: f64, from: f64, to: f64) -> f64 {
+    let w: Vec<&(f64, f64)> = rows.iter().filter(|r| (from * total..=to * total).contains(&r.1)).collect();
+    assert!(w.len() >= 10, "{} rows between {from} and {to} of the mass out", w.len());
+    let n = w.len() as f64;
+    let (tm, mm) = (w.iter().map(|r| r.0).sum::<f64>() / n, w.iter().map(|r| r.1).sum::<f64>() / n);
+    w.iter().map(|r| (r.0 - tm) * (r.1 - mm)).sum::<f64>() / w.iter().map(|r| (r.0 - tm).powi(2)).sum::<f64>()
+}
+
+/// `examples/silo.toml`, reduced (2500 beads of E = 2 MPa, dt 2e-5 s, the gate open at 0.4 s, 1.2 s): the
+/// discharge through the 6 d orifice runs at Beverloo's rate W = C ρ_b √g (D − k d)^{5/2} with the
+/// constants `python3 bench/beverloo.py` fits over orifices of 5 to 10 d (C = 0.525, k = 1.49) within 10%,
+/// and at the same rate within 6% while 10–30% and 30–50% of the fill has left (the fill's height falls
+/// from 2 D to 1.3 D; measured 17.8 and 18.3 g/s against Beverloo's 18.9 g/s).
+#[test]
+fn the_silo_drains_at_beverloos_rate_whatever_the_fill_height() {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples/silo.toml");
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("dt = 4e-6", "dt = 2e-5")
+        .replace("young = 1e7 ", "young = 2e6 ")
+        .replace("count = 1500", "count = 2500")
+        .replace("region_max = [0.0105, 0.0105, 0.07]", "region_max = [0.0105, 0.0105, 0.1]")
+        .replace("until = 0.3 ", "until = 0.4 ");
+    let s = Scenario::from_toml(&text, path.parent().unwrap(), "silo").unwrap();
+    assert_eq!(s.steps(), 60_000);
+    let mut sim = s.simulation().unwrap();
+    let total: f64 = sim.system.particles().mass.iter().sum();
+    let mut out =
+        Discharge { every: 250, fill_at: 19_000, radius: 0.015, density: 2500.0, rows: vec![], bulk_density: 0.0 };
+    assert_eq!(sim.run(s.steps(), &mut [&mut out], None, None).unwrap(), sable::RunEnd::Done);
+    let (early, late) = (discharge_rate(&out.rows, total, 0.1, 0.3), discharge_rate(&out.rows, total, 0.3, 0.5));
+    let (c, k, d, orifice): (f64, f64, f64, f64) = (0.525, 1.49, 0.002, 0.012);
+    let beverloo = c * out.bulk_density * 9.81f64.sqrt() * (orifice - k * d).powf(2.5);
+    eprintln!(
+        "bulk density {:.0} kg/m³; W = {:.2} g/s (10-30% out), {:.2} g/s (30-50%); Beverloo {:.2} g/s",
+        out.bulk_density,
+        early * 1e3,
+        late * 1e3,
+        beverloo * 1e3
+    );
+    assert!((1300.0..1700.0).contains(&out.bulk_density), "bulk density {}", out.bulk_density);
+    for w in [early, late] {
+        assert!((w - beverloo).abs() < 0.1 * beverloo, "W = {w} kg/s against Beverloo's {beverloo}");
+    }
+    assert!((early - late).abs() < 0.06 * late, "{early} then {late} kg/s");
+}
