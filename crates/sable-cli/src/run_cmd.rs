@@ -19,9 +19,13 @@ pub struct RunArgs {
     /// Output directory (overrides `[output] dir`; default `out/<scenario name>`).
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
-    /// No progress bar.
+    /// No progress bar or status lines.
     #[arg(long)]
     quiet: bool,
+    /// When stderr is not a terminal (a batch job): seconds between status lines (step, time, rate, time
+    /// left, kinetic energy, contacts); on a terminal a progress bar is shown instead.
+    #[arg(long, value_name = "SECONDS", default_value_t = 5.0, value_parser = parse_status_every)]
+    status_every: f64,
     /// Worker threads (default: the scenario's `threads`, else all cores).
     #[arg(long, value_parser = parse_threads)]
     threads: Option<usize>,
@@ -95,6 +99,13 @@ fn parse_threads(s: &str) -> Result<usize, String> {
     match s.parse::<usize>() {
         Ok(t) if (1..=MAX).contains(&t) => Ok(t),
         _ => Err(format!("'{s}' is not allowed: must be a whole number from 1 to {MAX}")),
+    }
+}
+
+fn parse_status_every(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if (0.0..=1e6).contains(&x) => Ok(x),
+        _ => Err(format!("'{s}' is not allowed: must be a number of seconds from 0 to 1e6")),
     }
 }
 
@@ -248,6 +259,7 @@ pub fn run(a: RunArgs) -> Result<(), CliError> {
     let opts = RunOptions {
         out_dir: out_dir.clone(),
         quiet: a.quiet || a.json,
+        status_every: std::time::Duration::from_secs_f64(a.status_every),
         threads: a.threads,
         resume: a.resume.is_some(),
         allow: a.allow_change.clone(),
@@ -433,7 +445,7 @@ pub fn bench(a: BenchArgs) -> Result<(), CliError> {
         )));
     }
     let s = bench_scenario(&a.input, a.steps, a.scheme, a.dt, &a.dashpot)?;
-    let opts = RunOptions { out_dir: None, quiet: true, threads: a.threads, resume: false, allow: Vec::new() };
+    let opts = RunOptions { out_dir: None, quiet: true, threads: a.threads, ..RunOptions::default() };
     let (r, _) = simulate::run(&s, &opts)?;
     if a.json {
         let doc = serde_json::json!({
@@ -475,7 +487,7 @@ pub fn scaling(a: ScalingArgs) -> Result<(), CliError> {
     println!("{:>10} {:>8} {:>14} {:>16} {:>12}", "n", "threads", "s_per_step", "particle_steps/s", "contacts/p");
     for input in &a.inputs {
         let s = bench_scenario(input, a.steps, a.scheme, 5e-6, "lagged")?;
-        let opts = RunOptions { out_dir: None, quiet: true, threads: a.threads, resume: false, allow: Vec::new() };
+        let opts = RunOptions { out_dir: None, quiet: true, threads: a.threads, ..RunOptions::default() };
         let (r, _) = simulate::run(&s, &opts)?;
         let per_step = r.seconds / r.steps as f64;
         println!(

@@ -27,8 +27,10 @@ use crate::{output, plot, render, vtk};
 pub struct RunOptions {
     /// Output directory (`None`: no output files at all).
     pub out_dir: Option<PathBuf>,
-    /// No progress bar.
+    /// No progress bar or status lines.
     pub quiet: bool,
+    /// When stderr is not a terminal: the interval between status lines (zero: every 64 steps).
+    pub status_every: Duration,
     /// Worker threads (`None`: the scenario's, else all cores).
     pub threads: Option<usize>,
     /// Continue from the checkpoint in `out_dir`.
@@ -448,9 +450,12 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
         });
         outputs.push(Box::new(VtkOutput { dir: d.clone(), every, last: steps, pvd, meshes }));
     }
-    let show_progress = !opts.quiet && std::io::stderr().is_terminal();
-    let mut progress =
-        Progress { bar: None, start: Instant::now(), total: steps, on: show_progress, particle_steps: 0 };
+    let mode = match (opts.quiet, std::io::stderr().is_terminal()) {
+        (true, _) => ProgressMode::Off,
+        (false, true) => ProgressMode::Bar,
+        (false, false) => ProgressMode::Lines,
+    };
+    let mut progress = Progress::new(mode, steps, opts.status_every);
     let mut store = dir.as_ref().map(|d| DirStore { dir: d.clone() });
     sim.checkpoint_every = checkpoint_every;
     let stop = stop_flag();
@@ -670,35 +675,103 @@ impl Output for CsvOutput {
     }
 }
 
-/// The progress bar on a terminal, shown once a run has lasted a second.
+/// How a run reports its progress on stderr: a bar on a terminal (shown once the run has lasted a second),
+/// a status line every [`RunOptions::status_every`] otherwise (a batch job's log, as LIGGGHTS' `thermo`), or nothing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum ProgressMode {
+    Bar,
+    Lines,
+    Off,
+}
+
+/// The progress of a run: the rate and the time left are this process's own (steps since it started over
+/// the time since then), so that neither starts at billions of steps per second nor at an ETA of 0 s
+/// (indicatif's estimate saw the bar's first update jump by thousands of steps).
 struct Progress {
     bar: Option<ProgressBar>,
-    start: Instant,
+    mode: ProgressMode,
+    /// When the first step of this invocation was taken, and its step number less one.
+    start: Option<(Instant, u64)>,
+    /// When the last status line was printed, and the interval between them.
+    last_line: Option<Instant>,
+    every: Duration,
     total: u64,
-    on: bool,
     /// The particles of each step taken, summed.
     particle_steps: u64,
 }
 
+impl Progress {
+    fn new(mode: ProgressMode, total: u64, every: Duration) -> Self {
+        Progress { bar: None, mode, start: None, last_line: None, every, total, particle_steps: 0 }
+    }
+
+    /// Steps per second since the start and the seconds left at that rate (`None` at the start).
+    fn rate(&self, step: u64) -> Option<(f64, f64)> {
+        let (t0, s0) = self.start?;
+        let elapsed = t0.elapsed().as_secs_f64();
+        let rate = (step - s0) as f64 / elapsed;
+        (elapsed > 0.0 && rate.is_finite() && rate > 0.0).then(|| (rate, self.total.saturating_sub(step) as f64 / rate))
+    }
+}
+
+/// A duration in seconds as people read it: `42 s`, `3 min 05 s`, `2 h 07 min`.
+pub fn human_duration(s: f64) -> String {
+    if !s.is_finite() {
+        return "?".into();
+    }
+    let s = s.max(0.0).round() as u64;
+    match s {
+        0..60 => format!("{s} s"),
+        60..3600 => format!("{} min {:02} s", s / 60, s % 60),
+        _ => format!("{} h {:02} min", s / 3600, (s % 3600) / 60),
+    }
+}
+
 impl Output for Progress {
     fn record(&mut self, step: u64, sys: &System, _: &Integrator) -> Result<(), OutputError> {
-        if step > 0 {
-            self.particle_steps += sys.particles().len() as u64;
+        if step == 0 {
+            return Ok(());
         }
-        if self.on && step > 0 && step.is_multiple_of(64) {
-            match &self.bar {
-                Some(b) => b.set_position(step),
-                None if self.start.elapsed() > Duration::from_secs(1) => {
+        self.particle_steps += sys.particles().len() as u64;
+        let (t0, _) = *self.start.get_or_insert((Instant::now(), step - 1));
+        if self.mode == ProgressMode::Off || !step.is_multiple_of(64) && step != self.total {
+            return Ok(());
+        }
+        let Some((rate, left)) = self.rate(step) else { return Ok(()) };
+        let speed = format!("{rate:.3e} steps/s  ETA {}", human_duration(left));
+        match self.mode {
+            ProgressMode::Bar => match &self.bar {
+                Some(b) => {
+                    b.set_position(step);
+                    b.set_message(speed);
+                }
+                None if t0.elapsed() > Duration::from_secs(1) => {
                     let b = ProgressBar::new(self.total);
                     b.set_style(
-                        ProgressStyle::with_template("{bar:40} {pos}/{len} steps  {per_sec}  ETA {eta}")
+                        ProgressStyle::with_template("{bar:40} {pos}/{len} steps  {msg}")
                             .unwrap_or_else(|_| ProgressStyle::default_bar()),
                     );
                     b.set_position(step);
+                    b.set_message(speed);
                     self.bar = Some(b);
                 }
                 None => {}
+            },
+            ProgressMode::Lines => {
+                if self.last_line.unwrap_or(t0).elapsed() >= self.every {
+                    self.last_line = Some(Instant::now());
+                    let stats = sys.contact_stats();
+                    eprintln!(
+                        "step {step}/{} ({:.0}%)  t = {:.6e} s  {speed}  kinetic {:.4e} J  contacts {}",
+                        self.total,
+                        100.0 * step as f64 / self.total.max(1) as f64,
+                        sys.time,
+                        sys.particles().kinetic_energy(),
+                        stats.pair_contacts + stats.wall_contacts
+                    );
+                }
             }
+            ProgressMode::Off => {}
         }
         Ok(())
     }

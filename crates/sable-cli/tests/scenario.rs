@@ -155,6 +155,40 @@ fn run_writes_the_final_state_exact_times_integer_ids_and_clears_stale_snapshots
     assert_eq!((ty.as_str(), ids), ("Int64", vec![0, 1]));
 }
 
+/// With stderr not a terminal (a batch job), `sable run` prints status lines (`--status-every 0`: every 64
+/// steps): step, share done, simulated time, rate, time left, kinetic energy, contacts; the steps rise and
+/// the time follows them (t = step dt).
+#[test]
+fn run_prints_status_lines_when_stderr_is_not_a_terminal() {
+    let dir = tmp("run_status_lines");
+    let file = write(&dir, "two.toml", &TWO_SPHERES.replace("vtk_every = 250", "vtk_every = 0"));
+    let out = dir.join("out");
+    let o = sable(&["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--status-every", "0"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    let lines: Vec<&str> = err.lines().filter(|l| l.starts_with("step ")).collect();
+    assert!(lines.len() >= 2, "{err}");
+    let mut last = 0;
+    for l in &lines {
+        let w: Vec<&str> = l.split_whitespace().collect();
+        // step 64/500 (13%)  t = 1.280000e-5 s  3.2e5 steps/s  ETA 0 s  kinetic 1.5e-3 J  contacts 0
+        let (step, total) = w[1].split_once('/').unwrap();
+        let step: u64 = step.parse().unwrap();
+        assert_eq!(total, "500", "{l}");
+        assert!(step > last && step.is_multiple_of(64) || step == 500, "{l}");
+        last = step;
+        let t: f64 = w[5].parse().unwrap();
+        assert!((t - step as f64 * 2e-7).abs() < 1e-15, "{l}");
+        let rate: f64 = w[7].parse().unwrap();
+        assert!(rate > 0.0 && w[8] == "steps/s" && w[9] == "ETA", "{l}");
+        assert!(l.contains(" J  contacts "), "{l}");
+    }
+    let o = sable(&["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet", "--status-every", "0"]);
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("step "), "--quiet prints no status");
+    let o = sable(&["run", file.to_str().unwrap(), "--status-every", "-1"]);
+    assert_eq!(o.status.code(), Some(2));
+}
+
 #[test]
 fn check_reports_unknown_keys_with_their_line() {
     let dir = tmp("check_bad");
