@@ -124,7 +124,25 @@ fn locate_unknown_field(text: &str, msg: &str) -> String {
     msg.to_string()
 }
 
-/// Formats a list of errors, one per line.
+/// serde's "missing field" error as a scenario error: the line of the table that lacks the key, its
+/// header, and that the key is required.
+fn missing_key(msg: &str, key: &str) -> String {
+    let line = msg
+        .strip_prefix("TOML parse error at line ")
+        .and_then(|r| r.split(',').next())
+        .and_then(|n| n.parse::<usize>().ok());
+    let header = msg.lines().find_map(|l| l.split_once(" | ").map(|(_, h)| h.trim())).filter(|h| h.starts_with('['));
+    match (line, header) {
+        (Some(l), Some(h)) => format!("line {l}: {h}: missing key `{key}`, which is required"),
+        (Some(l), None) => format!("line {l}: missing key `{key}`, which is required"),
+        _ => format!("missing key `{key}`, which is required"),
+    }
+}
+
+/// The most errors [`report`] lists; the rest are counted.
+const REPORTED: usize = 30;
+
+/// Formats a list of errors, one per line, in file order: the first [`REPORTED`], then how many more.
 fn report(errors: &[String]) -> String {
     if errors.len() == 1 {
         return errors[0].clone();
@@ -135,9 +153,12 @@ fn report(errors: &[String]) -> String {
     let mut sorted: Vec<&String> = errors.iter().collect();
     sorted.sort_by_key(|e| line(e).unwrap_or(usize::MAX));
     let mut s = format!("{} errors:", errors.len());
-    for e in sorted {
+    for e in sorted.iter().take(REPORTED) {
         s.push_str("\n  ");
         s.push_str(e);
+    }
+    if errors.len() > REPORTED {
+        s.push_str(&format!("\n  … and {} more", errors.len() - REPORTED));
     }
     s
 }
@@ -208,23 +229,39 @@ impl Scenario {
     pub fn from_toml(text: &str, base_dir: &Path, name: &str) -> Result<Self, ScenarioError> {
         let parse_err = |e: toml::de::Error| ScenarioError::Parse(locate_unknown_field(text, e.to_string().trim_end()));
         let de = toml::de::Deserializer::parse(text).map_err(parse_err)?;
-        {
-            let loc = validate::Locator::new(text);
-            let mut errors = validate::Errors::new(&loc);
-            types::check(&loc, &mut errors);
-            if !errors.list.is_empty() {
-                return Err(ScenarioError::Invalid(report(&errors.list)));
-            }
-        }
-        let mut unknown = Vec::new();
-        let f: ScenarioFile =
-            serde_ignored::deserialize(de, |path| unknown.push(path.to_string())).map_err(parse_err)?;
+        // Every mistake at once: the type errors and unknown keys first (serde cannot read a file with a
+        // wrong type; it can with unknown keys, which are then reported with the values' errors).
         let loc = validate::Locator::new(text);
         let mut errors = validate::Errors::new(&loc);
+        let typed = types::check(&loc, &mut errors);
+        if typed.type_errors > 0 {
+            return Err(ScenarioError::Invalid(report(&errors.list)));
+        }
+        let mut unknown = Vec::new();
+        let f: ScenarioFile = match serde_ignored::deserialize(de, |path| unknown.push(path.to_string())) {
+            Ok(f) => f,
+            Err(e) => {
+                let msg = e.to_string();
+                let missing = msg.split("missing field `").nth(1).and_then(|r| r.split('`').next());
+                match missing {
+                    // A required key misspelt: its unknown-key error already says which it stands for.
+                    Some(key) if typed.suggested.iter().any(|s| s == key) => {}
+                    Some(key) => errors.list.push(missing_key(&msg, key)),
+                    // A particle source's unknown key (serde refuses those): reported already.
+                    None if typed.unknown > 0 && msg.contains("unknown field `") => {}
+                    None => errors.list.push(locate_unknown_field(text, msg.trim_end())),
+                }
+                return Err(ScenarioError::Invalid(report(&errors.list)));
+            }
+        };
         for path in &unknown {
-            // serde_ignored writes `?` for the value inside an optional section (`box.?.foo`).
+            // serde_ignored writes `?` for the value inside an optional section (`box.?.foo`). Those
+            // `types::check` found are reported already.
             let path: Vec<&str> = path.split('.').filter(|s| *s != "?").collect();
-            errors.add(&path.join("."), "unknown key");
+            let path = path.join(".");
+            if !errors.list.iter().any(|e| e.contains(&format!("{path}: unknown"))) {
+                errors.add(&path, "unknown key");
+            }
         }
         validate::check_file(&f, &mut errors);
         if !errors.list.is_empty() {
@@ -672,41 +709,51 @@ impl Scenario {
                 ),
             );
         }
-        if let Some(g) = &granular {
-            'walls: for i in 0..particles.len() {
+        // A particle may rest on a wall as on another particle: up to 1% of its radius (a settled packing's
+        // overlaps are 0.1-1%), or any overlap with allow_overlap.
+        let outside = |i: usize| {
+            domain.is_some_and(|(lo, hi)| !(particles.pos[i].cmpge(lo).all() && particles.pos[i].cmple(hi).all()))
+        };
+        if let Some(g) = granular.as_ref().filter(|_| !sim.allow_overlap) {
+            // A particle outside the domain is reported as such below, not once more per wall.
+            for i in (0..particles.len()).filter(|&i| !outside(i)) {
                 for (w, wall) in g.walls.iter().enumerate() {
                     let d = wall.contact(particles.pos[i], 0.0).distance;
-                    if d < particles.radius[i] * (1.0 - 1e-9) {
+                    if d < particles.radius[i] * (1.0 - 0.01) {
                         let triangle = match &wall.shape {
                             sable::wall::Shape::Mesh { mesh, .. } => mesh
                                 .nearest_triangle(particles.pos[i])
                                 .map_or(String::new(), |(t, _, _)| format!(", triangle {t} of its STL file")),
                             _ => String::new(),
                         };
+                        let r = particles.radius[i];
+                        let how = if d > 0.0 {
+                            format!(
+                                "by {:.2}% of its radius (distance {d:.4e} m, radius {r:.4e} m)",
+                                100.0 * (r - d) / r
+                            )
+                        } else {
+                            format!("with its centre {:.4e} m behind the wall's surface (radius {r:.4e} m)", -d)
+                        };
                         placed.add(
                             &at(i),
                             format!(
-                                "particle {i} at {} overlaps wall '{}'{triangle} (distance {d:.4e} m, radius {:.4e} m)",
-                                particles.pos[i], g.wall_names[w], particles.radius[i]
+                                "particle {i} at {} overlaps wall '{}'{triangle} {how} at the start (at most 1% of the \
+                                 radius is allowed unless simulation.allow_overlap = true)",
+                                particles.pos[i], g.wall_names[w]
                             ),
                         );
-                        if placed.list.len() >= 20 {
-                            break 'walls;
-                        }
                     }
                 }
             }
         }
         if let Some((lo, hi)) = domain {
             for i in 0..particles.len() {
-                if !(particles.pos[i].cmpge(lo).all() && particles.pos[i].cmple(hi).all()) {
+                if outside(i) {
                     placed.add(
                         &at(i),
                         format!("particle {i} at {} is outside the domain [{lo}, {hi}]", particles.pos[i]),
                     );
-                    if placed.list.len() >= 40 {
-                        break;
-                    }
                 }
             }
         }

@@ -1,6 +1,6 @@
 //! The type of every key of a scenario file, checked on the parsed TOML before serde reads it, so that
-//! all the type errors of a file (and all the unknown keys of its `[[particles]]` sources) are reported at
-//! once with their lines; serde would stop at the first. The layout mirrors [`crate::file`]; the test
+//! all the type errors and unknown keys of a file are reported at once with their lines (a misspelt key
+//! with the one it may stand for); serde would stop at the first. The layout mirrors [`crate::file`]; the test
 //! `every_documented_key_has_a_type` keeps the two in step.
 
 use toml::de::{DeTable, DeValue};
@@ -389,9 +389,70 @@ fn tables_at<'a, 'i>(root: &'a DeTable<'i>, path: &str) -> Vec<(String, &'a DeTa
     out
 }
 
-/// Every type error of the file and every unknown key of its particle sources, with their lines.
-pub(crate) fn check(loc: &Locator<'_>, errors: &mut Errors<'_>) {
-    let Some(root) = loc.root() else { return };
+/// The known name closest to a misspelt `name` (`frction` → `friction`), if one is close enough to be
+/// what was meant.
+pub(crate) fn closest<'k>(name: &str, known: impl IntoIterator<Item = &'k str>) -> Option<&'k str> {
+    known
+        .into_iter()
+        .map(|k| (strsim::damerau_levenshtein(name, k), strsim::jaro_winkler(name, k), k))
+        .filter(|&(d, _, k)| d <= 2.max(k.len() / 4) && d < k.len())
+        // Ties (`sed`: `seed` and `std`) to the one sharing the longer start.
+        .min_by(|a, b| a.0.cmp(&b.0).then(b.1.total_cmp(&a.1)))
+        .map(|(_, _, k)| k)
+}
+
+/// "unknown key", with the known key it may be a misspelling of, or the list of the known ones.
+fn unknown_key(name: &str, known: &[&str]) -> String {
+    match closest(name, known.iter().copied()) {
+        Some(k) => format!("unknown key (did you mean `{k}`?)"),
+        None => format!("unknown key (known: {})", known.join(", ")),
+    }
+}
+
+/// The sections of the file's top level (`box`, `material` for `[[material]]`, …).
+fn top_sections() -> Vec<&'static str> {
+    let mut top: Vec<&str> = SECTIONS.iter().map(|(s, _)| s.split('.').next().unwrap_or(s)).collect();
+    top.push("particles");
+    top.dedup();
+    top
+}
+
+/// What [`check`] found besides the messages it added.
+#[derive(Debug, Default)]
+pub(crate) struct Checked {
+    /// Values of the wrong type and malformed tables (serde cannot read the file then).
+    pub type_errors: usize,
+    /// Unknown keys and sections.
+    pub unknown: usize,
+    /// The keys suggested for unknown ones (`friction` for `frction`): serde's "missing field" for one
+    /// of them is the same mistake.
+    pub suggested: Vec<String>,
+}
+
+/// Every type error of the file and every unknown key, with their lines (the unknown ones with the key
+/// they may be a misspelling of).
+pub(crate) fn check(loc: &Locator<'_>, errors: &mut Errors<'_>) -> Checked {
+    let mut found_here = Checked::default();
+    let Some(root) = loc.root() else { return found_here };
+    let before = errors.list.len();
+    check_all(root, errors, &mut found_here);
+    found_here.type_errors = errors.list.len() - before - found_here.unknown;
+    found_here
+}
+
+fn check_all(root: &DeTable<'_>, errors: &mut Errors<'_>, found_here: &mut Checked) {
+    let top = top_sections();
+    for (k, _) in root.iter() {
+        let name = k.get_ref().as_ref();
+        if !top.contains(&name) {
+            let msg = match closest(name, top.iter().copied()) {
+                Some(s) => format!("unknown section (did you mean `{s}`?)"),
+                None => format!("unknown section (known: {})", top.join(", ")),
+            };
+            errors.add(name, msg);
+            found_here.unknown += 1;
+        }
+    }
     for (section, keys) in SECTIONS {
         // A section written with the wrong type (`simulation = 3`).
         if !section.contains('*')
@@ -400,8 +461,23 @@ pub(crate) fn check(loc: &Locator<'_>, errors: &mut Errors<'_>) {
         {
             errors.add(section, format!("expected a table [{section}], found {}", found(v.get_ref())));
         }
+        // Sub-tables of this section that have their own entry (`fields.fixed_charge` in `fields`).
+        let nested: Vec<&str> = SECTIONS
+            .iter()
+            .filter_map(|(s, _)| s.strip_prefix(section)?.strip_prefix('.')?.split('.').next())
+            .collect();
         for (path, t) in tables_at(root, section) {
             check_table(t, &path, keys, errors);
+            for (k, _) in t.iter() {
+                let name = k.get_ref().as_ref();
+                if !keys.iter().any(|(n, _)| *n == name) && !nested.contains(&name) {
+                    let mut known: Vec<&str> = keys.iter().map(|(n, _)| *n).collect();
+                    known.extend(&nested);
+                    errors.add(&format!("{path}.{name}"), unknown_key(name, &known));
+                    found_here.unknown += 1;
+                    found_here.suggested.extend(closest(name, known.iter().copied()).map(String::from));
+                }
+            }
         }
     }
     let Some((_, sources)) = root.iter().find(|(k, _)| k.get_ref().as_ref() == "particles") else { return };
@@ -430,10 +506,13 @@ pub(crate) fn check(loc: &Locator<'_>, errors: &mut Errors<'_>) {
             let name = k.get_ref().as_ref();
             if !all.iter().any(|(n, _)| *n == name) {
                 let known: Vec<&str> = all.iter().map(|(n, _)| *n).collect();
-                errors.add(
-                    &format!("{path}.{name}"),
-                    format!("unknown key for a '{}' source (known: {})", keys.0, known.join(", ")),
-                );
+                let msg = match closest(name, known.iter().copied()) {
+                    Some(k) => format!("unknown key for a '{}' source (did you mean `{k}`?)", keys.0),
+                    None => format!("unknown key for a '{}' source (known: {})", keys.0, known.join(", ")),
+                };
+                errors.add(&format!("{path}.{name}"), msg);
+                found_here.unknown += 1;
+                found_here.suggested.extend(closest(name, known.iter().copied()).map(String::from));
             }
         }
     }

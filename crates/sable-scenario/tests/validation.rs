@@ -90,6 +90,61 @@ fn particles_overlapping_walls_or_outside_the_domain_are_refused() {
     assert!(err.contains("outside the domain"), "{err}");
 }
 
+/// A misspelt key is named with its line and the key it may stand for, required or not, and a misspelt
+/// optional key does not hide the values' errors; a missing required key names its table's line.
+#[test]
+fn misspelt_and_missing_keys_are_named_with_their_line_and_what_was_meant() {
+    let bad = GOOD.replace("friction = 0.4", "frction = 0.4");
+    let err = parse(&bad).unwrap_err().to_string();
+    assert!(err.contains("line 12: material.0.frction: unknown key (did you mean `friction`?)"), "{err}");
+    assert!(!err.contains("missing"), "the misspelling is the one mistake: {err}");
+    let bad = GOOD.replace("poisson = 0.25", "poison = 0.25").replace("dt = 1e-6", "dt = -1").replace("[box]", "[bx]");
+    let err = parse(&bad).unwrap_err().to_string();
+    for want in [
+        "line 3: simulation.dt: -1 is not allowed",
+        "line 9: material.0.poison: unknown key (did you mean `poisson`?)",
+        "line 14: bx: unknown section (did you mean `box`?)",
+    ] {
+        assert!(err.contains(want), "'{want}' missing from:\n{err}");
+    }
+    let err = parse(&GOOD.replace("friction = 0.4\n", "")).unwrap_err().to_string();
+    assert_eq!(err, "line 6: [[material]]: missing key `friction`, which is required");
+    // Ties go to the key sharing the longer start; nothing close: the known keys are listed.
+    let err = parse(&GOOD.replace("t_end = 1e-3", "t_end = 1e-3\nskn = 1e-4")).unwrap_err().to_string();
+    assert!(err.contains("simulation.skn: unknown key (did you mean `skin`?)"), "{err}");
+    let err = parse(&GOOD.replace("t_end = 1e-3", "t_end = 1e-3\nzzzzzz = 1")).unwrap_err().to_string();
+    assert!(err.contains("simulation.zzzzzz: unknown key (known: integrator, dt, t_end,"), "{err}");
+}
+
+/// A long list of errors shows the first 30 in file order and counts the rest.
+#[test]
+fn a_long_list_of_errors_says_how_many_more() {
+    let outside = GOOD.replace("origin = [0.002, 0.002, 0.002]", "origin = [0.002, 0.002, -0.05]");
+    let err = parse(&outside).unwrap_err().to_string();
+    assert!(err.starts_with("64 errors:"), "{err}");
+    assert_eq!(err.matches("is outside the domain").count(), 30, "{err}");
+    assert!(err.ends_with("\n  … and 34 more"), "{err}");
+}
+
+/// A particle resting on a wall overlaps it a little, as a settled packing's particles do: up to 1% of its
+/// radius passes (as between particles); more is refused with the overlap as a positive percentage, unless
+/// `allow_overlap`.
+#[test]
+fn particles_may_start_overlapping_a_wall_by_up_to_one_percent() {
+    // The bottom layer's centres at 0.995 mm and 0.97 mm from the floor, radius 1 mm.
+    let small = GOOD.replace("origin = [0.002, 0.002, 0.002]", "origin = [0.002, 0.002, 0.000995]");
+    parse(&small).unwrap();
+    let large = GOOD.replace("origin = [0.002, 0.002, 0.002]", "origin = [0.002, 0.002, 0.00097]");
+    let err = parse(&large).unwrap_err().to_string();
+    assert!(err.starts_with("16 errors:") && err.contains("overlaps wall 'zmin' by 3.00% of its radius"), "{err}");
+    parse(&large.replace("t_end = 1e-3", "t_end = 1e-3\nallow_overlap = true")).unwrap();
+    let behind = GOOD.replace("origin = [0.002, 0.002, 0.002]", "origin = [0.002, 0.002, -0.0005]");
+    let err = parse(&behind.replace("[box]", "[domain]\nmin = [-1.0, -1.0, -1.0]\nmax = [1.0, 1.0, 1.0]\n\n[box]"))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("with its centre 5.0000e-4 m behind the wall's surface"), "{err}");
+}
+
 #[test]
 fn unknown_keys_inside_a_particle_source_name_the_key_and_line() {
     let bad = GOOD.replace("radius = 0.001", "radius = 0.001\nradiuss = 2");
