@@ -145,6 +145,19 @@ fn one_line(err: &clap::Error) -> String {
             line.push_str(&format!(" (allowed: {})", names.join(", ")));
         }
     }
+    if err.kind() == ErrorKind::MissingRequiredArgument {
+        // clap's first line ends with a colon, the arguments on the lines after it.
+        if let Some(ContextValue::Strings(args)) = err.get(ContextKind::InvalidArg) {
+            line = format!("error: missing {}", args.join(", "));
+        }
+        let sub = std::env::args().nth(1).unwrap_or_default();
+        if sub == "run" || sub == "check" {
+            line.push_str(&format!(
+                "\nA scenario file is needed, for example: sable {sub} examples/settling-column.toml (the examples \
+                 are in examples/; docs/SCENARIOS.md describes the format)"
+            ));
+        }
+    }
     line
 }
 

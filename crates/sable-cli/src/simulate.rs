@@ -493,14 +493,8 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
             {
                 msg.push_str(&format!(" (wall {wall} is '{name}')"));
             }
-            if let Some(a) = advise(scenario).filter(|_| !left) {
-                msg.push_str(&format!(
-                    "; hint: dt = {:e} s is {:.1}% of the Rayleigh time {:.3e} s (recommended dt {:.3e} s)",
-                    scenario.dt,
-                    100.0 * scenario.dt / a.rayleigh_time,
-                    a.rayleigh_time,
-                    a.recommended_dt
-                ));
+            if let Some(hint) = advise(scenario).filter(|_| !left).map(|a| blow_up_hint(scenario, &a, &failure)) {
+                msg.push_str(&format!("; hint: {hint}"));
             }
             if let (Some(d), Some(good_step)) = (&dir, last_good) {
                 msg.push_str(&format!(
@@ -586,6 +580,41 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
         inserted_kg: sys.inserted().mass,
     };
     Ok((summary, sys))
+}
+
+/// What a blow-up most likely owes to, from the time-step advice: a step above the recommended one; else,
+/// for an overlap beyond the limit, contacts too soft for the motion (a Hertz impact at the expected speed
+/// overlaps near or beyond `max_overlap`); else what else to look at. A step below the advice is never
+/// blamed (with `young = 10` Pa the advice's step is larger than the run's).
+fn blow_up_hint(scenario: &Scenario, a: &sable_scenario::advice::TimeStepAdvice, failure: &Failure) -> String {
+    let share = format!(
+        "dt = {:e} s is {:.1}% of the Rayleigh time {:.3e} s",
+        scenario.dt,
+        100.0 * scenario.dt / a.rayleigh_time,
+        a.rayleigh_time
+    );
+    if scenario.dt > a.recommended_dt {
+        return format!("{share}; the recommended dt is {:.3e} s", a.recommended_dt);
+    }
+    let limit = scenario.max_overlap;
+    let overlap = matches!(failure, Failure::Contact(Violation::PairOverlap { .. } | Violation::WallOverlap { .. }));
+    if overlap && a.impact_overlap > 0.3 * limit {
+        return format!(
+            "{share}, within the advice (recommended {:.3e} s): the contacts are too soft for the motion, a \
+             head-on impact of the smallest particles at {:.3e} m/s overlaps by {:.0}% of their radius (the limit \
+             max_overlap is {:.0}%): raise young, or lower the speeds",
+            a.recommended_dt,
+            a.impact_speed,
+            100.0 * a.impact_overlap,
+            100.0 * limit
+        );
+    }
+    format!(
+        "{share}, within the advice (recommended {:.3e} s): the step is not the likely cause; look for particles \
+         faster than simulation.impact_speed ({:.3e} m/s), body forces or films stiffer than the contacts (sable \
+         check), or walls moving into the particles",
+        a.recommended_dt, a.impact_speed
+    )
 }
 
 /// Says on stderr which files of an earlier run [`vtk::clear_snapshots`] removed from `dir`.

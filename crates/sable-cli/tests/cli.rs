@@ -304,3 +304,19 @@ fn a_closed_pipe_ends_the_output_quietly() {
         assert!(out.status.signal() == Some(13) || out.status.success(), "{:?}: {stderr}", out.status);
     }
 }
+
+/// `sable run` (or `check`) without a file names what is missing and what to run; other missing
+/// arguments are named too.
+#[test]
+fn a_missing_scenario_file_says_what_to_run() {
+    for sub in ["run", "check"] {
+        let o = sable(&[sub]);
+        assert_eq!(o.status.code(), Some(2));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.starts_with("error: missing <FILE>\n"), "{err}");
+        assert!(err.contains(&format!("sable {sub} examples/settling-column.toml")), "{err}");
+        assert!(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples/settling-column.toml").is_file());
+    }
+    let o = sable(&["bench"]);
+    assert_eq!(String::from_utf8_lossy(&o.stderr).trim_end(), "error: missing --input <FILE>");
+}

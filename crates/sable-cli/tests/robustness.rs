@@ -432,3 +432,27 @@ fn a_write_that_fails_midway_leaves_no_half_file() {
     assert!(names.iter().all(|n| !n.contains(".tmp") && n != "series.png"), "{names:?}");
     assert!(names.iter().any(|n| n == "series.csv"), "{names:?}");
 }
+
+/// The blow-up hint blames the step only when it is above the advice's: two beads of `young = 10` Pa
+/// meeting at 1 m/s with dt far below the advice are too soft for the motion (a Hertz impact would overlap
+/// by 1700% of the radius), and the hint says so instead of recommending a larger step; the same beads of
+/// 5 MPa with a step above the advice get the recommended step.
+#[test]
+fn the_blow_up_hint_blames_the_step_only_when_it_is_too_large() {
+    let dir = tmp("blow_up_hint");
+    let beads = list("[[-0.0011, 0.0, 0.0], [0.0011, 0.0, 0.0]]", "velocities = [[0.5, 0.0, 0.0], [-0.5, 0.0, 0.0]]");
+    let soft = scenario("dt = 1e-5\nt_end = 0.05", &beads).replace("young = 5e6", "young = 10.0");
+    let o = sable(&["run", s(&write(&dir, "soft.toml", &soft)), "--quiet"]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(err.contains("within the advice") && err.contains("too soft for the motion"), "{err}");
+    let pct: f64 = err.split("overlaps by ").nth(1).unwrap().split('%').next().unwrap().parse().unwrap();
+    assert!((1500.0..2000.0).contains(&pct), "{err}");
+    assert!(!err.contains("the recommended dt is"), "{err}");
+    // 5 MPa beads meeting at 20 m/s with a step of 20 µs (16% of the Rayleigh time; the advice, from the
+    // Hertz contact duration, 3 µs).
+    let coarse = scenario("dt = 2e-5\nt_end = 1e-3", &beads.replace("0.5, 0.0", "10.0, 0.0").replace("-0.5", "-10.0"));
+    let o = sable(&["run", s(&write(&dir, "coarse.toml", &coarse)), "--quiet"]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert!(stderr(&o).contains("; the recommended dt is 2.958e-6 s"), "{}", stderr(&o));
+}

@@ -45,6 +45,10 @@ pub struct TimeStepAdvice {
     pub hertz_time: f64,
     /// Recommended time step, s.
     pub recommended_dt: f64,
+    /// The largest overlap of a head-on Hertz impact of two of the smallest particles at the impact speed,
+    /// over their radius: δ_max/R = (15 m* v² / (16 E* √R*))^(2/5) / R (elastic; damping makes it a little
+    /// smaller). Near or above `max_overlap`, the contacts are too soft for the motion.
+    pub impact_overlap: f64,
 }
 
 /// Advice for a granular scenario (`None` without contacts or particles).
@@ -91,11 +95,14 @@ pub fn advise(s: &Scenario) -> Option<TimeStepAdvice> {
     if impact_speed == 0.0 {
         hertz_time = f64::INFINITY;
     }
+    let (m_eff, r_eff) = (0.5 * m, 0.5 * r);
+    let delta = (15.0 * m_eff * impact_speed * impact_speed / (16.0 * own.e_star * r_eff.sqrt())).powf(0.4);
     Some(TimeStepAdvice {
         rayleigh_time,
         impact_speed,
         hertz_time,
         recommended_dt: (0.2 * rayleigh_time).min(hertz_time / 50.0),
+        impact_overlap: delta / r,
     })
 }
 
