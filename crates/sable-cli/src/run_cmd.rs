@@ -216,7 +216,14 @@ fn warn_dt(s: &Scenario, a: &TimeStepAdvice) {
 }
 
 fn print_summary(s: &RunSummary) {
-    println!("scenario {}: {} particles, {} steps of {} ({} threads)", s.scenario, s.n, s.steps, s.scheme, s.threads);
+    println!(
+        "scenario {}: {}, {} of {} ({})",
+        s.scenario,
+        counted(s.n as u64, "particle"),
+        counted(s.steps, "step"),
+        s.scheme,
+        counted(s.threads as u64, "thread")
+    );
     println!("  simulated time          {:.6e} s", s.time);
     println!("  wall time               {:.3} s ({:.3e} particle-steps/s)", s.seconds, s.particle_steps_per_s);
     println!("  mean z                  {:.10e} m", s.mean_z);
@@ -328,26 +335,40 @@ fn check_resume_dir(dir: &std::path::Path, out: Option<&std::path::Path>) -> Res
     Ok(())
 }
 
+/// `n` and the noun, plural unless `n` is 1: "1 particle", "2 threads".
+fn counted(n: u64, noun: &str) -> String {
+    if n == 1 { format!("1 {noun}") } else { format!("{n} {noun}s") }
+}
+
+/// A contact law as the scenario names it (`[contact] law`).
+fn law_name(law: &sable::contact::ContactLaw) -> &'static str {
+    match law {
+        sable::contact::ContactLaw::HertzMindlin => "hertz-mindlin",
+        sable::contact::ContactLaw::Hooke { .. } => "hooke",
+    }
+}
+
 /// `sable check`.
 pub fn check(a: CheckArgs) -> Result<(), CliError> {
     let s = load(&a.file)?;
     println!("{}: valid", a.file.display());
     println!(
-        "  {} particles, scheme {}, dt {:e} s, t_end {:e} s ({} steps)",
-        s.particles.len(),
+        "  {}, scheme {}, dt {:e} s, t_end {:e} s ({})",
+        counted(s.particles.len() as u64, "particle"),
         s.scheme,
         s.dt,
         s.t_end,
-        s.steps()
+        counted(s.steps(), "step")
     );
     match &s.granular {
         Some(g) => {
             let names: Vec<&str> = g.materials.materials().iter().map(|m| m.name.as_str()).collect();
             println!(
-                "  contacts: {:?}, materials {}, {} walls, skin {:e} m",
-                g.model.law,
+                "  contacts: {}, {} {}, {}, skin {:.4e} m",
+                law_name(&g.model.law),
+                if names.len() == 1 { "material" } else { "materials" },
                 names.join(", "),
-                g.walls.len(),
+                counted(g.walls.len() as u64, "wall"),
                 g.skin
             );
             // Each mesh's size, so that a wrong scale (a file in mm read as m) shows at once.

@@ -541,3 +541,21 @@ radius_max = 0.0011
     let t_r = std::f64::consts::PI * 0.0009 * (2500.0f64 / g).sqrt() / (0.1631 * 0.25 + 0.8766);
     assert!(out.contains(&format!("Rayleigh time              {t_r:.4e} s")), "{out}");
 }
+
+/// The summaries read as sentences: "1 particle", "1 thread", the contact law as the scenario names it,
+/// the skin to 5 digits.
+#[test]
+fn summaries_count_in_words_and_name_the_law_as_the_scenario_does() {
+    let o = sable(&["check", examples().join("free-fall.toml").to_str().unwrap()]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("  1 particle, scheme leapfrog-dkd, dt 1e-2 s, t_end 1e0 s (100 steps)"), "{out}");
+    let o = sable(&["check", examples().join("silo.toml").to_str().unwrap()]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("  contacts: hertz-mindlin, material glass, 3 walls, skin 4.4000e-4 m"), "{out}");
+    let out_dir = tmp("summary_words");
+    let free_fall = examples().join("free-fall.toml");
+    let o =
+        sable(&["run", free_fall.to_str().unwrap(), "--threads", "1", "--quiet", "--out", out_dir.to_str().unwrap()]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.starts_with("scenario free-fall: 1 particle, 100 steps of leapfrog-dkd (1 thread)\n"), "{out}");
+}
