@@ -480,6 +480,18 @@ fn report<R: Serialize>(
         }
     }
     let results = to_values(outcomes.iter().map(|(_, o)| &o.result))?;
+    // A step that does not divide t_end ends the run at the first step past it: say so (an exercise that
+    // stops at an event, before t_end, is not concerned).
+    if let Some(end) = results.iter().filter_map(|r| r.get("t").and_then(Value::as_f64)).next()
+        && end > t_end * (1.0 + 1e-9)
+        && end < t_end + dt * (1.0 + 1e-9)
+    {
+        eprintln!(
+            "warning: dt = {dt:e} s does not divide t_end = {t_end:e} s: the run ends at the first step past it, \
+             t = {:e} s (choose dt = t_end / n to end on t_end)",
+            crate::vtk::tidy_time(end)
+        );
+    }
     if let Some(dir) = &common.out {
         output::ensure_dir(dir)?;
         for (scheme, o) in &outcomes {

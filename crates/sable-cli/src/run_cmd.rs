@@ -204,6 +204,20 @@ fn restitution_advice(s: &Scenario, print: bool) {
     );
 }
 
+/// Warns on stderr when dt does not divide t_end (the run then ends at the first step past it).
+fn warn_uneven_end(s: &Scenario) {
+    let end = s.steps() as f64 * s.dt;
+    if (end - s.t_end).abs() > 1e-9 * s.t_end {
+        eprintln!(
+            "warning: dt = {:e} s does not divide t_end = {:e} s: the run ends at the first step past it, t = {:e} s \
+             (choose dt = t_end / n to end on t_end)",
+            s.dt,
+            s.t_end,
+            crate::vtk::tidy_time(end)
+        );
+    }
+}
+
 /// Warns on stderr when dt exceeds 20% of the Rayleigh time.
 fn warn_dt(s: &Scenario, a: &TimeStepAdvice) {
     if s.dt > 0.2 * a.rayleigh_time {
@@ -248,6 +262,7 @@ pub fn run(a: RunArgs) -> Result<(), CliError> {
         check_resume_dir(d, a.out.as_deref())?;
     }
     let s = load(&a.file)?;
+    warn_uneven_end(&s);
     if let Some(adv) = advise(&s) {
         warn_dt(&s, &adv);
     }
@@ -360,6 +375,7 @@ pub fn check(a: CheckArgs) -> Result<(), CliError> {
         s.t_end,
         counted(s.steps(), "step")
     );
+    warn_uneven_end(&s);
     match &s.granular {
         Some(g) => {
             let names: Vec<&str> = g.materials.materials().iter().map(|m| m.name.as_str()).collect();

@@ -320,3 +320,26 @@ fn a_missing_scenario_file_says_what_to_run() {
     let o = sable(&["bench"]);
     assert_eq!(String::from_utf8_lossy(&o.stderr).trim_end(), "error: missing --input <FILE>");
 }
+
+/// A step that does not divide t_end is said: the sinking ball with dt = 3 ms for t_end = 20 ms ends at
+/// 21 ms, with a warning; with 2 ms it ends on 20 ms without one. A scenario alike, from `sable check`.
+#[test]
+fn a_step_that_does_not_divide_t_end_is_warned_of() {
+    let o = sable(&["exercise", "sinking", "--dt", "3e-3", "--json"]);
+    assert!(o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("dt = 3e-3 s does not divide t_end = 2e-2 s") && err.contains("t = 2.1e-2 s"), "{err}");
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!((v["results"][0]["t"].as_f64().unwrap() - 0.021).abs() < 1e-12);
+    let o = sable(&["exercise", "sinking", "--dt", "2e-3", "--json"]);
+    assert!(o.status.success() && !String::from_utf8_lossy(&o.stderr).contains("divide"));
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("uneven_end");
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples/free-fall.toml"))
+        .unwrap()
+        .replace("dt = 0.01", "dt = 0.03");
+    assert!(text.contains("dt = 0.03"));
+    std::fs::write(dir.join("ff.toml"), text).unwrap();
+    let o = sable(&["check", dir.join("ff.toml").to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("the run ends at the first step past it, t = 1.02e0 s"));
+}
