@@ -328,6 +328,8 @@ impl Scenario {
         let mut source_of: Vec<usize> = Vec::new();
         // Each particle's meniscus parameter (floating beads), by index = id.
         let mut meniscus: Vec<f64> = Vec::new();
+        // Each particle's id when its source gives one (a CSV file's `id` column).
+        let mut given_ids: Vec<Option<u64>> = Vec::new();
         let mut walls = Vec::new();
         let mut torque_about = Vec::new();
         for (k, src) in f.particles.iter().enumerate() {
@@ -371,7 +373,14 @@ impl Scenario {
                         torque_about.extend(faces.iter().map(|_| DVec3::ZERO));
                         walls.extend(faces);
                     }
-                    (material, csv.spheres, Extra::uniform(DVec3::ZERO))
+                    let extra = Extra {
+                        velocities: csv.velocities,
+                        omegas: csv.angular_velocities,
+                        materials: csv.materials,
+                        ids: csv.ids,
+                        ..Extra::uniform(DVec3::ZERO)
+                    };
+                    (material, csv.spheres, extra)
                 }
                 ParticleSection::List {
                     material,
@@ -402,14 +411,23 @@ impl Scenario {
                         masses: masses.clone(),
                         density: *density,
                         charges: charges.clone(),
+                        materials: None,
+                        ids: None,
                     };
                     (material, spheres, extra)
                 }
             };
-            let m = material_index(mat_name, &what)?;
-            let density =
-                extra.density.or_else(|| granular_on.then(|| materials[m as usize].density).filter(|d| d.is_finite()));
+            let source_material = material_index(mat_name, &what)?;
             for (i, s) in spheres.iter().enumerate() {
+                let m = match &extra.materials {
+                    Some(names) => material_index(&Some(names[i].clone()), &format!("{what}, particle {i}"))
+                        .map_err(|e| at_line(&key("file"), e.to_string()))?,
+                    None => source_material,
+                };
+                let density = extra
+                    .density
+                    .or_else(|| granular_on.then(|| materials[m as usize].density).filter(|d| d.is_finite()));
+                given_ids.push(extra.ids.as_ref().map(|ids| ids[i]));
                 let mass = match (&extra.masses, density) {
                     (Some(ms), _) => ms[i],
                     (None, Some(rho)) => sable::state::sphere_mass(rho, s.radius),
@@ -452,6 +470,35 @@ impl Scenario {
                     susceptibility,
                 });
             }
+        }
+
+        if given_ids.iter().any(Option::is_some) {
+            let src = source_of[given_ids.iter().position(Option::is_some).unwrap_or(0)];
+            if !f.springs.is_empty() || f.capillary.is_some() {
+                return Err(at_line(
+                    &format!("particles.{src}.file"),
+                    "particle ids from a CSV file cannot be combined with [[spring]] or [capillary] yet (they \
+                     name particles by their order)"
+                        .into(),
+                ));
+            }
+            // The given ids, the others numbered after the largest; all distinct.
+            let mut next = given_ids.iter().flatten().max().map_or(0, |&m| m + 1);
+            let mut seen = std::collections::HashSet::new();
+            for (i, g) in given_ids.iter().enumerate() {
+                let id = g.unwrap_or_else(|| {
+                    next += 1;
+                    next - 1
+                });
+                if !seen.insert(id) {
+                    return Err(at_line(
+                        &format!("particles.{}", source_of[i]),
+                        format!("particle {i} has the id {id} of another particle (ids must be unique)"),
+                    ));
+                }
+                particles.id[i] = id;
+            }
+            particles.next_id = next;
         }
 
         if particles.is_empty() && f.inserts.is_empty() {
@@ -917,10 +964,23 @@ struct Extra {
     masses: Option<Vec<f64>>,
     density: Option<f64>,
     charges: Option<Vec<f64>>,
+    /// Each particle's material by name (a CSV file's `material` column), instead of the source's.
+    materials: Option<Vec<String>>,
+    /// Each particle's id (a CSV file's `id` column).
+    ids: Option<Vec<u64>>,
 }
 
 impl Extra {
     fn uniform(velocity: DVec3) -> Self {
-        Extra { velocity, velocities: None, omegas: None, masses: None, density: None, charges: None }
+        Extra {
+            velocity,
+            velocities: None,
+            omegas: None,
+            masses: None,
+            density: None,
+            charges: None,
+            materials: None,
+            ids: None,
+        }
     }
 }

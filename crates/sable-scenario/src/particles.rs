@@ -90,21 +90,38 @@ pub fn random(count: usize, lo: DVec3, hi: DVec3, r_min: f64, r_max: f64, seed: 
     Ok(out)
 }
 
-/// The contents of a CSV particle file in the shared benchmark format: an optional first line
-/// `# box xlo xhi ylo yhi zlo zhi`, a header `x,y,z,r`, then one sphere per line (SI units).
+/// The contents of a CSV particle file: an optional first line `# box xlo xhi ylo yhi zlo zhi`, a header
+/// line naming the columns, then one sphere per line (SI units). The header is required; it has `x,y,z,r`
+/// (the shared benchmark's format) and may add, in any order, `vx,vy,vz` (velocity, m/s), `wx,wy,wz`
+/// (angular velocity, rad/s), `material` (a material's name) and `id` (a whole number, unique).
 #[derive(Debug, Clone, PartialEq)]
 pub struct CsvParticles {
     /// The spheres.
     pub spheres: Vec<Sphere>,
     /// The box of the `# box` line, as (min, max).
     pub bounds: Option<(DVec3, DVec3)>,
+    /// Each sphere's velocity (m/s), with the `vx,vy,vz` columns.
+    pub velocities: Option<Vec<[f64; 3]>>,
+    /// Each sphere's angular velocity (rad/s), with the `wx,wy,wz` columns.
+    pub angular_velocities: Option<Vec<[f64; 3]>>,
+    /// Each sphere's material name, with the `material` column.
+    pub materials: Option<Vec<String>>,
+    /// Each sphere's id, with the `id` column (unique).
+    pub ids: Option<Vec<u64>>,
 }
 
-/// Parses a CSV particle file; errors name the line and the field.
+/// The columns a CSV particle file may have.
+pub const CSV_COLUMNS: [&str; 12] = ["x", "y", "z", "r", "vx", "vy", "vz", "wx", "wy", "wz", "material", "id"];
+
+/// Parses a CSV particle file (see [`CsvParticles`]); errors name the line and the field.
 pub fn parse_csv(text: &str) -> Result<CsvParticles, String> {
     let mut bounds = None;
     let mut spheres = Vec::new();
-    let mut header_seen = false;
+    // Where each known column is in a row, from the header.
+    let mut at: Option<[Option<usize>; 12]> = None;
+    let mut width = 0;
+    let (mut vel, mut omega, mut mats, mut ids) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut seen_ids = std::collections::HashMap::new();
     for (k, line) in text.lines().enumerate() {
         let line_no = k + 1;
         let line = line.trim();
@@ -134,34 +151,92 @@ pub fn parse_csv(text: &str) -> Result<CsvParticles, String> {
             }
             continue;
         }
-        if !header_seen {
-            let cols: Vec<&str> = line.split(',').map(str::trim).collect();
-            if cols != ["x", "y", "z", "r"] {
-                return Err(format!("line {line_no}: expected the header 'x,y,z,r', found '{line}'"));
-            }
-            header_seen = true;
-            continue;
-        }
         let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-        if fields.len() != 4 {
-            return Err(format!("line {line_no}: expected 4 fields x,y,z,r, found {}", fields.len()));
+        let Some(cols) = at else {
+            at = Some(header(&fields, line_no, line)?);
+            width = fields.len();
+            continue;
+        };
+        if fields.len() != width {
+            return Err(format!("line {line_no}: expected {width} fields as in the header, found {}", fields.len()));
         }
-        let mut v = [0.0; 4];
-        for (f, (name, text)) in ["x", "y", "z", "r"].iter().zip(&fields).enumerate() {
-            v[f] = match text.parse::<f64>() {
-                Ok(x) if x.is_finite() => x,
-                _ => return Err(format!("line {line_no}, field {name}: '{text}' is not a finite number")),
-            };
-        }
+        let num = |c: usize| -> Result<f64, String> {
+            let text = cols[c].map_or("", |i| fields[i]);
+            match text.parse::<f64>() {
+                Ok(x) if x.is_finite() => Ok(x),
+                _ => Err(format!("line {line_no}, field {}: '{text}' is not a finite number", CSV_COLUMNS[c])),
+            }
+        };
+        let v = [num(0)?, num(1)?, num(2)?, num(3)?];
         if v[3] <= 0.0 {
             return Err(format!("line {line_no}, field r: radius {} must be > 0", v[3]));
         }
         spheres.push(Sphere { pos: DVec3::new(v[0], v[1], v[2]), radius: v[3] });
+        if cols[4].is_some() {
+            vel.push([num(4)?, num(5)?, num(6)?]);
+        }
+        if cols[7].is_some() {
+            omega.push([num(7)?, num(8)?, num(9)?]);
+        }
+        if let Some(c) = cols[10] {
+            mats.push(fields[c].to_string());
+        }
+        if let Some(c) = cols[11] {
+            let id = fields[c]
+                .parse::<u64>()
+                .map_err(|_| format!("line {line_no}, field id: '{}' is not a whole number >= 0", fields[c]))?;
+            if let Some(first) = seen_ids.insert(id, line_no) {
+                return Err(format!("line {line_no}, field id: id {id} is already that of line {first}"));
+            }
+            ids.push(id);
+        }
     }
-    if !header_seen {
-        return Err("no header line 'x,y,z,r'".into());
+    let Some(cols) = at else {
+        return Err("no header line (x,y,z,r, and optionally vx,vy,vz, wx,wy,wz, material, id)".into());
+    };
+    let given = |c: usize, v| cols[c].is_some().then_some(v);
+    Ok(CsvParticles {
+        spheres,
+        bounds,
+        velocities: given(4, vel),
+        angular_velocities: given(7, omega),
+        materials: cols[10].is_some().then_some(mats),
+        ids: cols[11].is_some().then_some(ids),
+    })
+}
+
+/// The position of each of [`CSV_COLUMNS`] in a header line: x, y, z, r required, the velocity and the
+/// angular velocity as all three components or none, every name known and given once.
+fn header(fields: &[&str], line_no: usize, line: &str) -> Result<[Option<usize>; 12], String> {
+    let mut at = [None; 12];
+    for (i, name) in fields.iter().enumerate() {
+        let Some(c) = CSV_COLUMNS.iter().position(|k| k == name) else {
+            return Err(format!(
+                "line {line_no}: '{name}' is not a column of a particle file (header '{line}'; the columns are {})",
+                CSV_COLUMNS.join(", ")
+            ));
+        };
+        if at[c].replace(i).is_some() {
+            return Err(format!("line {line_no}: the column '{name}' is given twice"));
+        }
     }
-    Ok(CsvParticles { spheres, bounds })
+    let missing: Vec<&str> = (0..4).filter(|&c| at[c].is_none()).map(|c| CSV_COLUMNS[c]).collect();
+    if !missing.is_empty() {
+        return Err(format!(
+            "line {line_no}: expected a header with the columns x,y,z,r (found '{line}': {} missing)",
+            missing.join(", ")
+        ));
+    }
+    for (first, what) in [(4, "the velocity"), (7, "the angular velocity")] {
+        let n = (first..first + 3).filter(|&c| at[c].is_some()).count();
+        if n != 0 && n != 3 {
+            return Err(format!(
+                "line {line_no}: {what} needs the three columns {}",
+                CSV_COLUMNS[first..first + 3].join(", ")
+            ));
+        }
+    }
+    Ok(at)
 }
 
 #[cfg(test)]
@@ -196,7 +271,29 @@ mod tests {
             "line 2, field y: 'abc' is not a finite number"
         );
         assert!(parse_csv("x,y,z,r\n0.1,0.2\n").unwrap_err().starts_with("line 2: expected 4 fields"));
+        assert!(parse_csv("x,y,z\n").unwrap_err().contains("r missing"));
+        assert!(parse_csv("x,y,z,r,vx\n").unwrap_err().contains("the velocity needs the three columns vx, vy, vz"));
+        assert!(parse_csv("x,y,z,r,q\n").unwrap_err().contains("'q' is not a column"));
+        assert!(parse_csv("x,y,z,r,r\n").unwrap_err().contains("given twice"));
+        assert_eq!(
+            parse_csv("id,x,y,z,r\n3,0,0,0,1\n3,1,0,0,1\n").unwrap_err(),
+            "line 3, field id: id 3 is already that of line 2"
+        );
+        assert!(parse_csv("id,x,y,z,r\n-3,0,0,0,1\n").unwrap_err().contains("not a whole number"));
         assert!(parse_csv("x,y,z,r\n0.1,0.2,0.3,-1\n").unwrap_err().contains("field r"));
         assert!(parse_csv("a,b\n").unwrap_err().contains("header"));
+    }
+
+    #[test]
+    fn csv_optional_columns_are_read_in_any_order() {
+        let text = "id,material,r,x,y,z,wz,wy,wx,vz,vy,vx\n7,sand,0.01,1,2,3,0.3,0.2,0.1,-3,-2,-1\n2,glass,0.02,4,5,6,0,0,0,0,0,0\n";
+        let p = parse_csv(text).unwrap();
+        assert_eq!(p.spheres[0], Sphere { pos: DVec3::new(1.0, 2.0, 3.0), radius: 0.01 });
+        assert_eq!(p.velocities.unwrap()[0], [-1.0, -2.0, -3.0]);
+        assert_eq!(p.angular_velocities.unwrap()[0], [0.1, 0.2, 0.3]);
+        assert_eq!(p.materials.unwrap(), ["sand", "glass"]);
+        assert_eq!(p.ids.unwrap(), [7, 2]);
+        let plain = parse_csv("x,y,z,r\n0,0,0,1\n").unwrap();
+        assert!(plain.velocities.is_none() && plain.materials.is_none() && plain.ids.is_none());
     }
 }

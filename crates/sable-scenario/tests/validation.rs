@@ -733,3 +733,47 @@ fn bad_meshes_are_refused_with_the_file_and_the_triangle() {
     assert!(e.contains("mesh.0.scale") && e.contains("factor > 0"), "{e}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A CSV particle file may name, after x,y,z,r and in any order, the velocity, the angular velocity, the
+/// material and the id of each particle: they are the particles' at the start (ids kept, the other
+/// sources' particles numbered after the largest), and a bad value names its line.
+#[test]
+fn csv_particles_carry_their_velocity_spin_material_and_id() {
+    let dir = std::env::temp_dir().join(format!("sable-csv-columns-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("p.csv"),
+        "id,x,y,z,r,vx,vy,vz,wx,wy,wz,material\n\
+         40,0.005,0.005,0.018,0.001,0.1,0.0,-0.2,0.0,3.0,0.0,sand\n\
+         12,0.010,0.005,0.018,0.001,0.0,0.0,0.0,0.0,0.0,0.0,glass\n",
+    )
+    .unwrap();
+    let text = GOOD.replace("[box]", "[[material]]\nname = \"sand\"\nyoung = 1e7\npoisson = 0.3\ndensity = 1600.0\nrestitution = 0.5\nfriction = 0.6\n\n[box]")
+        + "\n[[particles]]\nkind = \"csv\"\nmaterial = \"glass\"\nfile = \"p.csv\"\n";
+    let s = Scenario::from_toml(&text, &dir, "csv").unwrap();
+    let p = &s.particles;
+    assert_eq!(p.len(), 66);
+    // The lattice first (ids 41.. after the largest given), then the file's two.
+    assert_eq!(&p.id[64..], &[40, 12]);
+    assert_eq!((p.id[0], p.id[63], p.next_id), (41, 104, 105));
+    assert_eq!(p.vel[64], glam::DVec3::new(0.1, 0.0, -0.2));
+    assert_eq!(p.omega[64], glam::DVec3::new(0.0, 3.0, 0.0));
+    assert_eq!((p.material[64], p.material[65]), (1, 0));
+    let sand_mass = 1600.0 * 4.0 / 3.0 * std::f64::consts::PI * 1e-9;
+    assert!((p.mass[64] - sand_mass).abs() < 1e-15 * sand_mass);
+    let mut sys = s.build().unwrap();
+    let mut it = sable::Integrator::new(s.scheme, s.dt).unwrap();
+    for _ in 0..10 {
+        it.step(&mut sys);
+    }
+    assert_eq!(&sys.particles().id[64..], &[40, 12]);
+    // A material that does not exist, with the file's key line.
+    std::fs::write(dir.join("p.csv"), "x,y,z,r,material\n0.005,0.005,0.018,0.001,clay\n").unwrap();
+    let err = Scenario::from_toml(&text, &dir, "csv").unwrap_err().to_string();
+    assert!(err.contains("unknown material 'clay' (known: glass, sand)") && err.starts_with("line 38:"), "{err}");
+    // The lattice's ids come after the file's largest, so ids never collide; a spring with ids is refused.
+    std::fs::write(dir.join("p.csv"), "x,y,z,r,id\n0.005,0.005,0.018,0.001,3\n").unwrap();
+    let spring = text.clone() + "\n[[spring]]\nparticles = [0, 1]\nstiffness = 1.0\n";
+    let err = Scenario::from_toml(&spring, &dir, "csv").unwrap_err().to_string();
+    assert!(err.contains("cannot be combined with [[spring]]"), "{err}");
+}
