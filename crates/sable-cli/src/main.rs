@@ -151,6 +151,9 @@ fn one_line(err: &clap::Error) -> String {
             line = format!("error: missing {}", args.join(", "));
         }
         let sub = std::env::args().nth(1).unwrap_or_default();
+        if sub == "bench" {
+            line.push_str(" (or --generate dense|loose N: the benchmark's packing of N spheres, generated)");
+        }
         if sub == "run" || sub == "check" {
             line.push_str(&format!(
                 "\nA scenario file is needed, for example: sable {sub} examples/settling-column.toml (the examples \

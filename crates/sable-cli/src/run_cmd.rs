@@ -9,7 +9,7 @@ use sable_scenario::Scenario;
 use sable_scenario::advice::{TimeStepAdvice, advise, body_force_time_scale, film_time_scale, restitution_check};
 
 use crate::simulate::{self, RunOptions, RunSummary};
-use crate::{CliError, positive};
+use crate::{CliError, output, positive};
 
 /// Arguments of `sable run`.
 #[derive(Debug, Args)]
@@ -51,9 +51,16 @@ pub struct CheckArgs {
 /// Arguments of `sable bench`.
 #[derive(Debug, Args)]
 pub struct BenchArgs {
-    /// Initial packing in the shared benchmark CSV format (`../shared/bench/make_packing.py`).
-    #[arg(long, value_name = "FILE")]
-    input: PathBuf,
+    /// Initial packing in the shared benchmark CSV format (`make_packing.py` of the benchmark suite).
+    #[arg(long, value_name = "FILE", required_unless_present = "generate", conflicts_with = "generate")]
+    input: Option<PathBuf>,
+    /// Generate the benchmark's packing instead: KIND dense or loose, N spheres (the same spheres as the
+    /// suite's `make_packing.py KIND N`, bit for bit).
+    #[arg(long, num_args = 2, value_names = ["KIND", "N"])]
+    generate: Option<Vec<String>>,
+    /// With --generate: also write the packing to FILE (CSV, as --input reads it).
+    #[arg(long, value_name = "FILE", requires = "generate")]
+    save: Option<PathBuf>,
     /// Number of timed steps.
     #[arg(long, default_value_t = 2000)]
     steps: u64,
@@ -481,7 +488,34 @@ pub fn bench(a: BenchArgs) -> Result<(), CliError> {
             sable_scenario::validate::MAX_STEPS
         )));
     }
-    let s = bench_scenario(&a.input, a.steps, a.scheme, a.dt, &a.dashpot)?;
+    let (input, temporary) = match (&a.input, &a.generate) {
+        (Some(f), _) => (f.clone(), false),
+        (None, Some(g)) => {
+            let kind: sable_scenario::packing::Kind =
+                g[0].parse().map_err(|e| CliError::Input(format!("--generate: {e}")))?;
+            let n: usize = match g[1].parse() {
+                Ok(n) if (1..=sable_scenario::validate::MAX_PARTICLES).contains(&n) => n,
+                _ => {
+                    return Err(CliError::Input(format!(
+                        "--generate: '{}' is not allowed: the number of spheres must be a whole number from 1 to {}",
+                        g[1],
+                        sable_scenario::validate::MAX_PARTICLES
+                    )));
+                }
+            };
+            let path = a.save.clone().unwrap_or_else(|| {
+                std::env::temp_dir().join(format!("sable-bench-{}-{n}-{}.csv", g[0], std::process::id()))
+            });
+            output::write_atomic(&path, sable_scenario::packing::csv(kind, n).as_bytes())?;
+            (path, a.save.is_none())
+        }
+        (None, None) => return Err(CliError::Input("give --input FILE or --generate KIND N".into())),
+    };
+    let built = bench_scenario(&input, a.steps, a.scheme, a.dt, &a.dashpot);
+    if temporary {
+        let _ = std::fs::remove_file(&input);
+    }
+    let s = built?;
     let opts = RunOptions { out_dir: None, quiet: true, threads: a.threads, ..RunOptions::default() };
     let (r, _) = simulate::run(&s, &opts)?;
     if a.json {

@@ -318,7 +318,10 @@ fn a_missing_scenario_file_says_what_to_run() {
         assert!(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples/settling-column.toml").is_file());
     }
     let o = sable(&["bench"]);
-    assert_eq!(String::from_utf8_lossy(&o.stderr).trim_end(), "error: missing --input <FILE>");
+    assert_eq!(
+        String::from_utf8_lossy(&o.stderr).trim_end(),
+        "error: missing --input <FILE> (or --generate dense|loose N: the benchmark's packing of N spheres, generated)"
+    );
 }
 
 /// A step that does not divide t_end is said: the sinking ball with dt = 3 ms for t_end = 20 ms ends at
@@ -342,4 +345,42 @@ fn a_step_that_does_not_divide_t_end_is_warned_of() {
     std::fs::write(dir.join("ff.toml"), text).unwrap();
     let o = sable(&["check", dir.join("ff.toml").to_str().unwrap()]);
     assert!(String::from_utf8_lossy(&o.stderr).contains("the run ends at the first step past it, t = 1.02e0 s"));
+}
+
+/// `sable bench --generate` runs the shared benchmark from a fresh clone: the generated packings are the
+/// benchmark suite's files, and after its 2000 steps the loose and dense 10 000 give the benchmark's
+/// figures bit for bit (BENCHMARKS.md: mean z 0.025327527795710365 m and 0.014635028277298463 m, kinetic
+/// energy 6.116607388488027e-5 J and 8.661121791736095e-6 J). `--save` keeps the packing.
+#[test]
+fn the_benchmark_runs_on_generated_packings_with_its_figures_bit_for_bit() {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("bench_generate");
+    std::fs::create_dir_all(&dir).unwrap();
+    for (kind, mean_z, kinetic) in
+        [("loose", 0.025327527795710365, 6.116607388488027e-5), ("dense", 0.014635028277298463, 8.661121791736095e-6)]
+    {
+        let saved = dir.join(format!("{kind}.csv"));
+        let v = json(&[
+            "bench",
+            "--generate",
+            kind,
+            "10000",
+            "--steps",
+            "2000",
+            "--threads",
+            "1",
+            "--json",
+            "--save",
+            saved.to_str().unwrap(),
+        ]);
+        assert_eq!((v["n"].as_u64(), v["steps"].as_u64()), (Some(10_000), Some(2000)));
+        assert_eq!(v["mean_z"].as_f64().unwrap().to_bits(), f64::to_bits(mean_z), "{kind}: {v}");
+        assert_eq!(v["kinetic_energy"].as_f64().unwrap().to_bits(), f64::to_bits(kinetic), "{kind}: {v}");
+        let text = std::fs::read_to_string(&saved).unwrap();
+        assert!(text.starts_with("# box 0e0 ") && text.lines().count() == 10_002, "{}", &text[..80]);
+    }
+    let o = sable(&["bench", "--generate", "dense", "0"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("a whole number from 1 to"));
+    let o = sable(&["bench", "--generate", "hex", "10"]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("'hex' is not a packing (allowed: dense, loose)"));
 }

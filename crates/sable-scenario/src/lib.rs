@@ -9,6 +9,7 @@
 pub mod advice;
 pub mod file;
 pub mod insert;
+pub mod packing;
 pub mod particles;
 pub mod stl;
 mod types;
