@@ -48,7 +48,7 @@ struct PyRandom(rand_mt::Mt);
 
 impl PyRandom {
     fn new(seed: u32) -> Self {
-        PyRandom(rand_mt::Mt::new_with_key([seed].into_iter()))
+        PyRandom(rand_mt::Mt::new_with_key([seed]))
     }
 
     /// `uniform(a, b) = a + (b - a) random()`.
