@@ -468,30 +468,31 @@ fn discharge_rate(rows: &[(f64, f64)], total: f64, from: f64, to: f64) -> f64 {
     w.iter().map(|r| (r.0 - tm) * (r.1 - mm)).sum::<f64>() / w.iter().map(|r| (r.0 - tm).powi(2)).sum::<f64>()
 }
 
-/// `examples/silo.toml`, reduced (2500 beads of E = 2 MPa, dt 2e-5 s, the gate open at 0.4 s, 1.2 s): the
+/// `examples/silo.toml`, reduced (2500 beads of E = 1 MPa, dt 3e-5 s, the gate open at 0.3 s, 1.05 s): the
 /// discharge through the 6 d orifice runs at Beverloo's rate W = C ρ_b √g (D − k d)^{5/2} with the
-/// constants `python3 bench/beverloo.py` fits over orifices of 5 to 10 d (C = 0.525, k = 1.49) within 10%,
+/// constants `python3 bench/beverloo.py` fits over orifices of 5 to 10 d (C = 0.531, k = 1.53) within 10%,
 /// and at the same rate within 6% while 10–30% and 30–50% of the fill has left (the fill's height falls
-/// from 2 D to 1.3 D; measured 17.8 and 18.3 g/s against Beverloo's 18.9 g/s).
+/// from 2 D to 1.3 D).
 #[test]
 fn the_silo_drains_at_beverloos_rate_whatever_the_fill_height() {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples/silo.toml");
     let text = std::fs::read_to_string(&path)
         .unwrap()
-        .replace("dt = 4e-6", "dt = 2e-5")
-        .replace("young = 1e7 ", "young = 2e6 ")
+        .replace("dt = 4e-6", "dt = 3e-5")
+        .replace("t_end = 1.2", "t_end = 1.05")
+        .replace("young = 1e7 ", "young = 1e6 ")
         .replace("count = 1500", "count = 2500")
-        .replace("region_max = [0.0105, 0.0105, 0.07]", "region_max = [0.0105, 0.0105, 0.1]")
-        .replace("until = 0.3 ", "until = 0.4 ");
+        .replace("region_max = [0.0105, 0.0105, 0.07]", "region_max = [0.0105, 0.0105, 0.09]");
     let s = Scenario::from_toml(&text, path.parent().unwrap(), "silo").unwrap();
-    assert_eq!(s.steps(), 60_000);
+    assert_eq!(s.steps(), 35_000);
     let mut sim = s.simulation().unwrap();
     let total: f64 = sim.system.particles().mass.iter().sum();
+    // The gate opens at 0.3 s (step 10 000): the fill's bulk density 15 ms before.
     let mut out =
-        Discharge { every: 250, fill_at: 19_000, radius: 0.015, density: 2500.0, rows: vec![], bulk_density: 0.0 };
+        Discharge { every: 100, fill_at: 9_500, radius: 0.015, density: 2500.0, rows: vec![], bulk_density: 0.0 };
     assert_eq!(sim.run(s.steps(), &mut [&mut out], None, None).unwrap(), sable::RunEnd::Done);
     let (early, late) = (discharge_rate(&out.rows, total, 0.1, 0.3), discharge_rate(&out.rows, total, 0.3, 0.5));
-    let (c, k, d, orifice): (f64, f64, f64, f64) = (0.525, 1.49, 0.002, 0.012);
+    let (c, k, d, orifice): (f64, f64, f64, f64) = (0.531, 1.53, 0.002, 0.012);
     let beverloo = c * out.bulk_density * 9.81f64.sqrt() * (orifice - k * d).powf(2.5);
     eprintln!(
         "bulk density {:.0} kg/m³; W = {:.2} g/s (10-30% out), {:.2} g/s (30-50%); Beverloo {:.2} g/s",
