@@ -507,3 +507,54 @@ fn the_silo_drains_at_beverloos_rate_whatever_the_fill_height() {
     }
     assert!((early - late).abs() < 0.06 * late, "{early} then {late} kg/s");
 }
+
+/// `examples/periodic-bed.toml`, settled (E = 1 MPa, e = 0.1, dt 1e-5 s, 0.4 s): the stress of a region
+/// holding the whole bed is its virial, V σ_zz = g Σ m_i z_i (the floor at z = 0, the sides periodic), to
+/// the bed's residual motion; the packing fraction of that region is the particles' volume over its own
+/// exactly, and a slab through the bulk packs at a random packing's fraction (0.55–0.64) with σ_zz near
+/// the weight above its middle over the area.
+#[test]
+fn a_settled_bed_carries_its_weight_in_the_measured_stress() {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples/periodic-bed.toml");
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("young = 1e7 ", "young = 1e6 ")
+        .replace("restitution = 0.5", "restitution = 0.1")
+        .replace("dt = 4e-6", "dt = 1e-5")
+        .replace("t_end = 0.15", "t_end = 0.4");
+    let s = Scenario::from_toml(&text, path.parent().unwrap(), "bed").unwrap();
+    let sys = run(&s);
+    let p = sys.particles();
+    assert!(p.kinetic_energy() < 1e-9, "settled: {} J", p.kinetic_energy());
+    let top = p.pos.iter().map(|x| x.z + 0.0013).fold(0.0, f64::max);
+    let all = sable::measure::Region { min: glam::DVec3::new(0.0, 0.0, 0.0), max: glam::DVec3::new(0.02, 0.02, top) };
+    // The same with room below the floor, which the bottom beads overlap by a few µm.
+    let under = sable::measure::Region { min: glam::DVec3::new(0.0, 0.0, -0.001), ..all };
+    let m = sable::measure::sample(&sys, &all);
+    let g = 9.81;
+    let virial: f64 = (0..p.len()).map(|i| p.mass[i] * g * p.pos[i].z).sum::<f64>() / all.volume();
+    let szz = m.stress().z_axis.z;
+    eprintln!("whole bed: sigma_zz {szz:.6e} Pa, g sum m z / V {virial:.6e} Pa, coordination {:.3}", m.coordination);
+    assert!((szz - virial).abs() < 1e-3 * virial, "{szz} against {virial}");
+    let solid: f64 = p.radius.iter().map(|r| 4.0 / 3.0 * std::f64::consts::PI * r.powi(3)).sum();
+    let phi = sable::measure::sample(&sys, &under).packing_fraction;
+    assert!((phi - solid / under.volume()).abs() < 1e-14, "{phi} against {}", solid / under.volume());
+    assert!(m.packing_fraction < solid / all.volume() && m.packing_fraction > 0.999 * solid / all.volume());
+    assert_eq!(m.particles, p.len());
+    // A slab of the bulk, 3 to 6 mm high: σ_zz there is about the weight above its middle over the area.
+    let slab =
+        sable::measure::Region { min: glam::DVec3::new(0.0, 0.0, 0.003), max: glam::DVec3::new(0.02, 0.02, 0.006) };
+    let m = sable::measure::sample(&sys, &slab);
+    let above: f64 = (0..p.len()).filter(|&i| p.pos[i].z > 0.0045).map(|i| p.mass[i] * g).sum::<f64>() / 4e-4;
+    eprintln!(
+        "slab: packing {:.3}, sigma_zz {:.4e} Pa against {above:.4e} Pa, pressure {:.4e} Pa, q {:.4e} Pa, z {:.2}",
+        m.packing_fraction,
+        m.stress().z_axis.z,
+        m.pressure(),
+        m.deviatoric(),
+        m.coordination
+    );
+    assert!((0.55..0.64).contains(&m.packing_fraction), "{}", m.packing_fraction);
+    assert!((m.stress().z_axis.z - above).abs() < 0.1 * above, "{} against {above}", m.stress().z_axis.z);
+    assert!((3.5..7.0).contains(&m.coordination), "{}", m.coordination);
+}

@@ -676,7 +676,7 @@ impl Contacts {
 
     fn elastic_energy_with<L: ForceLaw>(&self, law: L, p: &Particles, t: f64, since: f64) -> f64 {
         let mut e = 0.0;
-        self.each_contact(p, t, since, |pair, c, mut hist| {
+        self.each_contact(p, t, since, |pair, c, mut hist, _| {
             resolve(law, pair, c, false, &mut hist, since);
             let kt = law.normal(pair, c).kt;
             e += law.stored_energy(pair, c.r_eff, c.m_eff, c.delta)
@@ -693,7 +693,7 @@ impl Contacts {
     pub fn normal_dashpot_power(&self, p: &Particles, t: f64) -> f64 {
         with_law!(self.model, law => {
             let mut power = 0.0;
-            self.each_contact(p, t, 0.0, |pair, c, _| {
+            self.each_contact(p, t, 0.0, |pair, c, _, _| {
                 let vn = c.v_rel.dot(c.n);
                 power += law.normal(pair, c).gn * vn * vn;
             });
@@ -710,7 +710,7 @@ impl Contacts {
         p: &Particles,
         t: f64,
         since: f64,
-        mut f: impl FnMut(&crate::material::PairParams, &ContactInput, DVec3),
+        mut f: impl FnMut(&crate::material::PairParams, &ContactInput, DVec3, Touching),
     ) {
         // Before the first evaluation there is no list of contacts yet: every overlap, without history.
         let fresh = self.list.row_start.len() != p.len() + 1 || self.contact_of.len() != self.list.cols.len();
@@ -749,9 +749,9 @@ impl Contacts {
                 edge: true,
                 wall: false,
             };
-            f(self.materials.pair(p.material[i], p.material[j]), &input, hist);
+            f(self.materials.pair(p.material[i], p.material[j]), &input, hist, Touching::Particle { i, j, branch: -d });
         }
-        self.each_wall_contact(p, t, |s, i, wall, wc| {
+        self.each_wall_contact(p, t, |s, i, (k, wall), wc| {
             let ri = p.radius[i];
             let delta = ri - wc.distance;
             if delta.is_nan() || delta <= 0.0 {
@@ -760,22 +760,48 @@ impl Contacts {
             let (v, w) = (p.vel[i] - wc.velocity, p.omega[i]);
             let input = ContactInput::on_wall(wc.normal, delta, (ri, p.mass[i]), (v, w), (v, w), since);
             let hist = s.map_or(DVec3::ZERO, |s| self.wall_history[s]);
-            f(self.materials.pair(p.material[i], wall.material), &input, hist);
+            let branch = -wc.normal * wc.distance;
+            f(self.materials.pair(p.material[i], wall.material), &input, hist, Touching::Wall { i, wall: k, branch });
         });
+    }
+
+    /// Every contact of the last evaluation with the particles at `p` and the walls at `t` (s), and the
+    /// force the contact law gives it there with the history the evaluation left (not advanced: the
+    /// force a measurement sees, within a step of the one the step applied; cohesion and rolling
+    /// resistance not included). Pairs in neighbour-list order, then walls in slot order: the same for
+    /// any thread count. Before the first evaluation, every overlap, without tangential history.
+    pub fn records(&self, p: &Particles, t: f64) -> Vec<ContactRecord> {
+        with_law!(self.model, law => {
+            let mut out = Vec::new();
+            self.each_contact(p, t, 0.0, |pair, c, mut hist, who| {
+                let force = resolve(law, pair, c, false, &mut hist, 0.0).force;
+                let (i, other, branch) = match who {
+                    Touching::Particle { i, j, branch } => (i, Other::Particle(j), branch),
+                    Touching::Wall { i, wall, branch } => (i, Other::Wall(wall), branch),
+                };
+                out.push(ContactRecord { i, other, normal: c.n, branch, overlap: c.delta, force });
+            });
+            out
+        })
     }
 
     /// Calls `f(slot, particle, wall, contact)` for each particle–wall contact of the last evaluation,
     /// with the particles at `p` and the walls at `t` (s), in slot order (a mesh's contact found again
     /// by its normal, as the evaluation matches it, [`mesh::assign`]); before the first evaluation,
     /// every contact closer than the radius, with no slot.
-    fn each_wall_contact(&self, p: &Particles, t: f64, mut f: impl FnMut(Option<usize>, usize, &Posed, WallContact)) {
+    fn each_wall_contact(
+        &self,
+        p: &Particles,
+        t: f64,
+        mut f: impl FnMut(Option<usize>, usize, (usize, &Posed), WallContact),
+    ) {
         let walls = self.posed(t);
         let mut scratch = Vec::new();
         let fresh = self.wall_start.len() != p.len() + 1 || self.wall_touching.len() != self.wall_ids.len();
         if fresh {
             for i in 0..p.len() {
-                for w in &walls {
-                    w.each_contact(p.pos[i], p.radius[i], &mut scratch, |wc| f(None, i, w, wc));
+                for (k, w) in walls.iter().enumerate() {
+                    w.each_contact(p.pos[i], p.radius[i], &mut scratch, |wc| f(None, i, (k, w), wc));
                 }
             }
             return;
@@ -789,7 +815,7 @@ impl Contacts {
             let wall = &walls[w];
             if !wall.is_mesh() {
                 if self.wall_touching[s] {
-                    f(Some(s), i, wall, wall.contact(p.pos[i]));
+                    f(Some(s), i, (w, wall), wall.contact(p.pos[i]));
                 }
                 continue;
             }
@@ -803,7 +829,7 @@ impl Contacts {
                     .filter(|c| c.normal.dot(n) > 0.5)
                     .max_by(|a, b| a.normal.dot(n).total_cmp(&b.normal.dot(n)));
                 if let Some(&wc) = best {
-                    f(Some(s), i, wall, wc);
+                    f(Some(s), i, (w, wall), wc);
                 }
             }
         }
@@ -1516,6 +1542,41 @@ impl Contacts {
             },
         );
     }
+}
+
+/// Who a contact of [`Contacts::records`] is with, and its branch vector (m).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Touching {
+    /// Particles i and j; the branch from i's centre to j's (minimum image).
+    Particle { i: usize, j: usize, branch: DVec3 },
+    /// Particle i and a wall; the branch from i's centre to the nearest point of the wall's surface.
+    Wall { i: usize, wall: usize, branch: DVec3 },
+}
+
+/// What particle i of a [`ContactRecord`] touches.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Other {
+    /// Particle j (index).
+    Particle(usize),
+    /// Wall w (index in [`Contacts::walls`]).
+    Wall(usize),
+}
+
+/// One contact as a measurement sees it ([`Contacts::records`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactRecord {
+    /// The particle (index).
+    pub i: usize,
+    /// What it touches.
+    pub other: Other,
+    /// Unit normal, from the other (particle j or the wall) towards i.
+    pub normal: DVec3,
+    /// From i's centre to j's (minimum image), or to the nearest point of the wall's surface, m.
+    pub branch: DVec3,
+    /// Overlap, m.
+    pub overlap: f64,
+    /// Force on i (the opposite acts on j or the wall), N.
+    pub force: DVec3,
 }
 
 /// What the contacts did to one wall at an evaluation ([`Contacts::wall_loads`]).

@@ -40,6 +40,7 @@ pub mod granular;
 pub mod integrate;
 pub mod kernel;
 pub mod material;
+pub mod measure;
 pub mod mesh;
 pub mod neighbor;
 pub mod outlet;
