@@ -503,3 +503,61 @@ pub fn loglog(
     }
     output::write_png(path, pixels, 900, 700)
 }
+
+/// A `[[measure]]`'s time series (`measure_<name>.csv`): the stress (σ_zz, the pressure and the deviatoric
+/// stress, Pa), the packing fraction and the coordination number of the region against time, one panel
+/// each. `rows` are the file's rows (the columns of `simulate::MEASURE_COLUMNS`).
+pub fn measure(path: &Path, scenario: &str, name: &str, rows: &[Vec<f64>]) -> Result<(), CliError> {
+    register_font();
+    let rows: Vec<&Vec<f64>> = rows.iter().filter(|r| r.len() >= 16).collect();
+    let (w, h) = (1000u32, 900u32);
+    let mut pixels = vec![0u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut pixels, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
+        let (title, body) = root.split_vertically(40);
+        title.titled(&format!("{scenario}: measure '{name}'"), ("sans-serif", 24)).map_err(|e| plot_err(path, e))?;
+        let panels = body.split_evenly((3, 1));
+        let (t0, t1) = range(rows.iter().map(|r| r[0]));
+        let curves: [(&str, &[(usize, &str)]); 3] = [
+            ("stress (Pa)", &[(10, "vertical stress σ_zz"), (14, "pressure p"), (15, "deviatoric stress q")]),
+            ("packing fraction", &[(2, "packing fraction")]),
+            ("contacts per particle", &[(3, "coordination number")]),
+        ];
+        for (panel, (label, series)) in panels.iter().zip(curves) {
+            let (y0, y1) = range(rows.iter().flat_map(|r| series.iter().map(move |(c, _)| r[*c])));
+            let mut chart = ChartBuilder::on(panel)
+                .margin(10)
+                .x_label_area_size(35)
+                .y_label_area_size(90)
+                .build_cartesian_2d(t0..t1, y0..y1)
+                .map_err(|e| plot_err(path, e))?;
+            chart
+                .configure_mesh()
+                .x_desc("time (s)")
+                .y_desc(label)
+                .y_label_formatter(&|v| format!("{v:.3e}"))
+                .label_style(("sans-serif", 14))
+                .draw()
+                .map_err(|e| plot_err(path, e))?;
+            for (k, (c, what)) in series.iter().enumerate() {
+                let color = Palette99::pick(k).to_rgba();
+                chart
+                    .draw_series(LineSeries::new(rows.iter().map(|r| (r[0], r[*c])), color.stroke_width(2)))
+                    .map_err(|e| plot_err(path, e))?
+                    .label(*what)
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+            }
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 13))
+                .draw()
+                .map_err(|e| plot_err(path, e))?;
+        }
+        root.present().map_err(|e| plot_err(path, e))?;
+    }
+    output::write_png(path, pixels, w, h)
+}

@@ -256,18 +256,84 @@ fn named_wall_row(sys: &System, named: &[usize]) -> Vec<f64> {
     named.iter().flat_map(|&w| loads.get(w).map(|l| l.force).unwrap_or_default().to_array()).collect()
 }
 
-/// The CSV time series a run writes, with the header each must start with: `series.csv` (energies,
-/// contacts; with outlets the flow, [`FLOW_COLUMNS`]; the named walls' forces, [`named_wall_columns`]) and,
-/// with walls, `walls.csv` (each wall's force and torque), at the same steps.
-fn tables(scenario: &Scenario) -> Vec<(&'static str, String)> {
-    let mut series: Vec<String> = SERIES_COLUMNS.iter().map(|c| c.to_string()).collect();
-    if has_flow(scenario) {
-        series.extend(FLOW_COLUMNS.iter().map(|c| c.to_string()));
+/// The columns of `measure_<name>.csv` ([`sable::measure::Sample`]): the stress compressive-positive, its
+/// symmetric part.
+pub const MEASURE_COLUMNS: [&str; 16] = [
+    "time_s",
+    "particles",
+    "packing_fraction",
+    "coordination",
+    "vx_m_s",
+    "vy_m_s",
+    "vz_m_s",
+    "max_speed_m_s",
+    "sxx_Pa",
+    "syy_Pa",
+    "szz_Pa",
+    "sxy_Pa",
+    "sxz_Pa",
+    "syz_Pa",
+    "pressure_Pa",
+    "deviatoric_Pa",
+];
+
+/// One row of a `measure_<name>.csv` (see [`MEASURE_COLUMNS`]).
+fn measure_row(sys: &System, region: &sable::measure::Region) -> Vec<f64> {
+    let m = sable::measure::sample(sys, region);
+    let s = m.stress();
+    let v = m.mean_velocity;
+    vec![
+        sys.time,
+        m.particles as f64,
+        m.packing_fraction,
+        m.coordination,
+        v.x,
+        v.y,
+        v.z,
+        m.max_speed,
+        s.x_axis.x,
+        s.y_axis.y,
+        s.z_axis.z,
+        s.y_axis.x,
+        s.z_axis.x,
+        s.z_axis.y,
+        m.pressure(),
+        m.deviatoric(),
+    ]
+}
+
+/// What a CSV table of the output directory is.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum TableKind {
+    /// `series.csv`.
+    Series,
+    /// `walls.csv`.
+    Walls,
+    /// `measure_<name>.csv`, of the scenario's measure of that index.
+    Measure(usize),
+}
+
+/// The CSV time series a run writes, with the header each must start with and its interval (steps):
+/// `series.csv` (energies, contacts; with outlets the flow, [`FLOW_COLUMNS`]; the named walls' forces,
+/// [`named_wall_columns`]) and, with walls, `walls.csv` (each wall's force and torque), every
+/// `series_every` steps (none without it); `measure_<name>.csv` for each `[[measure]]`, at its own interval.
+fn tables(scenario: &Scenario, series_every: Option<u64>) -> Vec<(TableKind, String, String, u64)> {
+    let mut t = Vec::new();
+    if let Some(every) = series_every {
+        let mut series: Vec<String> = SERIES_COLUMNS.iter().map(|c| c.to_string()).collect();
+        if has_flow(scenario) {
+            series.extend(FLOW_COLUMNS.iter().map(|c| c.to_string()));
+        }
+        series.extend(named_wall_columns(scenario));
+        t.push((TableKind::Series, "series.csv".to_string(), series.join(","), every));
+        if let Some(g) = scenario.granular.as_ref().filter(|g| !g.walls.is_empty()) {
+            t.push((TableKind::Walls, "walls.csv".to_string(), wall_columns(&g.wall_names).join(","), every));
+        }
     }
-    series.extend(named_wall_columns(scenario));
-    let mut t = vec![("series.csv", series.join(","))];
-    if let Some(g) = scenario.granular.as_ref().filter(|g| !g.walls.is_empty()) {
-        t.push(("walls.csv", wall_columns(&g.wall_names).join(",")));
+    for (k, m) in scenario.measures.iter().enumerate() {
+        if let Some(every) = m.every.or(series_every).filter(|&e| e > 0) {
+            t.push((TableKind::Measure(k), format!("measure_{}.csv", m.name), MEASURE_COLUMNS.join(","), every));
+        }
     }
     t
 }
@@ -282,9 +348,9 @@ fn truncate_outputs(dir: &Path, step: u64, scenario: &Scenario) -> Result<(PvdEn
         CliError::Input(format!("cannot resume the outputs in {}: {}: {why}", dir.display(), p.display()))
     };
     let mut kept = Vec::new();
-    if let Some(k) = scenario.output.series_every.filter(|&k| k > 0) {
-        for (file, header) in tables(scenario) {
-            let path = dir.join(file);
+    {
+        for (_, file, header, k) in tables(scenario, scenario.output.series_every.filter(|&k| k > 0)) {
+            let path = dir.join(&file);
             output::check_replaceable(&path)?;
             let text = std::fs::read_to_string(&path).map_err(|e| refuse(&path, format!("{e}")))?;
             let keep = (step / k + 1) as usize;
@@ -399,10 +465,10 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
             // Snapshots after the checkpoint are the interrupted run's; this run writes its own.
             note_cleared(d, &vtk::clear_snapshots(d, Some(sys.steps))?);
         }
-        if let Some(every) = series_every {
+        {
             let mut kept = kept.into_iter();
-            for (file, header) in tables(scenario) {
-                let path = d.join(file);
+            for (kind, file, header, every) in tables(scenario, series_every) {
+                let path = d.join(&file);
                 let err = |e: std::io::Error| CliError::Output(format!("cannot write {}: {e}", path.display()));
                 output::check_replaceable(&path)?;
                 let mut out = if opts.resume {
@@ -419,8 +485,8 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
                 out.flush().map_err(err)?;
                 let flow = has_flow(scenario);
                 let named = scenario.granular.as_ref().map(|g| g.named_walls.clone()).unwrap_or_default();
-                let row: RowFn = match file {
-                    "series.csv" => Box::new(move |sys, it, last| {
+                let row: RowFn = match kind {
+                    TableKind::Series => Box::new(move |sys, it, last| {
                         let mut row = series_row(sys, it).to_vec();
                         if flow {
                             row.extend(flow_row(sys, last));
@@ -428,12 +494,16 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
                         row.extend(named_wall_row(sys, &named));
                         row
                     }),
-                    _ => {
+                    TableKind::Walls => {
                         let about = scenario.granular.as_ref().map(|g| g.torque_about.clone()).unwrap_or_default();
                         Box::new(move |sys, _, _| wall_row(sys, &about))
                     }
+                    TableKind::Measure(k) => {
+                        let region = scenario.measures[k].region;
+                        Box::new(move |sys, _, _| measure_row(sys, &region))
+                    }
                 };
-                tables_out.push(CsvOutput { file, out, rows: kept.next().unwrap_or_default(), every, row });
+                tables_out.push(CsvOutput { kind, file, out, rows: kept.next().unwrap_or_default(), every, row });
             }
         }
     } else if opts.resume {
@@ -517,13 +587,25 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
         }
     }
     let seconds = start.elapsed().as_secs_f64();
-    if let (Some(s), true, Some(d)) = (tables_out.first(), o.plot, &dir) {
-        let k = SERIES_COLUMNS.len();
-        let rows: Vec<SeriesRow> =
-            s.rows.iter().filter_map(|r| r.get(..k).and_then(|r| SeriesRow::try_from(r).ok())).collect();
-        plot::series(&d.join("series.png"), &scenario.name, &SERIES_COLUMNS, &rows)?;
-        if let (Some(w), Some(g)) = (tables_out.iter().find(|t| t.file == "walls.csv"), &scenario.granular) {
-            plot::walls(&d.join("walls.png"), &scenario.name, &g.wall_names, &w.rows)?;
+    if let (true, Some(d)) = (o.plot, &dir) {
+        for t in &tables_out {
+            match t.kind {
+                TableKind::Series => {
+                    let k = SERIES_COLUMNS.len();
+                    let rows: Vec<SeriesRow> =
+                        t.rows.iter().filter_map(|r| r.get(..k).and_then(|r| SeriesRow::try_from(r).ok())).collect();
+                    plot::series(&d.join("series.png"), &scenario.name, &SERIES_COLUMNS, &rows)?;
+                }
+                TableKind::Walls => {
+                    if let Some(g) = &scenario.granular {
+                        plot::walls(&d.join("walls.png"), &scenario.name, &g.wall_names, &t.rows)?;
+                    }
+                }
+                TableKind::Measure(k) => {
+                    let name = &scenario.measures[k].name;
+                    plot::measure(&d.join(format!("measure_{name}.png")), &scenario.name, name, &t.rows)?;
+                }
+            }
         }
     }
     if o.snapshot
@@ -675,7 +757,8 @@ type RowFn = Box<dyn Fn(&System, &Integrator, Option<&[f64]>) -> Vec<f64>>;
 /// A CSV time series in the output directory (`series.csv`, `walls.csv`), a row every `every` steps
 /// (the rows kept for the plots).
 struct CsvOutput {
-    file: &'static str,
+    kind: TableKind,
+    file: String,
     out: BufWriter<File>,
     rows: Rows,
     every: u64,

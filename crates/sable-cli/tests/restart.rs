@@ -50,6 +50,12 @@ radius_min = 0.0004
 radius_max = 0.0006
 seed = 3
 
+[[measure]]
+name = "bed"
+min = [0.0, 0.0, 0.0]
+max = [0.012, 0.012, 0.01]
+every = 300
+
 [output]
 vtk_every = 4000
 series_every = 200
@@ -108,7 +114,9 @@ fn sigterm_then_resume_equals_the_uninterrupted_run() {
     let o = resume(&file, &dir.join("cut"));
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     // Final state (positions, velocities, spins, contact history) and every output, bit for bit.
-    for f in ["checkpoint.bin", "series.csv", "walls.csv", "particles.pvd", "particles_000020000.vtp"] {
+    for f in
+        ["checkpoint.bin", "series.csv", "walls.csv", "measure_bed.csv", "particles.pvd", "particles_000020000.vtp"]
+    {
         same_file(&dir.join("full").join(f), &dir.join("cut").join(f));
     }
 }
@@ -122,7 +130,7 @@ fn sigkill_leaves_a_checkpoint_that_resumes_to_the_same_result() {
     assert_eq!(status.code(), None, "killed by a signal");
     let o = resume(&file, &dir.join("cut"));
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    for f in ["checkpoint.bin", "series.csv", "walls.csv", "particles_000020000.vtp"] {
+    for f in ["checkpoint.bin", "series.csv", "walls.csv", "measure_bed.csv", "particles_000020000.vtp"] {
         same_file(&dir.join("full").join(f), &dir.join("cut").join(f));
     }
 }

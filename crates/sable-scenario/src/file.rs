@@ -35,6 +35,9 @@ pub struct ScenarioFile {
     /// Deletion regions: particles whose centre enters one leave the run (counted in the time series).
     #[serde(default, rename = "outlet")]
     pub outlets: Vec<OutletSection>,
+    /// Measurements over regions, each written to its own CSV file.
+    #[serde(default, rename = "measure")]
+    pub measures: Vec<MeasureSection>,
     /// Particles inserted during the run.
     #[serde(default, rename = "insert")]
     pub inserts: Vec<InsertSection>,
@@ -513,6 +516,20 @@ pub struct OutletSection {
     pub min: Vec3,
     /// Upper corner, m.
     pub max: Vec3,
+}
+
+/// `[[measure]]`: packing fraction, coordination, velocities and stress of the box `[min, max]`, written
+/// to `measure_<name>.csv` every `every` steps.
+#[derive(Debug, Clone, Deserialize)]
+pub struct MeasureSection {
+    /// The file's name part: `measure_<name>.csv` (letters, digits, `-` and `_`).
+    pub name: String,
+    /// Lower corner, m.
+    pub min: Vec3,
+    /// Upper corner, m.
+    pub max: Vec3,
+    /// Steps between rows (default: `[output] series_every`).
+    pub every: Option<u64>,
 }
 
 /// `[[particles]]`: one source of particles.

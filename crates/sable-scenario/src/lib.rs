@@ -105,6 +105,19 @@ pub struct Scenario {
     pub outlets: Vec<Outlet>,
     /// Where particles come from during the run: the `[[insert]]` entries, in order.
     pub sources: Vec<insert::Insertion>,
+    /// The `[[measure]]` entries, in order.
+    pub measures: Vec<Measure>,
+}
+
+/// A `[[measure]]` entry: a region measured every `every` steps ([`sable::measure::sample`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Measure {
+    /// Its name (`measure_<name>.csv`).
+    pub name: String,
+    /// The region, m.
+    pub region: sable::measure::Region,
+    /// Steps between rows (`None`: the series' interval).
+    pub every: Option<u64>,
 }
 
 /// serde reports an unknown key of a `[[particles]]` source at the table's header; add the key's own line.
@@ -867,6 +880,15 @@ impl Scenario {
             periodic,
             outlets,
             sources,
+            measures: f
+                .measures
+                .iter()
+                .map(|m| Measure {
+                    name: m.name.clone(),
+                    region: sable::measure::Region { min: vec3(m.min), max: vec3(m.max) },
+                    every: m.every,
+                })
+                .collect(),
         };
         scenario.build()?;
         Ok(scenario)

@@ -466,6 +466,40 @@ pub fn check_file(f: &ScenarioFile, errors: &mut Errors<'_>) {
                 .add(&format!("outlet.{k}.max"), format!("{:?} must not be below min {:?} on any axis", o.max, o.min));
         }
     }
+    let mut measured: Vec<&str> = Vec::new();
+    for (k, m) in f.measures.iter().enumerate() {
+        errors.vec(&format!("measure.{k}.min"), m.min);
+        errors.vec(&format!("measure.{k}.max"), m.max);
+        if !(0..3).all(|a| m.min[a] < m.max[a]) {
+            errors.add(&format!("measure.{k}.max"), format!("{:?} must be above min {:?} on every axis", m.max, m.min));
+        }
+        let name_ok = !m.name.is_empty()
+            && m.name.len() <= 64
+            && m.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
+        if !name_ok {
+            errors.add(
+                &format!("measure.{k}.name"),
+                format!(
+                    "'{}' is not allowed: 1 to 64 letters, digits, '-' or '_' (it names measure_<name>.csv)",
+                    m.name
+                ),
+            );
+        } else if measured.contains(&m.name.as_str()) {
+            errors.add(&format!("measure.{k}.name"), format!("'{}' names another [[measure]] already", m.name));
+        }
+        measured.push(&m.name);
+        match (m.every, f.output.series_every) {
+            (Some(0), _) => errors.add(&format!("measure.{k}.every"), "0 is not allowed: a number of steps >= 1"),
+            (None, None | Some(0)) => errors.add(
+                &format!("measure.{k}"),
+                "needs 'every' (steps between rows) when [output] has no series_every to take it from",
+            ),
+            _ => {}
+        }
+        if f.materials.is_empty() {
+            errors.add(&format!("measure.{k}"), "measurements need contacts (at least one [[material]])");
+        }
+    }
     if names.is_empty() && (!f.walls.is_empty() || !f.meshes.is_empty() || f.box_walls.is_some()) {
         let at = if !f.walls.is_empty() {
             "wall"

@@ -777,3 +777,30 @@ fn csv_particles_carry_their_velocity_spin_material_and_id() {
     let err = Scenario::from_toml(&spring, &dir, "csv").unwrap_err().to_string();
     assert!(err.contains("cannot be combined with [[spring]]"), "{err}");
 }
+
+/// `[[measure]]` entries are checked with their lines: a region with a positive extent on every axis, a
+/// name that can name a file and no other measure's, an interval of at least one step (or the series').
+#[test]
+fn measure_entries_are_checked_with_their_lines() {
+    let good =
+        format!("{GOOD}\n[[measure]]\nname = \"bulk\"\nmin = [0.0, 0.0, 0.0]\nmax = [0.02, 0.02, 0.01]\nevery = 10\n");
+    let s = parse(&good).unwrap();
+    assert_eq!(s.measures.len(), 1);
+    assert_eq!((s.measures[0].name.as_str(), s.measures[0].every), ("bulk", Some(10)));
+    assert_eq!(s.measures[0].region.max, glam::DVec3::new(0.02, 0.02, 0.01));
+    let bad = format!(
+        "{GOOD}\n[[measure]]\nname = \"a/b\"\nmin = [0.0, 0.0, 0.0]\nmax = [0.02, 0.0, 0.01]\nevery = 0\n\n\
+         [[measure]]\nname = \"bulk\"\nmin = [0.0, 0.0, 0.0]\nmax = [0.02, 0.02, 0.01]\n\n\
+         [[measure]]\nname = \"bulk\"\nmin = [0.0, 0.0, 0.0]\nmax = [0.02, 0.02, 0.01]\nevery = 5\n"
+    );
+    let err = parse(&bad).unwrap_err().to_string();
+    for want in [
+        "line 28: measure.0.name: 'a/b' is not allowed: 1 to 64 letters, digits, '-' or '_'",
+        "line 30: measure.0.max: [0.02, 0.0, 0.01] must be above min [0.0, 0.0, 0.0] on every axis",
+        "line 31: measure.0.every: 0 is not allowed",
+        "line 33: measure.1: needs 'every' (steps between rows) when [output] has no series_every",
+        "line 39: measure.2.name: 'bulk' names another [[measure]] already",
+    ] {
+        assert!(err.contains(want), "'{want}' missing from:\n{err}");
+    }
+}
