@@ -518,7 +518,13 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
                 .filter(|(_, f)| d.join(f).exists())
                 .collect()
         });
-        outputs.push(Box::new(VtkOutput { dir: d.clone(), every, last: steps, pvd, meshes }));
+        let contacts = o.contact_network.then(|| {
+            pvd.iter()
+                .map(|(t, f)| (*t, f.replace("particles_", "contacts_")))
+                .filter(|(_, f)| d.join(f).exists())
+                .collect()
+        });
+        outputs.push(Box::new(VtkOutput { dir: d.clone(), every, last: steps, pvd, meshes, contacts }));
     }
     let mode = match (opts.quiet, std::io::stderr().is_terminal()) {
         (true, _) => ProgressMode::Off,
@@ -731,6 +737,8 @@ struct VtkOutput {
     pvd: PvdEntries,
     /// With triangle meshes: their surfaces at the same steps (`meshes_<step>.vtp`, `meshes.pvd`).
     meshes: Option<PvdEntries>,
+    /// With `contact_network`: the contacts at the same steps (`contacts_<step>.vtp`, `contacts.pvd`).
+    contacts: Option<PvdEntries>,
 }
 
 impl Output for VtkOutput {
@@ -745,6 +753,12 @@ impl Output for VtkOutput {
                 vtk::write_meshes(&self.dir.join(&name), sys).map_err(output_error)?;
                 meshes.push((sys.time, name));
                 vtk::write_pvd(&self.dir.join("meshes.pvd"), meshes).map_err(output_error)?;
+            }
+            if let Some(contacts) = &mut self.contacts {
+                let name = format!("contacts_{step:09}.vtp");
+                vtk::write_contacts(&self.dir.join(&name), sys).map_err(output_error)?;
+                contacts.push((sys.time, name));
+                vtk::write_pvd(&self.dir.join("contacts.pvd"), contacts).map_err(output_error)?;
             }
         }
         Ok(())

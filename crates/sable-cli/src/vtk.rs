@@ -149,10 +149,11 @@ pub fn write_meshes(path: &Path, sys: &System) -> Result<(), CliError> {
     write_atomic(path, s.as_bytes())
 }
 
-/// The step of a snapshot file this module writes (`particles_<step>.vtp`, `meshes_<step>.vtp`, the step
+/// The step of a snapshot file this module writes (`particles_`, `meshes_`, `contacts_<step>.vtp`, the step
 /// in 9 or more digits), `None` for any other name.
 pub fn snapshot_step(name: &str) -> Option<u64> {
-    let digits = name.strip_prefix("particles_").or_else(|| name.strip_prefix("meshes_"))?.strip_suffix(".vtp")?;
+    let digits =
+        ["particles_", "meshes_", "contacts_"].iter().find_map(|p| name.strip_prefix(p))?.strip_suffix(".vtp")?;
     (digits.len() >= 9 && digits.bytes().all(|b| b.is_ascii_digit())).then(|| digits.parse().ok()).flatten()
 }
 
@@ -167,7 +168,7 @@ pub fn clear_snapshots(dir: &Path, after: Option<u64>) -> Result<Vec<String>, Cl
         let stale = match (snapshot_step(&name), after) {
             (Some(step), Some(after)) => step > after,
             (Some(_), None) => true,
-            (None, None) => name == "particles.pvd" || name == "meshes.pvd",
+            (None, None) => ["particles.pvd", "meshes.pvd", "contacts.pvd"].contains(&name.as_str()),
             (None, Some(_)) => false,
         };
         if stale && e.file_type().is_ok_and(|t| t.is_file()) {
@@ -178,4 +179,64 @@ pub fn clear_snapshots(dir: &Path, after: Option<u64>) -> Result<Vec<String>, Cl
     }
     removed.sort();
     Ok(removed)
+}
+
+/// Writes the contact network of `sys` to `path`: one line cell per contact of
+/// [`sable::granular::Contacts::records`], from the particle's centre to the other particle's (minimum
+/// image: the line may reach out of a periodic box) or to the nearest point of the wall's surface. Cell
+/// data: `force` (on the first particle, N), `normal_force` and `tangential_force` (magnitudes, N), `overlap`
+/// (m), `id_i` and `id_j` (the particles' ids; a wall contact has `id_j` = −1 − the wall's index), as
+/// LIGGGHTS' `compute pair/gran/local` gives them, so that ParaView draws force chains (a Tube filter
+/// scaled by `normal_force`).
+pub fn write_contacts(path: &Path, sys: &System) -> Result<(), CliError> {
+    let p = sys.particles();
+    let records = sys.contacts().map(|c| c.records(p, sys.time)).unwrap_or_default();
+    let periodic = sys.contacts().and_then(|c| c.periodic());
+    let m = records.len();
+    let mut points = Vec::with_capacity(2 * m);
+    let (mut force, mut fn_, mut ft, mut overlap, mut id_i, mut id_j) =
+        (Vec::with_capacity(m), Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for c in &records {
+        let x = periodic.map_or(p.pos[c.i], |b| b.wrap(p.pos[c.i]));
+        points.push(x);
+        points.push(x + c.branch);
+        let normal = c.force.dot(c.normal);
+        force.push(c.force);
+        fn_.push(normal);
+        ft.push((c.force - normal * c.normal).length());
+        overlap.push(c.overlap);
+        id_i.push(i64::try_from(p.id[c.i]).unwrap_or(i64::MAX));
+        id_j.push(match c.other {
+            sable::granular::Other::Particle(j) => i64::try_from(p.id[j]).unwrap_or(i64::MAX),
+            sable::granular::Other::Wall(w) => -1 - w as i64,
+        });
+    }
+    let mut s = String::with_capacity(m * 200 + 1024);
+    s.push_str("<?xml version=\"1.0\"?>\n");
+    s.push_str(
+        "<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n<PolyData>\n",
+    );
+    let _ = writeln!(
+        s,
+        "<Piece NumberOfPoints=\"{}\" NumberOfVerts=\"0\" NumberOfLines=\"{m}\" NumberOfStrips=\"0\" NumberOfPolys=\"0\">",
+        2 * m
+    );
+    s.push_str("<CellData Scalars=\"normal_force\" Vectors=\"force\">\n");
+    vec_array(&mut s, "force", &force);
+    f64_array(&mut s, "normal_force", 1, fn_.into_iter());
+    f64_array(&mut s, "tangential_force", 1, ft.into_iter());
+    f64_array(&mut s, "overlap", 1, overlap.into_iter());
+    let bytes = |v: &[i64]| -> Vec<u8> { v.iter().flat_map(|x| x.to_le_bytes()).collect() };
+    int_array(&mut s, "id_i", "Int64", &bytes(&id_i));
+    int_array(&mut s, "id_j", "Int64", &bytes(&id_j));
+    s.push_str("</CellData>\n<Points>\n");
+    vec_array(&mut s, "Points", &points);
+    s.push_str("</Points>\n<Lines>\n");
+    let conn: Vec<u8> = (0..2 * m as i64).flat_map(i64::to_le_bytes).collect();
+    let offs: Vec<u8> = (1..=m as i64).flat_map(|k| (2 * k).to_le_bytes()).collect();
+    let _ =
+        writeln!(s, "<DataArray type=\"Int64\" Name=\"connectivity\" format=\"binary\">{}</DataArray>", encode(&conn));
+    let _ = writeln!(s, "<DataArray type=\"Int64\" Name=\"offsets\" format=\"binary\">{}</DataArray>", encode(&offs));
+    s.push_str("</Lines>\n</Piece>\n</PolyData>\n</VTKFile>\n");
+    write_atomic(path, s.as_bytes())
 }

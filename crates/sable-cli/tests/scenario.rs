@@ -559,3 +559,71 @@ fn summaries_count_in_words_and_name_the_law_as_the_scenario_does() {
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(out.starts_with("scenario free-fall: 1 particle, 100 steps of leapfrog-dkd (1 thread)\n"), "{out}");
 }
+
+/// `contact_network = true` writes the contacts with the snapshots: three beads stacked on a floor at
+/// rest give three lines (bead–floor, bead–bead twice) whose normal forces carry the weight above them
+/// (3, 2 and 1 bead weights, to 1e-3), with the beads' ids, the floor as id −1, and the overlaps.
+#[test]
+fn the_contact_network_is_written_for_paraview_with_forces_and_ids() {
+    let dir = tmp("contact_network");
+    let text = r#"
+[simulation]
+dt = 2e-6
+t_end = 0.2
+
+[fields]
+gravity = [0.0, 0.0, -9.81]
+
+[[material]]
+name = "glass"
+young = 1e7
+poisson = 0.25
+density = 2500.0
+restitution = 0.2
+friction = 0.5
+
+[[wall]]
+name = "floor"
+point = [0.0, 0.0, 0.0]
+normal = [0.0, 0.0, 1.0]
+
+[[particles]]
+kind = "list"
+material = "glass"
+radius = 0.001
+positions = [[0.0, 0.0, 0.001], [0.0, 0.0, 0.003], [0.0, 0.0, 0.005]]
+
+[output]
+vtk_every = 100000
+contact_network = true
+"#;
+    let file = write(&dir, "stack.toml", text);
+    let out = dir.join("out");
+    let o = sable(&["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let pvd = std::fs::read_to_string(out.join("contacts.pvd")).unwrap();
+    assert_eq!(pvd.matches("<DataSet").count(), 2, "{pvd}");
+    let vtp = std::fs::read_to_string(out.join("contacts_000100000.vtp")).unwrap();
+    assert!(vtp.contains("NumberOfLines=\"3\""), "{}", &vtp[..400]);
+    let f64s = |name: &str| -> Vec<f64> {
+        let (ty, raw) = vtp_array(&vtp, name);
+        assert_eq!(ty, "Float64");
+        raw.chunks(8).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect()
+    };
+    let i64s = |name: &str| -> Vec<i64> {
+        let (ty, raw) = vtp_array(&vtp, name);
+        assert_eq!(ty, "Int64");
+        raw.chunks(8).map(|c| i64::from_le_bytes(c.try_into().unwrap())).collect()
+    };
+    let weight = 2500.0 * 4.0 / 3.0 * std::f64::consts::PI * 1e-9 * 9.81;
+    let (normal, ids_i, ids_j, overlap) = (f64s("normal_force"), i64s("id_i"), i64s("id_j"), f64s("overlap"));
+    let mut seen: Vec<(i64, i64, f64)> =
+        (0..3).map(|k| (ids_i[k].min(ids_j[k]), ids_i[k].max(ids_j[k]), normal[k])).collect();
+    seen.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    for ((lo, hi, f), (want_lo, want_hi, beads)) in seen.iter().zip([(-1, 0, 3.0), (0, 1, 2.0), (1, 2, 1.0)]) {
+        assert_eq!((*lo, *hi), (want_lo, want_hi), "{seen:?}");
+        assert!((f - beads * weight).abs() < 1e-3 * beads * weight, "{seen:?} against {weight} N per bead");
+    }
+    assert!(overlap.iter().all(|&d| d > 0.0 && d < 1e-5), "{overlap:?}");
+    assert!(f64s("tangential_force").iter().all(|&t| t < 1e-6 * weight));
+}

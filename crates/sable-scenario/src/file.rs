@@ -686,4 +686,8 @@ pub struct OutputSection {
     pub snapshot: bool,
     /// Steps between checkpoints (`checkpoint.bin` in the output directory; none when absent or 0).
     pub checkpoint_every: Option<u64>,
+    /// With `vtk_every`: also the contact network, `contacts_<step>.vtp` (one line per contact) and
+    /// `contacts.pvd`.
+    #[serde(default)]
+    pub contact_network: bool,
 }

@@ -223,6 +223,7 @@ pub(crate) const SECTIONS: &[(&str, &[(&str, Ty)])] = &[
             ("plot", Bool),
             ("snapshot", Bool),
             ("checkpoint_every", Count),
+            ("contact_network", Bool),
         ],
     ),
 ];
