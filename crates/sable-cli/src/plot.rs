@@ -77,6 +77,8 @@ pub fn exercise(path: &Path, name: &str, runs: &[(Scheme, &Trajectory)]) -> Resu
         let root = BitMapBackend::with_buffer(&mut pixels, (1000, 1100)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
         let (top, bottom) = root.split_vertically(600);
+        let (top, legend_area) = top.split_horizontally(800);
+        let mut entries = vec![("exact".to_string(), BLACK)];
         let xs = runs.iter().flat_map(|(_, t)| t.rows().flat_map(move |r| [r[pc.path.0], r[pc.exact_path.0]]));
         let ys = runs.iter().flat_map(|(_, t)| t.rows().flat_map(move |r| [r[pc.path.1], r[pc.exact_path.1]]));
         let (x0, x1) = range(xs);
@@ -90,17 +92,15 @@ pub fn exercise(path: &Path, name: &str, runs: &[(Scheme, &Trajectory)]) -> Resu
             .map_err(|e| plot_err(path, e))?;
         chart
             .configure_mesh()
-            .x_desc(first.columns[pc.path.0])
-            .y_desc(first.columns[pc.path.1])
+            .x_desc(words(first.columns[pc.path.0]))
+            .y_desc(words(first.columns[pc.path.1]))
+            .x_label_formatter(&|v| tick(*v, x1 - x0))
+            .y_label_formatter(&|v| tick(*v, y1 - y0))
             .label_style(("sans-serif", 16))
             .draw()
             .map_err(|e| plot_err(path, e))?;
         let exact: Vec<(f64, f64)> = first.rows().map(|r| (r[pc.exact_path.0], r[pc.exact_path.1])).collect();
-        chart
-            .draw_series(LineSeries::new(exact, BLACK.stroke_width(5)))
-            .map_err(|e| plot_err(path, e))?
-            .label("exact")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(3)));
+        chart.draw_series(LineSeries::new(exact, BLACK.stroke_width(5))).map_err(|e| plot_err(path, e))?;
         for (scheme, t) in runs {
             let c = color(*scheme);
             let pts: Vec<(f64, f64)> = t
@@ -108,21 +108,13 @@ pub fn exercise(path: &Path, name: &str, runs: &[(Scheme, &Trajectory)]) -> Resu
                 .map(|r| (r[pc.path.0], r[pc.path.1]))
                 .filter(|(a, b)| a.is_finite() && b.is_finite())
                 .collect();
-            chart
-                .draw_series(LineSeries::new(pts, c.stroke_width(width(*scheme))))
-                .map_err(|e| plot_err(path, e))?
-                .label(scheme.id())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+            chart.draw_series(LineSeries::new(pts, c.stroke_width(width(*scheme)))).map_err(|e| plot_err(path, e))?;
+            entries.push((scheme.id().to_string(), c));
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 16))
-            .draw()
-            .map_err(|e| plot_err(path, e))?;
+        side_legend(&legend_area, &entries).map_err(|e| plot_err(path, e))?;
 
-        let (t0, t1) = range(runs.iter().flat_map(|(_, t)| t.rows().map(|r| r[0])));
+        let (t_scale, t_unit) = time_unit(runs.iter().flat_map(|(_, t)| t.rows().map(|r| r[0])).fold(0.0, f64::max));
+        let (t0, t1) = range(runs.iter().flat_map(|(_, t)| t.rows().map(|r| r[0] * t_scale)));
         let errs = || runs.iter().flat_map(|(_, t)| t.rows().map(move |r| r[pc.error].abs().max(ERROR_FLOOR)));
         let (e0, e1) = log_range(errs());
         let mut chart = ChartBuilder::on(&bottom)
@@ -134,15 +126,19 @@ pub fn exercise(path: &Path, name: &str, runs: &[(Scheme, &Trajectory)]) -> Resu
             .map_err(|e| plot_err(path, e))?;
         chart
             .configure_mesh()
-            .x_desc("t_s")
-            .y_desc(format!("|{}|", first.columns[pc.error]))
+            .x_desc(format!("time ({t_unit})"))
+            .x_label_formatter(&|v| tick(*v, t1 - t0))
+            .y_desc(format!("|{}|", words(first.columns[pc.error])))
             .y_label_formatter(&|v| format!("{v:.0e}"))
             .label_style(("sans-serif", 16))
             .draw()
             .map_err(|e| plot_err(path, e))?;
         for (scheme, t) in runs {
-            let pts: Vec<(f64, f64)> =
-                t.rows().map(|r| (r[0], r[pc.error].abs().max(ERROR_FLOOR))).filter(|(_, e)| e.is_finite()).collect();
+            let pts: Vec<(f64, f64)> = t
+                .rows()
+                .map(|r| (r[0] * t_scale, r[pc.error].abs().max(ERROR_FLOOR)))
+                .filter(|(_, e)| e.is_finite())
+                .collect();
             chart
                 .draw_series(LineSeries::new(pts, color(*scheme).stroke_width(width(*scheme))))
                 .map_err(|e| plot_err(path, e))?;
@@ -212,18 +208,98 @@ pub fn convergence(path: &Path, study: &Study) -> Result<(), CliError> {
     output::write_png(path, pixels, 900, 700)
 }
 
-/// Draws the time series of a run: energies (top: kinetic, potential, elastic, dissipated), contacts and largest
-/// overlap ratio (bottom).
+/// A column name in words with its unit, for axis labels and legends (`kinetic_translational_J` →
+/// "kinetic energy, translational (J)"; `x_m` → "x (m)").
+pub fn words(column: &str) -> String {
+    match column {
+        "time_s" | "t_s" => "time (s)".into(),
+        "kinetic_translational_J" => "kinetic energy, translational (J)".into(),
+        "kinetic_rotational_J" => "kinetic energy, rotational (J)".into(),
+        "potential_J" => "potential energy of the fields (J)".into(),
+        "elastic_J" => "elastic energy in the contacts (J)".into(),
+        "dissipated_J" => "energy dissipated (J)".into(),
+        "contacts" => "contacts".into(),
+        "max_overlap_ratio" => "largest overlap / radius".into(),
+        _ => match column.rsplit_once('_') {
+            Some((name, unit)) if matches!(unit, "m" | "s" | "J" | "N" | "Pa" | "kg" | "rad" | "T" | "V" | "C") => {
+                format!("{} ({unit})", name.replace('_', " "))
+            }
+            Some((name, "mps")) => format!("{} (m/s)", name.replace('_', " ")),
+            _ => column.replace('_', " "),
+        },
+    }
+}
+
+/// A tick label: "0" for what is zero at the axis' scale (no "-5.00e-31" beside 1e-3), plain digits for
+/// ordinary magnitudes, else three significant digits with an exponent.
+fn tick(v: f64, span: f64) -> String {
+    let a = v.abs();
+    if a <= 1e-9 * span || a == 0.0 {
+        "0".into()
+    } else if (1e-3..1e4).contains(&a) {
+        let s = format!("{v:.5}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        format!("{v:.2e}")
+    }
+}
+
+/// The unit in which times up to `t_max` (s) read best, as (factor, name): nanoseconds for `exercise
+/// thomson`, seconds for a pour.
+fn time_unit(t_max: f64) -> (f64, &'static str) {
+    match t_max.abs() {
+        t if t < 1e-6 => (1e9, "ns"),
+        t if t < 1e-3 => (1e6, "µs"),
+        t if t < 1.0 => (1e3, "ms"),
+        _ => (1.0, "s"),
+    }
+}
+
+/// Draws a legend in its own area (right of the curves, so that it never covers them): a line of each
+/// colour and its label.
+fn side_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    entries: &[(String, RGBColor)],
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    for (k, (label, color)) in entries.iter().enumerate() {
+        let y = 30 + 24 * k as i32;
+        area.draw(&PathElement::new(vec![(5, y), (30, y)], color.stroke_width(3)))?;
+        area.draw(&Text::new(label.clone(), (36, y - 8), ("sans-serif", 14)))?;
+    }
+    Ok(())
+}
+
+/// Draws the time series of a run, one panel per kind of quantity, each labelled in words with its unit
+/// and its legend beside it: the kinetic energies (on a log scale when they fall over more than two
+/// decades), the potential, elastic and dissipated energies, and, when there were contacts, the number of
+/// contacts and the largest overlap ratio.
 pub fn series(path: &Path, name: &str, columns: &[&str; 8], rows: &[[f64; 8]]) -> Result<(), CliError> {
     register_font();
-    let mut pixels = vec![0u8; 1000 * 900 * 3];
+    // A quantity that stays zero (no contacts, no spin) gets no curve, and a panel without curves is left out.
+    let nonzero = |c: usize| rows.iter().any(|r| r[c] != 0.0);
+    let groups: Vec<(&str, Vec<usize>)> = [
+        ("kinetic energy (J)", vec![1, 2]),
+        ("energy (J)", vec![3, 6, 7]),
+        ("contacts", vec![4]),
+        ("largest overlap / radius", vec![5]),
+    ]
+    .into_iter()
+    .map(|(label, cols)| (label, cols.into_iter().filter(|&c| nonzero(c)).collect::<Vec<_>>()))
+    .filter(|(_, cols)| !cols.is_empty())
+    .collect();
+    if groups.is_empty() {
+        return Ok(());
+    }
+    let (w, h) = (1100u32, 40 + 260 * groups.len() as u32);
+    let mut pixels = vec![0u8; (w * h * 3) as usize];
     {
-        let root = BitMapBackend::with_buffer(&mut pixels, (1000, 900)).into_drawing_area();
+        let root = BitMapBackend::with_buffer(&mut pixels, (w, h)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
-        let panels = root.split_evenly((3, 1));
-        let (t0, t1) = range(rows.iter().map(|r| r[0]));
-        let groups: [(&str, &[usize]); 3] =
-            [("energy (J)", &[1, 2, 3, 6, 7]), ("contacts", &[4]), ("max overlap / radius", &[5])];
+        let (title, body) = root.split_vertically(40);
+        title.titled(&format!("{name}: time series"), ("sans-serif", 24)).map_err(|e| plot_err(path, e))?;
+        let panels = body.split_evenly((groups.len(), 1));
+        let (t_scale, t_unit) = time_unit(rows.iter().map(|r| r[0]).fold(0.0, f64::max));
+        let (t0, t1) = range(rows.iter().map(|r| r[0] * t_scale));
         let colors = [
             RGBColor(31, 119, 180),
             RGBColor(255, 127, 14),
@@ -231,42 +307,71 @@ pub fn series(path: &Path, name: &str, columns: &[&str; 8], rows: &[[f64; 8]]) -
             RGBColor(214, 39, 40),
             RGBColor(148, 103, 189),
         ];
-        for (k, (panel, (label, cols))) in panels.iter().zip(groups).enumerate() {
-            let (y0, y1) = range(rows.iter().flat_map(|r| cols.iter().map(move |&c| r[c])));
-            let mut chart = ChartBuilder::on(panel)
-                .caption(if k == 0 { format!("{name}: time series") } else { String::new() }, ("sans-serif", 24))
-                .margin(12)
-                .x_label_area_size(35)
-                .y_label_area_size(90)
-                .build_cartesian_2d(t0..t1, y0..y1)
-                .map_err(|e| plot_err(path, e))?;
-            chart
-                .configure_mesh()
-                .x_desc("time (s)")
-                .y_desc(label)
-                .y_label_formatter(&|v| format!("{v:.2e}"))
-                .label_style(("sans-serif", 15))
-                .draw()
-                .map_err(|e| plot_err(path, e))?;
-            for (n, &c) in cols.iter().enumerate() {
-                let color = colors[n % colors.len()];
+        for (panel, (label, cols)) in panels.iter().zip(&groups) {
+            let cols = cols.as_slice();
+            let (plot_area, legend_area) = panel.split_horizontally(w - 300);
+            let values = || rows.iter().flat_map(|r| cols.iter().map(move |&c| r[c]));
+            let positive: Vec<f64> = values().filter(|v| *v > 0.0).collect();
+            let (lo, hi) = positive.iter().fold((f64::INFINITY, 0.0f64), |(a, b), &v| (a.min(v), b.max(v)));
+            // Kinetic energies that decay over decades read on a log scale (one that grows, a free fall's,
+            // reads on a linear one).
+            let last = cols.iter().filter_map(|&c| rows.last().map(|r| r[c])).fold(0.0, f64::max);
+            let log = label.starts_with("kinetic") && !positive.is_empty() && hi > 100.0 * last.max(lo);
+            let t_desc = format!("time ({t_unit})");
+            let mut entries = Vec::new();
+            if log {
+                let (y0, y1) = log_range(positive.iter().copied().map(|v| v.max(hi * 1e-12)));
+                let mut chart = ChartBuilder::on(&plot_area)
+                    .margin(10)
+                    .x_label_area_size(35)
+                    .y_label_area_size(90)
+                    .build_cartesian_2d(t0..t1, (y0..y1).log_scale())
+                    .map_err(|e| plot_err(path, e))?;
                 chart
-                    .draw_series(LineSeries::new(rows.iter().map(|r| (r[0], r[c])), color.stroke_width(2)))
-                    .map_err(|e| plot_err(path, e))?
-                    .label(columns[c])
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+                    .configure_mesh()
+                    .x_desc(t_desc.as_str())
+                    .y_desc(format!("{label}, log scale"))
+                    .x_label_formatter(&|v| tick(*v, t1 - t0))
+                    .y_label_formatter(&|v| format!("{v:.0e}"))
+                    .label_style(("sans-serif", 14))
+                    .draw()
+                    .map_err(|e| plot_err(path, e))?;
+                for (n, &c) in cols.iter().enumerate() {
+                    let color = colors[n % colors.len()];
+                    let pts = rows.iter().filter(|r| r[c] > 0.0).map(|r| (r[0] * t_scale, r[c].max(y0)));
+                    chart.draw_series(LineSeries::new(pts, color.stroke_width(2))).map_err(|e| plot_err(path, e))?;
+                    entries.push((words(columns[c]), color));
+                }
+            } else {
+                let (y0, y1) = range(values());
+                let span = (y1 - y0).abs().max(y0.abs()).max(y1.abs());
+                let mut chart = ChartBuilder::on(&plot_area)
+                    .margin(10)
+                    .x_label_area_size(35)
+                    .y_label_area_size(90)
+                    .build_cartesian_2d(t0..t1, y0..y1)
+                    .map_err(|e| plot_err(path, e))?;
+                chart
+                    .configure_mesh()
+                    .x_desc(t_desc.as_str())
+                    .y_desc(*label)
+                    .x_label_formatter(&|v| tick(*v, t1 - t0))
+                    .y_label_formatter(&|v| tick(*v, span))
+                    .label_style(("sans-serif", 14))
+                    .draw()
+                    .map_err(|e| plot_err(path, e))?;
+                for (n, &c) in cols.iter().enumerate() {
+                    let color = colors[n % colors.len()];
+                    let pts = rows.iter().map(|r| (r[0] * t_scale, r[c]));
+                    chart.draw_series(LineSeries::new(pts, color.stroke_width(2))).map_err(|e| plot_err(path, e))?;
+                    entries.push((words(columns[c]), color));
+                }
             }
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 14))
-                .draw()
-                .map_err(|e| plot_err(path, e))?;
+            side_legend(&legend_area, &entries).map_err(|e| plot_err(path, e))?;
         }
         root.present().map_err(|e| plot_err(path, e))?;
     }
-    output::write_png(path, pixels, 1000, 900)
+    output::write_png(path, pixels, w, h)
 }
 
 /// The force on each wall against time (`walls.csv`): the magnitude of the force of each wall, by name, in
@@ -560,4 +665,26 @@ pub fn measure(path: &Path, scenario: &str, name: &str, rows: &[Vec<f64>]) -> Re
         root.present().map_err(|e| plot_err(path, e))?;
     }
     output::write_png(path, pixels, w, h)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn labels_are_words_with_units_and_ticks_read_as_numbers() {
+        assert_eq!(words("kinetic_translational_J"), "kinetic energy, translational (J)");
+        assert_eq!(words("x_m"), "x (m)");
+        assert_eq!(words("position_error_m"), "position error (m)");
+        assert_eq!(words("time_s"), "time (s)");
+        // Zero at the axis' scale reads 0, not "-5.00e-31".
+        assert_eq!(tick(-5e-31, 1e-3), "0");
+        assert_eq!(tick(0.005, 0.04), "0.005");
+        assert_eq!(tick(2500.0, 5000.0), "2500");
+        assert_eq!(tick(1.5e-7, 1e-6), "1.50e-7");
+        assert_eq!(time_unit(5e-9), (1e9, "ns"));
+        assert_eq!(time_unit(3e-4), (1e6, "µs"));
+        assert_eq!(time_unit(0.3), (1e3, "ms"));
+        assert_eq!(time_unit(12.0), (1.0, "s"));
+    }
 }
