@@ -15,7 +15,7 @@ use crate::output;
 /// Smallest error drawn on a log axis (exact schemes sit at round-off).
 const ERROR_FLOOR: f64 = 1e-17;
 
-fn register_font() {
+pub fn register_font() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         // The embedded DejaVu font: plots render the same on every machine, with no system font lookup.
@@ -232,7 +232,7 @@ pub fn words(column: &str) -> String {
 
 /// A tick label: "0" for what is zero at the axis' scale (no "-5.00e-31" beside 1e-3), plain digits for
 /// ordinary magnitudes, else three significant digits with an exponent.
-fn tick(v: f64, span: f64) -> String {
+pub fn tick(v: f64, span: f64) -> String {
     let a = v.abs();
     if a <= 1e-9 * span || a == 0.0 {
         "0".into()

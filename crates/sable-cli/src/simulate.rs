@@ -617,7 +617,12 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
     if o.snapshot
         && let Some(d) = &dir
     {
-        render::snapshot(&d.join("snapshot.png"), sys.particles(), 1000)?;
+        let names: Vec<String> = scenario
+            .granular
+            .as_ref()
+            .map(|g| g.materials.materials().iter().map(|m| m.name.clone()).collect())
+            .unwrap_or_default();
+        render::snapshot(&d.join("snapshot.png"), &sys, &names, 1000)?;
     }
     let p = sys.particles();
     let n = p.len();
