@@ -34,7 +34,7 @@ for mu in a.frictions.split(","):
     f = os.path.join(a.out, name + ".toml")
     open(f, "w").write(text)
     subprocess.run([a.sable, "run", f, "--out", out, "--quiet"], check=True, stdout=subprocess.DEVNULL)
-    # Snapshots every 12500 steps (0.05 s): the last second is the last 20.
+    # Snapshots every 15625 steps (0.05 s): the last second is the last 20.
     snaps = sorted(x for x in os.listdir(out) if x.startswith("particles_") and x.endswith(".vtp"))[-20:]
     angles = [surface_angle(read_particles(os.path.join(out, s))[0], R) for s in snaps]
     print(f"friction {mu}: dynamic angle of repose {statistics.mean(angles):.1f} deg "

@@ -21,7 +21,7 @@ p.add_argument("--layers", type=int, default=8)
 a = p.parse_args()
 
 R, MU, G = 0.012, 0.5, 9.81
-LAYER, EVERY, DT = 900, 40000, 1e-5
+LAYER, EVERY, DT = 900, 80000, 5e-6
 # Layers arrive at steps EVERY, 2 EVERY, ... (0.4 s apart); each settles before the next.
 # The run ends 0.005 s before layer layers+1 would arrive, with a snapshot then (the fill at rest).
 t_end = (a.layers + 1) * EVERY * DT - 0.005

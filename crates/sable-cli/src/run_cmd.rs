@@ -247,8 +247,12 @@ fn print_summary(s: &RunSummary) {
     );
     println!("  simulated time          {:.6e} s", s.time);
     println!("  wall time               {:.3} s ({:.3e} particle-steps/s)", s.seconds, s.particle_steps_per_s);
-    println!("  mean z                  {:.10e} m", s.mean_z);
-    println!("  kinetic energy          {:.6e} J (rotational {:.6e} J)", s.kinetic_energy, s.rotational_energy);
+    if s.n == 0 {
+        println!("  no particles left");
+    } else {
+        println!("  mean z                  {:.10e} m", s.mean_z);
+        println!("  kinetic energy          {:.6e} J (rotational {:.6e} J)", s.kinetic_energy, s.rotational_energy);
+    }
     println!("  contacts per particle   {:.4}   wall contacts {}", s.contacts_per_particle, s.wall_contacts);
     println!("  max overlap / radius    {:.4e}   neighbour builds {}", s.max_overlap_ratio, s.neighbor_builds);
     if s.inserted > 0 {

@@ -277,8 +277,15 @@ pub const MEASURE_COLUMNS: [&str; 16] = [
     "deviatoric_Pa",
 ];
 
-/// One row of a `measure_<name>.csv` (see [`MEASURE_COLUMNS`]).
-fn measure_row(sys: &System, region: &sable::measure::Region) -> Vec<f64> {
+/// One row of a `measure_<name>.csv` (see [`MEASURE_COLUMNS`]), then its reductions.
+fn measure_row(sys: &System, m: &sable_scenario::Measure) -> Vec<f64> {
+    let mut row = standard_measure_row(sys, &m.region);
+    row.extend(m.reductions.iter().map(|r| r.over(sys, &m.region)));
+    row
+}
+
+/// The [`MEASURE_COLUMNS`] of a row.
+fn standard_measure_row(sys: &System, region: &sable::measure::Region) -> Vec<f64> {
     let m = sable::measure::sample(sys, region);
     let s = m.stress();
     let v = m.mean_velocity;
@@ -332,7 +339,9 @@ fn tables(scenario: &Scenario, series_every: Option<u64>) -> Vec<(TableKind, Str
     }
     for (k, m) in scenario.measures.iter().enumerate() {
         if let Some(every) = m.every.or(series_every).filter(|&e| e > 0) {
-            t.push((TableKind::Measure(k), format!("measure_{}.csv", m.name), MEASURE_COLUMNS.join(","), every));
+            let mut header: Vec<String> = MEASURE_COLUMNS.iter().map(|c| c.to_string()).collect();
+            header.extend(m.reductions.iter().map(|r| r.column()));
+            t.push((TableKind::Measure(k), format!("measure_{}.csv", m.name), header.join(","), every));
         }
     }
     t
@@ -499,8 +508,8 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
                         Box::new(move |sys, _, _| wall_row(sys, &about))
                     }
                     TableKind::Measure(k) => {
-                        let region = scenario.measures[k].region;
-                        Box::new(move |sys, _, _| measure_row(sys, &region))
+                        let m = scenario.measures[k].clone();
+                        Box::new(move |sys, _, _| measure_row(sys, &m))
                     }
                 };
                 tables_out.push(CsvOutput { kind, file, out, rows: kept.next().unwrap_or_default(), every, row });

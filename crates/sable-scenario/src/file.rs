@@ -530,6 +530,10 @@ pub struct MeasureSection {
     pub max: Vec3,
     /// Steps between rows (default: `[output] series_every`).
     pub every: Option<u64>,
+    /// Reductions of per-particle quantities over the particles inside, `op:quantity` (`max:speed`,
+    /// `sum:kinetic_energy`; [`sable::measure::Reduction`]), each a column `op_quantity`.
+    #[serde(default)]
+    pub reduce: Vec<String>,
 }
 
 /// `[[particles]]`: one source of particles.

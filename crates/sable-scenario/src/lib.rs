@@ -118,6 +118,8 @@ pub struct Measure {
     pub region: sable::measure::Region,
     /// Steps between rows (`None`: the series' interval).
     pub every: Option<u64>,
+    /// The reductions written after the standard columns.
+    pub reductions: Vec<sable::measure::Reduction>,
 }
 
 /// serde reports an unknown key of a `[[particles]]` source at the table's header; add the key's own line.
@@ -887,6 +889,7 @@ impl Scenario {
                     name: m.name.clone(),
                     region: sable::measure::Region { min: vec3(m.min), max: vec3(m.max) },
                     every: m.every,
+                    reductions: m.reduce.iter().filter_map(|r| r.parse().ok()).collect(),
                 })
                 .collect(),
         };

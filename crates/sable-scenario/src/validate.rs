@@ -499,6 +499,11 @@ pub fn check_file(f: &ScenarioFile, errors: &mut Errors<'_>) {
         if f.materials.is_empty() {
             errors.add(&format!("measure.{k}"), "measurements need contacts (at least one [[material]])");
         }
+        for (j, r) in m.reduce.iter().enumerate() {
+            if let Err(e) = r.parse::<sable::measure::Reduction>() {
+                errors.add(&format!("measure.{k}.reduce.{j}"), e);
+            }
+        }
     }
     if names.is_empty() && (!f.walls.is_empty() || !f.meshes.is_empty() || f.box_walls.is_some()) {
         let at = if !f.walls.is_empty() {

@@ -64,17 +64,27 @@ fn thomson_file_equals_the_exercise_bit_for_bit() {
     assert_eq!((r[1], r[2]), (sys.particles().pos[0].x, sys.particles().pos[0].y));
 }
 
+/// Every shipped example with contacts follows `sable check`'s own advice (dt at most the recommended
+/// step, min(0.2 Rayleigh time, Hertz contact duration / 50)) and ends on its t_end; film-drainage is the
+/// exception its header explains (the film keeps the sphere off the wall: the contact rule does not apply).
 #[test]
-fn granular_examples_are_valid_with_advice_below_the_rayleigh_limit() {
-    for name in
-        ["settling-column.toml", "heap.toml", "oblique-impact.toml", "periodic-bed.toml", "cohesive-powder.toml"]
-    {
-        let s = example(name);
-        let a = advise(&s).unwrap();
-        assert!(s.dt <= 0.2 * a.rayleigh_time, "{name}: dt {} vs Rayleigh {}", s.dt, a.rayleigh_time);
+fn granular_examples_follow_the_time_step_advice() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples");
+    let mut checked = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let name = e.unwrap().file_name().to_string_lossy().into_owned();
+        if !name.ends_with(".toml") || name == "film-drainage.toml" {
+            continue;
+        }
+        let s = example(&name);
+        let end = s.steps() as f64 * s.dt;
+        assert!((end - s.t_end).abs() <= 1e-9 * s.t_end, "{name}: dt {} does not divide t_end {}", s.dt, s.t_end);
+        let Some(a) = advise(&s) else { continue };
+        assert!(s.dt <= a.recommended_dt, "{name}: dt {} above the recommended {}", s.dt, a.recommended_dt);
         assert!(a.recommended_dt > 0.0 && a.recommended_dt.is_finite());
-        assert!(s.granular.is_some());
+        checked += 1;
     }
+    assert!(checked >= 13, "{checked} examples with contacts");
 }
 
 /// The magnetic-chain example: paramagnetic beads in a horizontal field line up into
@@ -323,7 +333,7 @@ fn surface_angle(pos: &[glam::DVec3], r: f64, bin: f64) -> f64 {
 
 /// `examples/drum.toml`, reduced (250 beads twice the size in a slice twice as wide, 3 rad/s, dt 2e-5 s,
 /// 1.5 s): the mean dynamic angle of repose over the last 0.5 s is far higher with friction 0.6 than with
-/// 0.1 (measured 25.8° and 9.1°; the full drum: 18.0° and 25.6° for 0.3 and 0.6, `python3 bench/drum.py`,
+/// 0.1 (measured 25.8° and 9.1°; the full drum: 19.7° and 24.5° for 0.3 and 0.6, `python3 bench/drum.py`,
 /// and the same drum in LIGGGHTS, `python3 bench/drum_liggghts.py`).
 #[test]
 fn a_rougher_bed_stands_steeper_in_the_drum() {
@@ -339,7 +349,7 @@ fn a_rougher_bed_stands_steeper_in_the_drum() {
             .replace("max = [0.035, 0.01, 0.035]", "max = [0.035, 0.02, 0.035]")
             .replace("region_max = [0.02, 0.01, 0.02]", "region_max = [0.02, 0.02, 0.02]")
             .replace("angular_velocity = [0.0, 2.0, 0.0]", "angular_velocity = [0.0, 3.0, 0.0]")
-            .replace("dt = 4e-6", "dt = 2e-5");
+            .replace("dt = 3.2e-6", "dt = 2e-5");
         let s = Scenario::from_toml(&text, path.parent().unwrap(), "drum").unwrap();
         assert_eq!(s.steps(), 75_000);
         let mut sys = s.build().unwrap();
@@ -385,7 +395,7 @@ fn the_silo_floor_load_saturates_while_the_wall_carries_the_rest() {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples/janssen.toml");
     let text = std::fs::read_to_string(&path)
         .unwrap()
-        .replace("dt = 1e-05", "dt = 2e-05")
+        .replace("dt = 5e-6", "dt = 2e-05")
         .replace("t_end = 3.595", "t_end = 1.795")
         .replace("min = [-0.015, -0.015, -0.01]", "min = [-0.006, -0.006, -0.01]")
         .replace("max = [0.015, 0.015, 0.3]", "max = [0.006, 0.006, 0.12]")
@@ -395,7 +405,7 @@ fn the_silo_floor_load_saturates_while_the_wall_carries_the_rest() {
         .replace("region_radius = 0.0115", "region_radius = 0.0045")
         .replace("length = 0.07", "length = 0.03")
         .replace("per_event = 900", "per_event = 110")
-        .replace("every = 40000", "every = 10000");
+        .replace("every = 80000", "every = 10000");
     let s = Scenario::from_toml(&text, path.parent().unwrap(), "janssen").unwrap();
     assert_eq!(s.steps(), 89_750);
     let names = s.granular.as_ref().unwrap().wall_names.clone();
@@ -478,7 +488,7 @@ fn the_silo_drains_at_beverloos_rate_whatever_the_fill_height() {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples/silo.toml");
     let text = std::fs::read_to_string(&path)
         .unwrap()
-        .replace("dt = 4e-6", "dt = 3e-5")
+        .replace("dt = 2.5e-6", "dt = 3e-5")
         .replace("t_end = 1.2", "t_end = 1.05")
         .replace("young = 1e7 ", "young = 1e6 ")
         .replace("count = 1500", "count = 2500")
@@ -557,4 +567,16 @@ fn a_settled_bed_carries_its_weight_in_the_measured_stress() {
     assert!((0.55..0.64).contains(&m.packing_fraction), "{}", m.packing_fraction);
     assert!((m.stress().z_axis.z - above).abs() < 0.1 * above, "{} against {above}", m.stress().z_axis.z);
     assert!((3.5..7.0).contains(&m.coordination), "{}", m.coordination);
+    // Reductions of per-particle quantities over the slab, against the same sums done here.
+    let inside: Vec<usize> = (0..p.len()).filter(|&i| slab.contains(p.pos[i])).collect();
+    assert_eq!(inside.len(), m.particles);
+    let r = |s: &str| s.parse::<sable::measure::Reduction>().unwrap().over(&sys, &slab);
+    assert_eq!(r("sum:mass"), inside.iter().map(|&i| p.mass[i]).sum::<f64>());
+    assert_eq!(r("max:z"), inside.iter().map(|&i| p.pos[i].z).fold(f64::NEG_INFINITY, f64::max));
+    assert_eq!(r("min:radius"), inside.iter().map(|&i| p.radius[i]).fold(f64::INFINITY, f64::min));
+    let ke: f64 = inside.iter().map(|&i| 0.5 * p.mass[i] * p.vel[i].length_squared()).sum();
+    assert_eq!(r("sum:kinetic_energy"), ke);
+    assert_eq!(r("mean:speed"), inside.iter().map(|&i| p.vel[i].length()).sum::<f64>() / inside.len() as f64);
+    let empty = sable::measure::Region { min: glam::DVec3::splat(1.0), max: glam::DVec3::splat(2.0) };
+    assert!("max:speed".parse::<sable::measure::Reduction>().unwrap().over(&sys, &empty).is_nan());
 }

@@ -791,7 +791,8 @@ fn measure_entries_are_checked_with_their_lines() {
     let bad = format!(
         "{GOOD}\n[[measure]]\nname = \"a/b\"\nmin = [0.0, 0.0, 0.0]\nmax = [0.02, 0.0, 0.01]\nevery = 0\n\n\
          [[measure]]\nname = \"bulk\"\nmin = [0.0, 0.0, 0.0]\nmax = [0.02, 0.02, 0.01]\n\n\
-         [[measure]]\nname = \"bulk\"\nmin = [0.0, 0.0, 0.0]\nmax = [0.02, 0.02, 0.01]\nevery = 5\n"
+         [[measure]]\nname = \"bulk\"\nmin = [0.0, 0.0, 0.0]\nmax = [0.02, 0.02, 0.01]\nevery = 5\n\
+         reduce = [\"max:speed\", \"median:z\", \"sum:temperature\", \"speed\"]\n"
     );
     let err = parse(&bad).unwrap_err().to_string();
     for want in [
@@ -800,6 +801,9 @@ fn measure_entries_are_checked_with_their_lines() {
         "line 31: measure.0.every: 0 is not allowed",
         "line 33: measure.1: needs 'every' (steps between rows) when [output] has no series_every",
         "line 39: measure.2.name: 'bulk' names another [[measure]] already",
+        "measure.2.reduce.1: 'median' is not a reduction (allowed: sum, mean, min, max)",
+        "measure.2.reduce.2: 'temperature' is not a particle quantity (allowed: x, y, z,",
+        "measure.2.reduce.3: 'speed' is not op:quantity (e.g. max:speed)",
     ] {
         assert!(err.contains(want), "'{want}' missing from:\n{err}");
     }

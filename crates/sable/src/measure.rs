@@ -305,3 +305,170 @@ mod tests {
         }
     }
 }
+
+/// A per-particle quantity a [`Reduction`] reduces, by the name the scenario gives it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Quantity {
+    /// Position components, m.
+    X,
+    /// See [`Quantity::X`].
+    Y,
+    /// See [`Quantity::X`].
+    Z,
+    /// Velocity components, m/s.
+    Vx,
+    /// See [`Quantity::Vx`].
+    Vy,
+    /// See [`Quantity::Vx`].
+    Vz,
+    /// |v|, m/s.
+    Speed,
+    /// Angular velocity components, rad/s.
+    Wx,
+    /// See [`Quantity::Wx`].
+    Wy,
+    /// See [`Quantity::Wx`].
+    Wz,
+    /// |ω|, rad/s.
+    Spin,
+    /// Radius, m.
+    Radius,
+    /// Mass, kg.
+    Mass,
+    /// ½ m v², J.
+    KineticEnergy,
+    /// ½ I ω², J.
+    RotationalEnergy,
+}
+
+/// The names of the [`Quantity`]s, in their order.
+pub const QUANTITIES: [&str; 15] = [
+    "x",
+    "y",
+    "z",
+    "vx",
+    "vy",
+    "vz",
+    "speed",
+    "wx",
+    "wy",
+    "wz",
+    "spin",
+    "radius",
+    "mass",
+    "kinetic_energy",
+    "rotational_energy",
+];
+
+const ALL: [Quantity; 15] = [
+    Quantity::X,
+    Quantity::Y,
+    Quantity::Z,
+    Quantity::Vx,
+    Quantity::Vy,
+    Quantity::Vz,
+    Quantity::Speed,
+    Quantity::Wx,
+    Quantity::Wy,
+    Quantity::Wz,
+    Quantity::Spin,
+    Quantity::Radius,
+    Quantity::Mass,
+    Quantity::KineticEnergy,
+    Quantity::RotationalEnergy,
+];
+
+/// How a [`Reduction`] combines the particles' values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Op {
+    /// The sum.
+    Sum,
+    /// The mean (NaN without particles).
+    Mean,
+    /// The smallest (NaN without particles).
+    Min,
+    /// The largest (NaN without particles).
+    Max,
+}
+
+/// A reduction of a per-particle quantity over the particles whose centre is in a region, written
+/// `op:quantity` in a scenario (`max:speed`, `sum:kinetic_energy`, `mean:z`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Reduction {
+    /// How.
+    pub op: Op,
+    /// Of what.
+    pub quantity: Quantity,
+}
+
+impl std::str::FromStr for Reduction {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let (op, q) = s.split_once(':').ok_or_else(|| format!("'{s}' is not op:quantity (e.g. max:speed)"))?;
+        let op = match op {
+            "sum" => Op::Sum,
+            "mean" => Op::Mean,
+            "min" => Op::Min,
+            "max" => Op::Max,
+            _ => return Err(format!("'{op}' is not a reduction (allowed: sum, mean, min, max)")),
+        };
+        let k = QUANTITIES
+            .iter()
+            .position(|n| *n == q)
+            .ok_or_else(|| format!("'{q}' is not a particle quantity (allowed: {})", QUANTITIES.join(", ")))?;
+        Ok(Reduction { op, quantity: ALL[k] })
+    }
+}
+
+impl Reduction {
+    /// Its column name: `max_speed`, `sum_kinetic_energy`.
+    pub fn column(&self) -> String {
+        let op = match self.op {
+            Op::Sum => "sum",
+            Op::Mean => "mean",
+            Op::Min => "min",
+            Op::Max => "max",
+        };
+        let k = ALL.iter().position(|q| *q == self.quantity).unwrap_or(0);
+        format!("{op}_{}", QUANTITIES[k])
+    }
+
+    /// The reduction over the particles of `sys` whose centre is in `region` (wrapped into a periodic
+    /// box), in particle order.
+    pub fn over(&self, sys: &System, region: &Region) -> f64 {
+        let p = sys.particles();
+        let periodic = sys.contacts().and_then(|c| c.periodic());
+        let value = |i: usize| match self.quantity {
+            Quantity::X => p.pos[i].x,
+            Quantity::Y => p.pos[i].y,
+            Quantity::Z => p.pos[i].z,
+            Quantity::Vx => p.vel[i].x,
+            Quantity::Vy => p.vel[i].y,
+            Quantity::Vz => p.vel[i].z,
+            Quantity::Speed => p.vel[i].length(),
+            Quantity::Wx => p.omega[i].x,
+            Quantity::Wy => p.omega[i].y,
+            Quantity::Wz => p.omega[i].z,
+            Quantity::Spin => p.omega[i].length(),
+            Quantity::Radius => p.radius[i],
+            Quantity::Mass => p.mass[i],
+            Quantity::KineticEnergy => 0.5 * p.mass[i] * p.vel[i].length_squared(),
+            Quantity::RotationalEnergy => 0.5 * p.inertia[i] * p.omega[i].length_squared(),
+        };
+        let inside = (0..p.len()).filter(|&i| region.contains(periodic.map_or(p.pos[i], |b| b.wrap(p.pos[i]))));
+        let (mut n, mut sum, mut lo, mut hi) = (0usize, 0.0, f64::INFINITY, f64::NEG_INFINITY);
+        for v in inside.map(value) {
+            n += 1;
+            sum += v;
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+        match (self.op, n) {
+            (Op::Sum, _) => sum,
+            (_, 0) => f64::NAN,
+            (Op::Mean, _) => sum / n as f64,
+            (Op::Min, _) => lo,
+            (Op::Max, _) => hi,
+        }
+    }
+}
