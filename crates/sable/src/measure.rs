@@ -229,16 +229,16 @@ fn quadrant(rho: f64, a: f64, b: f64) -> f64 {
     primitive(rho, x_top) - primitive(rho, a) - b * (x_top - a)
 }
 
-/// ∫ f from `a` to `b` by tanh-sinh quadrature (step 1/32 to |t| = 3.2: round-off accuracy for integrands
+/// ∫ f from `a` to `b` by tanh-sinh quadrature (step 1/16 to |t| = 3.2: round-off accuracy for integrands
 /// analytic inside the interval, whatever their square-root behaviour at its ends).
 fn tanh_sinh(f: &impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
     if b <= a {
         return 0.0;
     }
     let (half, mid) = (0.5 * (b - a), 0.5 * (a + b));
-    let h = 1.0 / 32.0;
+    let h = 1.0 / 16.0;
     let mut sum = std::f64::consts::FRAC_PI_2 * f(mid);
-    for k in 1..=102 {
+    for k in 1..=51 {
         let t = k as f64 * h;
         let u = std::f64::consts::FRAC_PI_2 * t.sinh();
         let e = u.exp();
