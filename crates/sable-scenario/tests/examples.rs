@@ -580,3 +580,64 @@ fn a_settled_bed_carries_its_weight_in_the_measured_stress() {
     let empty = sable::measure::Region { min: glam::DVec3::splat(1.0), max: glam::DVec3::splat(2.0) };
     assert!("max:speed".parse::<sable::measure::Reduction>().unwrap().over(&sys, &empty).is_nan());
 }
+
+/// An elastic gas in a periodic box (343 frictionless spheres, e = 1, packing fraction 0.0224, speeds
+/// about 1 m/s): the kinetic part of the measured stress is the ideal gas's n m ⟨v²⟩/3 at every row, and
+/// kinetic + contact pressure averaged over 0.06 s is the hard-sphere gas's, Z = p / (n m ⟨v²⟩/3) =
+/// 1.095 by Carnahan–Starling at that density (within 3%: the collisions are soft and counted over a finite
+/// time).
+#[test]
+fn an_elastic_gas_has_the_pressure_of_a_hard_sphere_gas() {
+    let (l, k, r) = (0.02f64, 7usize, 0.0005f64);
+    let mut seed = 12345u64;
+    let mut uniform = || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    let (mut pos, mut vel) = (Vec::new(), Vec::new());
+    for i in 0..k {
+        for j in 0..k {
+            for m in 0..k {
+                let c = |a: usize| (a as f64 + 0.5) * l / k as f64;
+                pos.push(format!("[{:e}, {:e}, {:e}]", c(i), c(j), c(m)));
+                vel.push([uniform(), uniform(), uniform()]);
+            }
+        }
+    }
+    let n = vel.len() as f64;
+    let mean: [f64; 3] = std::array::from_fn(|a| vel.iter().map(|v| v[a]).sum::<f64>() / n);
+    let vel: Vec<String> =
+        vel.iter().map(|v| format!("[{:e}, {:e}, {:e}]", v[0] - mean[0], v[1] - mean[1], v[2] - mean[2])).collect();
+    let text = format!(
+        "[simulation]\ndt = 1.5e-6\nt_end = 0.06\n\n[[material]]\nname = \"gas\"\nyoung = 1e7\npoisson = 0.3\n\
+         density = 2500.0\nrestitution = 1.0\nfriction = 0.0\n\n[domain]\nmin = [0.0, 0.0, 0.0]\n\
+         max = [{l}, {l}, {l}]\nperiodic = [true, true, true]\n\n[[particles]]\nkind = \"list\"\n\
+         material = \"gas\"\nradius = {r}\npositions = [{}]\nvelocities = [{}]\n",
+        pos.join(", "),
+        vel.join(", ")
+    );
+    let s = Scenario::from_toml(&text, std::path::Path::new("."), "gas").unwrap();
+    let mut sys = s.build().unwrap();
+    let mut it = Integrator::new(s.scheme, s.dt).unwrap();
+    let all = sable::measure::Region { min: glam::DVec3::ZERO, max: glam::DVec3::splat(l) };
+    let volume = l * l * l;
+    let (mut ratio_sum, mut rows) = (0.0, 0);
+    for step in 1..=s.steps() {
+        it.step(&mut sys);
+        if step % 20 == 0 {
+            let m = sable::measure::sample(&sys, &all);
+            let p = sys.particles();
+            let ideal = p.mass.iter().zip(&p.vel).map(|(m, v)| m * v.length_squared()).sum::<f64>() / (3.0 * volume);
+            let k = m.kinetic_stress;
+            let kinetic = (k.x_axis.x + k.y_axis.y + k.z_axis.z) / 3.0;
+            assert!((kinetic - ideal).abs() < 1e-9 * ideal, "kinetic {kinetic} against n m <v2>/3 {ideal}");
+            ratio_sum += m.pressure() / ideal;
+            rows += 1;
+        }
+    }
+    let z = ratio_sum / rows as f64;
+    let phi = n * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3) / volume;
+    let cs = (1.0 + phi + phi * phi - phi.powi(3)) / (1.0 - phi).powi(3);
+    eprintln!("packing fraction {phi:.4}: Z = {z:.4} over {rows} rows, Carnahan-Starling {cs:.4}");
+    assert!((z - cs).abs() < 0.03 * cs, "Z = {z} against {cs}");
+}
