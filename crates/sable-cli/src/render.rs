@@ -33,7 +33,7 @@ fn err(path: &Path, e: impl std::fmt::Display) -> CliError {
     CliError::Output(format!("cannot draw {}: {e}", path.display()))
 }
 
-/// The walls as polylines in the (x, z) plane of the view, where their motion has taken them at time `t`:
+/// The walls still there as polylines in the (x, z) plane of the view, where their motion has taken them:
 /// a plane seen edge-on as a long line, a cylinder along y as its circle (else its two side lines), a disc
 /// or a rectangle as its outline, a mesh as its triangles' edges.
 fn wall_lines(sys: &System, reach: f64) -> Vec<Vec<(f64, f64)>> {
@@ -49,7 +49,8 @@ fn wall_lines(sys: &System, reach: f64) -> Vec<Vec<(f64, f64)>> {
             })
             .collect()
     };
-    for w in sys.contacts().map(|c| c.walls()).unwrap_or_default() {
+    // Walls taken away (`until`) are not drawn.
+    for w in sys.contacts().map(|c| c.walls()).unwrap_or_default().iter().filter(|w| sys.time < w.until) {
         match w.at(sys.time).shape {
             Shape::Plane { point, normal } => {
                 // Seen edge-on only when the normal lies (nearly) in the view plane.

@@ -281,6 +281,9 @@ pub const MEASURE_COLUMNS: [&str; 16] = [
 fn measure_row(sys: &System, m: &sable_scenario::Measure) -> Vec<f64> {
     let mut row = standard_measure_row(sys, &m.region);
     row.extend(m.reductions.iter().map(|r| r.over(sys, &m.region)));
+    if let Some(bin) = m.surface_bin {
+        row.push(sable::measure::surface_angle(sys, &m.region, bin));
+    }
     row
 }
 
@@ -341,6 +344,9 @@ fn tables(scenario: &Scenario, series_every: Option<u64>) -> Vec<(TableKind, Str
         if let Some(every) = m.every.or(series_every).filter(|&e| e > 0) {
             let mut header: Vec<String> = MEASURE_COLUMNS.iter().map(|c| c.to_string()).collect();
             header.extend(m.reductions.iter().map(|r| r.column()));
+            if m.surface_bin.is_some() {
+                header.push("surface_angle_deg".to_string());
+            }
             t.push((TableKind::Measure(k), format!("measure_{}.csv", m.name), header.join(","), every));
         }
     }

@@ -534,6 +534,9 @@ pub struct MeasureSection {
     /// `sum:kinetic_energy`; [`sable::measure::Reduction`]), each a column `op_quantity`.
     #[serde(default)]
     pub reduce: Vec<String>,
+    /// With it, the column `surface_angle_deg`: the slope of the free surface in bins of this width along x
+    /// (m; [`sable::measure::surface_angle`]).
+    pub surface_bin: Option<f64>,
 }
 
 /// `[[particles]]`: one source of particles.

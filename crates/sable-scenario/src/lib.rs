@@ -120,6 +120,8 @@ pub struct Measure {
     pub every: Option<u64>,
     /// The reductions written after the standard columns.
     pub reductions: Vec<sable::measure::Reduction>,
+    /// The bin width of the free surface's slope (m), when measured (`surface_angle_deg`, last).
+    pub surface_bin: Option<f64>,
 }
 
 /// serde reports an unknown key of a `[[particles]]` source at the table's header; add the key's own line.
@@ -890,6 +892,7 @@ impl Scenario {
                     region: sable::measure::Region { min: vec3(m.min), max: vec3(m.max) },
                     every: m.every,
                     reductions: m.reduce.iter().filter_map(|r| r.parse().ok()).collect(),
+                    surface_bin: m.surface_bin,
                 })
                 .collect(),
         };

@@ -182,7 +182,10 @@ pub(crate) const SECTIONS: &[(&str, &[(&str, Ty)])] = &[
     ("box", &[("min", Vec3), ("max", Vec3), ("closed_top", Bool), ("material", Str), ("torque_about", Vec3)]),
     ("domain", &[("min", Vec3), ("max", Vec3), ("periodic", Bool3), ("open", Strs)]),
     ("outlet.*", &[("min", Vec3), ("max", Vec3)]),
-    ("measure.*", &[("name", Str), ("min", Vec3), ("max", Vec3), ("every", Count), ("reduce", Strs)]),
+    (
+        "measure.*",
+        &[("name", Str), ("min", Vec3), ("max", Vec3), ("every", Count), ("reduce", Strs), ("surface_bin", Num)],
+    ),
     (
         "insert.*",
         &[

@@ -499,6 +499,7 @@ pub fn check_file(f: &ScenarioFile, errors: &mut Errors<'_>) {
         if f.materials.is_empty() {
             errors.add(&format!("measure.{k}"), "measurements need contacts (at least one [[material]])");
         }
+        errors.optional(&format!("measure.{k}.surface_bin"), m.surface_bin, Errors::positive);
         for (j, r) in m.reduce.iter().enumerate() {
             if let Err(e) = r.parse::<sable::measure::Reduction>() {
                 errors.add(&format!("measure.{k}.reduce.{j}"), e);

@@ -315,25 +315,9 @@ fn the_hopper_mesh_carries_the_fill_then_lets_it_all_out() {
     assert!((removed.mass - mass).abs() < 1e-12 * mass);
 }
 
-/// The dynamic angle of repose of a drum's bed (degrees): the highest centre in bins of `bin` (m) across
-/// the middle 60% of the drum of radius `r`, fitted by a line (as `bench/drum.py`).
-fn surface_angle(pos: &[glam::DVec3], r: f64, bin: f64) -> f64 {
-    let mut tops = std::collections::BTreeMap::new();
-    for x in pos.iter().filter(|x| x.x.abs() < 0.6 * r) {
-        let top = tops.entry((x.x / bin).floor() as i64).or_insert(f64::NEG_INFINITY);
-        *top = f64::max(*top, x.z);
-    }
-    let pts: Vec<(f64, f64)> = tops.iter().map(|(&k, &z)| ((k as f64 + 0.5) * bin, z)).collect();
-    let n = pts.len() as f64;
-    let (xm, zm) = (pts.iter().map(|p| p.0).sum::<f64>() / n, pts.iter().map(|p| p.1).sum::<f64>() / n);
-    let num: f64 = pts.iter().map(|p| (p.0 - xm) * (p.1 - zm)).sum();
-    let den: f64 = pts.iter().map(|p| (p.0 - xm).powi(2)).sum();
-    (num / den).atan().to_degrees().abs()
-}
-
 /// `examples/drum.toml`, reduced (250 beads twice the size in a slice twice as wide, 3 rad/s, dt 2e-5 s,
 /// 1.5 s): the mean dynamic angle of repose over the last 0.5 s is far higher with friction 0.6 than with
-/// 0.1 (measured 25.8° and 9.1°; the full drum: 19.7° and 24.5° for 0.3 and 0.6, `python3 bench/drum.py`,
+/// 0.1 (measured 25.7° and 8.1°; the full drum: 19.7° and 24.5° for 0.3 and 0.6, `python3 bench/drum.py`,
 /// and the same drum in LIGGGHTS, `python3 bench/drum_liggghts.py`).
 #[test]
 fn a_rougher_bed_stands_steeper_in_the_drum() {
@@ -358,7 +342,12 @@ fn a_rougher_bed_stands_steeper_in_the_drum() {
         for step in 1..=s.steps() {
             it.step(&mut sys);
             if step > 50_000 && step % 2500 == 0 {
-                seen.push(surface_angle(&sys.particles().pos, 0.03, 0.004));
+                // The middle 60% of the drum (radius 3 cm) across, 4 mm bins.
+                let middle = sable::measure::Region {
+                    min: glam::DVec3::new(-0.018, -1.0, -1.0),
+                    max: glam::DVec3::new(0.018, 1.0, 1.0),
+                };
+                seen.push(sable::measure::surface_angle(&sys, &middle, 0.004));
             }
         }
         angles.push(seen.iter().sum::<f64>() / seen.len() as f64);
@@ -640,4 +629,30 @@ fn an_elastic_gas_has_the_pressure_of_a_hard_sphere_gas() {
     let cs = (1.0 + phi + phi * phi - phi.powi(3)) / (1.0 - phi).powi(3);
     eprintln!("packing fraction {phi:.4}: Z = {z:.4} over {rows} rows, Carnahan-Starling {cs:.4}");
     assert!((z - cs).abs() < 0.03 * cs, "Z = {z} against {cs}");
+}
+
+/// The free surface's slope: beads whose highest centres per 2 mm bin lie on a 30° line (others below
+/// them) give 30° to round-off; a region with fewer than three bins gives NaN.
+#[test]
+fn the_surface_angle_is_the_slope_of_the_highest_centres() {
+    let tan = 30f64.to_radians().tan();
+    let mut pos = Vec::new();
+    for k in 0..10 {
+        let x = 0.001 + 0.002 * k as f64;
+        pos.push(format!("[{x:e}, 0.0, {:e}]", 0.05 + x * tan));
+        pos.push(format!("[{x:e}, 0.0, {:e}]", 0.01 + x * tan * 0.5));
+    }
+    let text = format!(
+        "[simulation]\ndt = 1e-6\nt_end = 1e-6\n\n[[particles]]\nkind = \"list\"\nmasses = [{}]\n\
+         radius = 0.0001\npositions = [{}]\n",
+        vec!["1e-6"; pos.len()].join(", "),
+        pos.join(", ")
+    );
+    let sys = Scenario::from_toml(&text, std::path::Path::new("."), "slope").unwrap().build().unwrap();
+    let region =
+        sable::measure::Region { min: glam::DVec3::new(0.0, -1.0, 0.0), max: glam::DVec3::new(0.02, 1.0, 1.0) };
+    let angle = sable::measure::surface_angle(&sys, &region, 0.002);
+    assert!((angle - 30.0).abs() < 1e-9, "{angle}");
+    let narrow = sable::measure::Region { max: glam::DVec3::new(0.004, 1.0, 1.0), ..region };
+    assert!(sable::measure::surface_angle(&sys, &narrow, 0.002).is_nan());
 }

@@ -472,3 +472,31 @@ impl Reduction {
         }
     }
 }
+
+/// The slope of a free surface (degrees from the horizontal): the particles whose centre is in `region`
+/// (wrapped into a periodic box) in bins of `bin` (m) along x, the highest centre of each bin, and the
+/// least-squares line through those tops: atan |slope|. The region should hold one flank of a heap, or
+/// the middle of a drum's surface; NaN with fewer than three bins holding particles. As the drum
+/// measurements of docs/GRANULAR.md (`bench/surface.py`), so that a heap's angle of repose and a drum's
+/// dynamic angle are the same measure.
+pub fn surface_angle(sys: &System, region: &Region, bin: f64) -> f64 {
+    let p = sys.particles();
+    let periodic = sys.contacts().and_then(|c| c.periodic());
+    let mut tops = std::collections::BTreeMap::new();
+    for i in 0..p.len() {
+        let x = periodic.map_or(p.pos[i], |b| b.wrap(p.pos[i]));
+        if region.contains(x) && bin > 0.0 {
+            let top = tops.entry(((x.x - region.min.x) / bin).floor() as i64).or_insert(f64::NEG_INFINITY);
+            *top = f64::max(*top, x.z);
+        }
+    }
+    if tops.len() < 3 {
+        return f64::NAN;
+    }
+    let pts: Vec<(f64, f64)> = tops.iter().map(|(&k, &z)| (region.min.x + (k as f64 + 0.5) * bin, z)).collect();
+    let n = pts.len() as f64;
+    let (xm, zm) = (pts.iter().map(|p| p.0).sum::<f64>() / n, pts.iter().map(|p| p.1).sum::<f64>() / n);
+    let num: f64 = pts.iter().map(|p| (p.0 - xm) * (p.1 - zm)).sum();
+    let den: f64 = pts.iter().map(|p| (p.0 - xm).powi(2)).sum();
+    (num / den).atan().to_degrees().abs()
+}
