@@ -367,12 +367,15 @@ fn check_gives_the_film_time_scale_and_the_field_period() {
 #[test]
 fn check_measures_the_restitution_and_warns_about_schemes_unsuited_to_contacts() {
     let dir = tmp("scheme_advice");
-    let file = examples().join("settling-column.toml");
+    // The settling column at 4 µs (45.7 steps per contact; the example now runs at 2.5 µs, its advice).
+    let text =
+        std::fs::read_to_string(examples().join("settling-column.toml")).unwrap().replace("dt = 2.5e-6", "dt = 4e-6");
+    assert!(text.contains("dt = 4e-6"));
+    let file = write(&dir, "column.toml", &text);
     let o = sable(&["check", file.to_str().unwrap()]);
     let out = String::from_utf8(o.stdout).unwrap();
     assert!(out.contains("restitution at 45.7 steps per contact: 0.4978 for the input 0.5000 (-0.44%"), "{out}");
     assert!(!String::from_utf8_lossy(&o.stderr).contains("not suited"));
-    let text = std::fs::read_to_string(&file).unwrap();
     for (scheme, off) in [("euler", "+12.7%"), ("yoshida4", "-2.8%")] {
         let edited = text.replace("integrator = \"leapfrog-dkd\"", &format!("integrator = \"{scheme}\""));
         let f = write(&dir, &format!("{scheme}.toml"), &edited);
