@@ -568,6 +568,46 @@ fn a_settled_bed_carries_its_weight_in_the_measured_stress() {
     assert_eq!(r("mean:speed"), inside.iter().map(|&i| p.vel[i].length()).sum::<f64>() / inside.len() as f64);
     let empty = sable::measure::Region { min: glam::DVec3::splat(1.0), max: glam::DVec3::splat(2.0) };
     assert!("max:speed".parse::<sable::measure::Reduction>().unwrap().over(&sys, &empty).is_nan());
+    // Coarse-grained along z (Gaussian kernel, w = 1 mm) over the whole periodic cross-section: σ_zz is
+    // the weight above over the area, (g/A) Σ m_i Φ((z_i − z)/w), the momentum balance of a bed at rest,
+    // from 5 w above the floor (nearer, the floor contacts, whose branches end at z = 0, take (1 − Φ(z/w))
+    // of the weight off: 2.3% at 2 w).
+    let column = sable::measure::Region {
+        min: glam::DVec3::new(0.0, 0.0, 0.005),
+        max: glam::DVec3::new(0.02, 0.02, top - 0.003),
+    };
+    let w = 0.001;
+    let cdf = |x: f64| 0.5 * libm::erfc(-x / std::f64::consts::SQRT_2);
+    let mut worst = 0.0f64;
+    for pt in sable::measure::profile_z(&sys, &column, 21, w) {
+        let above: f64 = (0..p.len()).map(|i| p.mass[i] * g * cdf((p.pos[i].z - pt.z) / w)).sum::<f64>() / 4e-4;
+        worst = worst.max((pt.szz - above).abs() / above);
+    }
+    // And in the bulk it grows as ρ_b g (H − z): from 4 to 8 mm, the slope of σ_zz is −ρ g with the
+    // profile's own density there, within 2%.
+    let prof = sable::measure::profile_z(
+        &sys,
+        &sable::measure::Region { min: glam::DVec3::new(0.0, 0.0, 0.004), max: glam::DVec3::new(0.02, 0.02, 0.008) },
+        2,
+        w,
+    );
+    let slope = (prof[1].szz - prof[0].szz) / (prof[1].z - prof[0].z);
+    let rho: f64 = sable::measure::profile_z(
+        &sys,
+        &sable::measure::Region { min: glam::DVec3::new(0.0, 0.0, 0.004), max: glam::DVec3::new(0.02, 0.02, 0.008) },
+        41,
+        w,
+    )
+    .iter()
+    .map(|q| q.density)
+    .sum::<f64>()
+        / 41.0;
+    eprintln!(
+        "coarse-grained: sigma_zz against the weight above within {worst:.2e}; slope {slope:.4e} Pa/m against -rho g = {:.4e} (rho {rho:.1} kg/m3)",
+        -rho * g
+    );
+    assert!(worst < 1e-3, "{worst}");
+    assert!((slope + rho * g).abs() < 0.02 * rho * g, "{slope} against {}", -rho * g);
 }
 
 /// An elastic gas in a periodic box (343 frictionless spheres, e = 1, packing fraction 0.0224, speeds

@@ -255,6 +255,70 @@ fn tanh_sinh(f: &impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
     sum * h * half
 }
 
+/// One point of a coarse-grained profile along z ([`profile_z`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ProfilePoint {
+    /// Height, m.
+    pub z: f64,
+    /// Density (mass per volume), kg/m³.
+    pub density: f64,
+    /// Velocity (momentum density over density; zero where the density is), m/s.
+    pub velocity: DVec3,
+    /// Vertical normal stress σ_zz (compressive positive), contact and kinetic parts, Pa.
+    pub szz: f64,
+}
+
+/// The normal distribution's cumulative function, ∫_{−∞}^{x} e^{−s²/2} ds / √(2π).
+fn gauss_cdf(x: f64) -> f64 {
+    0.5 * libm::erfc(-x / std::f64::consts::SQRT_2)
+}
+
+/// Coarse-grained fields along z (Goldhirsch 2010; Weinhart et al. 2012, as MercuryDPM's
+/// coarse-graining) with a Gaussian kernel of standard deviation `width` (m), over the cross-section of
+/// `region` (x and y; its area A; the particles whose centre is over it), at `points` heights evenly
+/// from `region.min.z` to `region.max.z`: ρ(z) = Σ m_i φ(z − z_i)/A, the momentum alike, and
+/// σ_zz(z) = (1/A) [Σ_contacts f_z (z_i − z_j) ∫₀¹ φ(z − z_i − s (z_j − z_i)) ds + Σ_i m_i v_iz² φ(z − z_i)]
+/// − ρ V_z² (the contact part along each branch, exactly, with erf; the wall contacts' branches end on the
+/// wall's surface). In a static bed it is the weight above over the area, (g/A) Σ m_i Φ((z_i − z)/w),
+/// exactly: the fields satisfy the momentum balance dσ_zz/dz = −ρ g (`tests`).
+pub fn profile_z(sys: &System, region: &Region, points: usize, width: f64) -> Vec<ProfilePoint> {
+    let p = sys.particles();
+    let periodic = sys.contacts().and_then(|c| c.periodic());
+    let at = |i: usize| periodic.map_or(p.pos[i], |b| b.wrap(p.pos[i]));
+    let over = |x: DVec3| x.x >= region.min.x && x.x <= region.max.x && x.y >= region.min.y && x.y <= region.max.y;
+    let area = (region.max.x - region.min.x) * (region.max.y - region.min.y);
+    let w = width;
+    let phi = |d: f64| (-0.5 * (d / w).powi(2)).exp() / (std::f64::consts::TAU.sqrt() * w);
+    // ∫₀¹ φ(z − a − s b) ds: the kernel along a branch from height a to a + b.
+    let along = |z: f64, a: f64, b: f64| {
+        if b.abs() < 1e-9 * w { phi(z - a) } else { ((gauss_cdf((z - a) / w) - gauss_cdf((z - a - b) / w)) / b).abs() }
+    };
+    let heights: Vec<f64> = (0..points)
+        .map(|k| region.min.z + (region.max.z - region.min.z) * k as f64 / (points.max(2) - 1) as f64)
+        .collect();
+    let records = sys.contacts().map(|c| c.records(p, sys.time)).unwrap_or_default();
+    heights
+        .iter()
+        .map(|&z| {
+            let (mut rho, mut mom, mut kin) = (0.0, DVec3::ZERO, 0.0);
+            for i in (0..p.len()).filter(|&i| over(at(i))) {
+                let f = p.mass[i] * phi(z - at(i).z);
+                rho += f;
+                mom += f * p.vel[i];
+                kin += f * p.vel[i].z * p.vel[i].z;
+            }
+            let mut contact = 0.0;
+            for c in records.iter().filter(|c| over(at(c.i))) {
+                // f ⊗ (x_i − x_other) = −f ⊗ branch: its zz part along the branch.
+                contact -= c.force.z * c.branch.z * along(z, at(c.i).z, c.branch.z);
+            }
+            let (rho, mom, kin) = (rho / area, mom / area, kin / area);
+            let velocity = if rho > 0.0 { mom / rho } else { DVec3::ZERO };
+            ProfilePoint { z, density: rho, velocity, szz: contact / area + kin - rho * velocity.z * velocity.z }
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
