@@ -259,15 +259,55 @@ impl Scenario {
         let f: ScenarioFile = match serde_ignored::deserialize(de, |path| unknown.push(path.to_string())) {
             Ok(f) => f,
             Err(e) => {
-                let msg = e.to_string();
-                let missing = msg.split("missing field `").nth(1).and_then(|r| r.split('`').next());
-                match missing {
-                    // A required key misspelt: its unknown-key error already says which it stands for.
-                    Some(key) if typed.suggested.iter().any(|s| s == key) => {}
-                    Some(key) => errors.list.push(missing_key(&msg, key)),
-                    // A particle source's unknown key (serde refuses those): reported already.
-                    None if typed.unknown > 0 && msg.contains("unknown field `") => {}
-                    None => errors.list.push(locate_unknown_field(text, msg.trim_end())),
+                let mut msg = e.to_string();
+                // serde stops at the first missing key: each one found is filled with a placeholder of its
+                // type, after its table's header, and the text read again for the next (at most 50).
+                let (mut patched, mut inserted): (Vec<String>, Vec<usize>) =
+                    (text.lines().map(str::to_string).collect(), Vec::new());
+                for round in 0..50 {
+                    let missing = msg.split("missing field `").nth(1).and_then(|r| r.split('`').next());
+                    let line = msg
+                        .strip_prefix("TOML parse error at line ")
+                        .and_then(|r| r.split(',').next())
+                        .and_then(|n| n.parse::<usize>().ok());
+                    match missing {
+                        // A required key misspelt: its unknown-key error already says which it stands for.
+                        Some(key) if typed.suggested.iter().any(|s| s == key) => {}
+                        Some(key) => {
+                            // Back to the line in the file as written.
+                            let original = line.map(|l| l - inserted.iter().filter(|&&at| at < l).count());
+                            let msg = match original {
+                                Some(l) => {
+                                    msg.replacen(&format!("at line {}", line.unwrap_or(l)), &format!("at line {l}"), 1)
+                                }
+                                None => msg.clone(),
+                            };
+                            errors.list.push(missing_key(&msg, key));
+                        }
+                        // A particle source's unknown key (serde refuses those): reported already.
+                        None if typed.unknown > 0 && msg.contains("unknown field `") => break,
+                        None if round == 0 => {
+                            errors.list.push(locate_unknown_field(text, msg.trim_end()));
+                            break;
+                        }
+                        None => break,
+                    }
+                    let (Some(key), Some(l), Some(value)) = (missing, line, missing.and_then(types::placeholder))
+                    else {
+                        break;
+                    };
+                    if l == 0 || l > patched.len() {
+                        break;
+                    }
+                    patched.insert(l, format!("{key} = {value}"));
+                    inserted.push(l + 1);
+                    let again = patched.join("\n");
+                    match toml::de::Deserializer::parse(&again)
+                        .and_then(<ScenarioFile as serde::Deserialize>::deserialize)
+                    {
+                        Ok(_) => break,
+                        Err(e) => msg = e.to_string(),
+                    }
                 }
                 return Err(ScenarioError::Invalid(report(&errors.list)));
             }

@@ -422,6 +422,24 @@ fn top_sections() -> Vec<&'static str> {
     top
 }
 
+/// A value of the type a key of that name holds (the first section that has it), as TOML text: what a
+/// missing required key is filled with to read on and find the next one.
+pub(crate) fn placeholder(key: &str) -> Option<&'static str> {
+    let ty = SECTIONS.iter().chain(PARTICLE_KINDS).flat_map(|(_, keys)| keys.iter()).find(|(n, _)| *n == key)?.1;
+    Some(match ty {
+        Num => "0.0",
+        Count => "0",
+        Bool => "false",
+        Str => "\"\"",
+        Vec3 => "[0.0, 0.0, 0.0]",
+        Vec3s | Nums | Strs => "[]",
+        Count3 => "[0, 0, 0]",
+        Str2 => "[\"\", \"\"]",
+        Bool3 => "[false, false, false]",
+        Count2 => "[0, 0]",
+    })
+}
+
 /// What [`check`] found besides the messages it added.
 #[derive(Debug, Default)]
 pub(crate) struct Checked {

@@ -808,3 +808,19 @@ fn measure_entries_are_checked_with_their_lines() {
         assert!(err.contains(want), "'{want}' missing from:\n{err}");
     }
 }
+
+/// Several required keys missing are all reported, each at its own table's line as written (serde stops
+/// at the first; each one found is filled in and the file read again).
+#[test]
+fn every_missing_required_key_is_reported() {
+    let bad = GOOD.replace("t_end = 1e-3\n", "").replace("friction = 0.4\n", "").replace("restitution = 0.5\n", "");
+    let err = parse(&bad).unwrap_err().to_string();
+    for want in [
+        "line 2: [simulation]: missing key `t_end`, which is required",
+        "line 5: [[material]]: missing key `restitution`, which is required",
+        "line 5: [[material]]: missing key `friction`, which is required",
+    ] {
+        assert!(err.contains(want), "'{want}' missing from:\n{err}");
+    }
+    assert!(err.starts_with("3 errors:"), "{err}");
+}
