@@ -220,11 +220,13 @@ pub fn words(column: &str) -> String {
         "dissipated_J" => "energy dissipated (J)".into(),
         "contacts" => "contacts".into(),
         "max_overlap_ratio" => "largest overlap / radius".into(),
-        _ => match column.rsplit_once('_') {
-            Some((name, unit)) if matches!(unit, "m" | "s" | "J" | "N" | "Pa" | "kg" | "rad" | "T" | "V" | "C") => {
+        _ => match (column.strip_suffix("_m_s"), column.rsplit_once('_')) {
+            (Some(name), _) => format!("{} (m/s)", name.replace('_', " ")),
+            (None, Some((name, unit)))
+                if matches!(unit, "m" | "s" | "J" | "N" | "Pa" | "kg" | "rad" | "T" | "V" | "C") =>
+            {
                 format!("{} ({unit})", name.replace('_', " "))
             }
-            Some((name, "mps")) => format!("{} (m/s)", name.replace('_', " ")),
             _ => column.replace('_', " "),
         },
     }
@@ -677,6 +679,7 @@ mod tests {
         assert_eq!(words("x_m"), "x (m)");
         assert_eq!(words("position_error_m"), "position error (m)");
         assert_eq!(words("time_s"), "time (s)");
+        assert_eq!(words("max_speed_m_s"), "max speed (m/s)");
         // Zero at the axis' scale reads 0, not "-5.00e-31".
         assert_eq!(tick(-5e-31, 1e-3), "0");
         assert_eq!(tick(0.005, 0.04), "0.005");

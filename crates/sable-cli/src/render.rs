@@ -96,6 +96,27 @@ fn wall_lines(sys: &System, reach: f64) -> Vec<Vec<(f64, f64)>> {
     lines
 }
 
+/// The chart of the view, metres on both axes.
+type ViewChart<'a, DB> =
+    ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>;
+
+/// The chart of the view: drawn twice (the axes under the particles, the walls and legend over them), so
+/// one builder, that both passes map the same metres to the same pixels.
+fn view<'a, DB: DrawingBackend>(
+    root: &'a DrawingArea<DB, plotters::coord::Shift>,
+    caption: &str,
+    x: std::ops::Range<f64>,
+    z: std::ops::Range<f64>,
+) -> Result<ViewChart<'a, DB>, DrawingAreaErrorKind<DB::ErrorType>> {
+    ChartBuilder::on(root)
+        .caption(caption, ("sans-serif", 20))
+        .margin_top(8)
+        .margin_right(RIGHT)
+        .set_label_area_size(LabelAreaPosition::Left, LEFT)
+        .set_label_area_size(LabelAreaPosition::Bottom, BOTTOM)
+        .build_cartesian_2d(x, z)
+}
+
 /// A round length for a scale bar of about a fifth of `span` (m): 1, 2 or 5 × 10^k, and its label.
 fn scale_bar(span: f64) -> (f64, String) {
     let target = span / 5.0;
@@ -143,14 +164,7 @@ pub fn snapshot(path: &Path, sys: &System, materials: &[String], size: u32) -> R
     let (cols, rows) = {
         let root = BitMapBackend::with_buffer(&mut pixels, (w, h)).into_drawing_area();
         root.fill(&RGBColor(250, 250, 250)).map_err(|e| err(path, e))?;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(&caption, ("sans-serif", 20))
-            .margin_top(8)
-            .margin_right(RIGHT)
-            .set_label_area_size(LabelAreaPosition::Left, LEFT)
-            .set_label_area_size(LabelAreaPosition::Bottom, BOTTOM)
-            .build_cartesian_2d(x0..x1, z0..z1)
-            .map_err(|e| err(path, e))?;
+        let mut chart = view(&root, &caption, x0..x1, z0..z1).map_err(|e| err(path, e))?;
         chart
             .configure_mesh()
             .disable_mesh()
@@ -207,14 +221,7 @@ pub fn snapshot(path: &Path, sys: &System, materials: &[String], size: u32) -> R
     // Then the walls, the scale bar and the legend over them (the same chart, without redrawing the axes).
     {
         let root = BitMapBackend::with_buffer(&mut pixels, (w, h)).into_drawing_area();
-        let mut chart = ChartBuilder::on(&root)
-            .caption(&caption, ("sans-serif", 20))
-            .margin_top(8)
-            .margin_right(RIGHT)
-            .set_label_area_size(LabelAreaPosition::Left, LEFT)
-            .set_label_area_size(LabelAreaPosition::Bottom, BOTTOM)
-            .build_cartesian_2d(x0..x1, z0..z1)
-            .map_err(|e| err(path, e))?;
+        let mut chart = view(&root, &caption, x0..x1, z0..z1).map_err(|e| err(path, e))?;
         let grey = RGBColor(60, 60, 60);
         for line in wall_lines(sys, 10.0 * span) {
             chart.draw_series(LineSeries::new(line, grey.stroke_width(2))).map_err(|e| err(path, e))?;

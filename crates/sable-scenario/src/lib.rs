@@ -124,13 +124,17 @@ pub struct Measure {
     pub surface_bin: Option<f64>,
 }
 
+/// The line a toml error message is at (`TOML parse error at line 14, column 1 ...`).
+fn error_line(msg: &str) -> Option<usize> {
+    msg.strip_prefix("TOML parse error at line ")
+        .and_then(|r| r.split(',').next())
+        .and_then(|n| n.parse::<usize>().ok())
+}
+
 /// serde reports an unknown key of a `[[particles]]` source at the table's header; add the key's own line.
 fn locate_unknown_field(text: &str, msg: &str) -> String {
     let key = msg.split("unknown field `").nth(1).and_then(|r| r.split('`').next());
-    let from = msg
-        .strip_prefix("TOML parse error at line ")
-        .and_then(|r| r.split(',').next())
-        .and_then(|n| n.parse::<usize>().ok());
+    let from = error_line(msg);
     if let (Some(key), Some(from)) = (key, from) {
         for (k, line) in text.lines().enumerate().skip(from.saturating_sub(1)) {
             let t = line.trim_start();
@@ -142,13 +146,9 @@ fn locate_unknown_field(text: &str, msg: &str) -> String {
     msg.to_string()
 }
 
-/// serde's "missing field" error as a scenario error: the line of the table that lacks the key, its
-/// header, and that the key is required.
-fn missing_key(msg: &str, key: &str) -> String {
-    let line = msg
-        .strip_prefix("TOML parse error at line ")
-        .and_then(|r| r.split(',').next())
-        .and_then(|n| n.parse::<usize>().ok());
+/// serde's "missing field" error as a scenario error: `line` (of the table that lacks the key, as
+/// written), its header, and that the key is required.
+fn missing_key(msg: &str, key: &str, line: Option<usize>) -> String {
     let header = msg.lines().find_map(|l| l.split_once(" | ").map(|(_, h)| h.trim())).filter(|h| h.starts_with('['));
     match (line, header) {
         (Some(l), Some(h)) => format!("line {l}: {h}: missing key `{key}`, which is required"),
@@ -266,23 +266,14 @@ impl Scenario {
                     (text.lines().map(str::to_string).collect(), Vec::new());
                 for round in 0..50 {
                     let missing = msg.split("missing field `").nth(1).and_then(|r| r.split('`').next());
-                    let line = msg
-                        .strip_prefix("TOML parse error at line ")
-                        .and_then(|r| r.split(',').next())
-                        .and_then(|n| n.parse::<usize>().ok());
+                    let line = error_line(&msg);
                     match missing {
                         // A required key misspelt: its unknown-key error already says which it stands for.
                         Some(key) if typed.suggested.iter().any(|s| s == key) => {}
                         Some(key) => {
                             // Back to the line in the file as written.
                             let original = line.map(|l| l - inserted.iter().filter(|&&at| at < l).count());
-                            let msg = match original {
-                                Some(l) => {
-                                    msg.replacen(&format!("at line {}", line.unwrap_or(l)), &format!("at line {l}"), 1)
-                                }
-                                None => msg.clone(),
-                            };
-                            errors.list.push(missing_key(&msg, key));
+                            errors.list.push(missing_key(&msg, key, original));
                         }
                         // A particle source's unknown key (serde refuses those): reported already.
                         None if typed.unknown > 0 && msg.contains("unknown field `") => break,

@@ -540,9 +540,9 @@ impl Reduction {
 /// The slope of a free surface (degrees from the horizontal): the particles whose centre is in `region`
 /// (wrapped into a periodic box) in bins of `bin` (m) along x, the highest centre of each bin, and the
 /// least-squares line through those tops: atan |slope|. The region should hold one flank of a heap, or
-/// the middle of a drum's surface; NaN with fewer than three bins holding particles. As the drum
-/// measurements of docs/GRANULAR.md (`bench/surface.py`), so that a heap's angle of repose and a drum's
-/// dynamic angle are the same measure.
+/// the middle of a drum's surface; NaN with fewer than three bins holding particles. The method of
+/// `bench/surface.py` (the drum measurements of docs/GRANULAR.md), with the bins counted from the
+/// region's lower x instead of from x = 0.
 pub fn surface_angle(sys: &System, region: &Region, bin: f64) -> f64 {
     let p = sys.particles();
     let periodic = sys.contacts().and_then(|c| c.periodic());
