@@ -568,46 +568,77 @@ fn a_settled_bed_carries_its_weight_in_the_measured_stress() {
     assert_eq!(r("mean:speed"), inside.iter().map(|&i| p.vel[i].length()).sum::<f64>() / inside.len() as f64);
     let empty = sable::measure::Region { min: glam::DVec3::splat(1.0), max: glam::DVec3::splat(2.0) };
     assert!("max:speed".parse::<sable::measure::Reduction>().unwrap().over(&sys, &empty).is_nan());
-    // Coarse-grained along z (Gaussian kernel, w = 1 mm) over the whole periodic cross-section: σ_zz is
-    // the weight above over the area, (g/A) Σ m_i Φ((z_i − z)/w), the momentum balance of a bed at rest,
-    // from 5 w above the floor (nearer, the floor contacts, whose branches end at z = 0, take (1 − Φ(z/w))
-    // of the weight off: 2.3% at 2 w).
-    let column = sable::measure::Region {
-        min: glam::DVec3::new(0.0, 0.0, 0.005),
-        max: glam::DVec3::new(0.02, 0.02, top - 0.003),
+    // Coarse-grained along z (w = 1 mm) over the whole periodic cross-section: σ_zz is the weight above
+    // over the area, (g/A) Σ m_i C((z_i − z)/w) with C the kernel's cumulative function, the momentum
+    // balance of a bed at rest, from 5 w above the floor (nearer, the floor contacts, whose branches end at
+    // z = 0, take (1 − C(z/w)) of the weight off: 2.3% at 2 w for the Gaussian).
+    let column = |zmin: f64, zmax: f64, n: usize, kernel| sable::coarse::Grid {
+        region: sable::measure::Region {
+            min: glam::DVec3::new(0.0, 0.0, zmin),
+            max: glam::DVec3::new(0.02, 0.02, zmax),
+        },
+        points: [1, 1, n],
+        kernel,
+        width: 0.001,
     };
-    let w = 0.001;
-    let cdf = |x: f64| 0.5 * libm::erfc(-x / std::f64::consts::SQRT_2);
-    let mut worst = 0.0f64;
-    for pt in sable::measure::profile_z(&sys, &column, 21, w) {
-        let above: f64 = (0..p.len()).map(|i| p.mass[i] * g * cdf((p.pos[i].z - pt.z) / w)).sum::<f64>() / 4e-4;
-        worst = worst.max((pt.szz - above).abs() / above);
+    let gauss_cdf = |x: f64| 0.5 * libm::erfc(-x / std::f64::consts::SQRT_2);
+    // The Lucy kernel's cumulative function in 1D: 1/2 + (5/4) sign(t) (|t| − 2|t|³ + 2|t|⁴ − 3|t|⁵/5).
+    let lucy_cdf = |t: f64| {
+        let a = t.abs().min(1.0);
+        0.5 + t.signum() * 1.25 * (a - 2.0 * a.powi(3) + 2.0 * a.powi(4) - 0.6 * a.powi(5))
+    };
+    for (kernel, cdf, from) in [
+        (sable::coarse::Kernel::Gaussian, &gauss_cdf as &dyn Fn(f64) -> f64, 0.005),
+        (sable::coarse::Kernel::Lucy, &lucy_cdf, 0.0015),
+    ] {
+        let grid = column(from, top - 0.003, 21, kernel);
+        let f = sable::coarse::coarse_grain(&sys, &grid);
+        let mut worst = 0.0f64;
+        for n in 0..grid.len() {
+            let z = grid.point(n).z;
+            let above: f64 = (0..p.len()).map(|i| p.mass[i] * g * cdf((p.pos[i].z - z) / 0.001)).sum::<f64>() / 4e-4;
+            worst = worst.max((f.stress(n).z_axis.z - above).abs() / above);
+        }
+        // And in the bulk it grows as ρ_b g (H − z): from 4 to 8 mm, the slope of σ_zz is −ρ g with the
+        // profile's own density there, within 2%.
+        let ends = sable::coarse::coarse_grain(&sys, &column(0.004, 0.008, 2, kernel));
+        let slope = (ends.stress(1).z_axis.z - ends.stress(0).z_axis.z) / 0.004;
+        let rho =
+            sable::coarse::coarse_grain(&sys, &column(0.004, 0.008, 41, kernel)).density.iter().sum::<f64>() / 41.0;
+        eprintln!(
+            "coarse-grained ({kernel}): sigma_zz against the weight above within {worst:.2e}; slope {slope:.4e} Pa/m against -rho g = {:.4e} (rho {rho:.1} kg/m3)",
+            -rho * g
+        );
+        assert!(worst < 1e-3, "{kernel}: {worst}");
+        assert!((slope + rho * g).abs() < 0.02 * rho * g, "{kernel}: {slope} against {}", -rho * g);
+        // In 3D the balance holds point by point: ∇·σ = ρ g at points of the bulk 5 w above the floor or
+        // more (nearer, the floor's reaction spread by the kernel around the contact points adds to it),
+        // the divergence by central differences over a 3×3×3 grid of spacing w/100 around each (within 2%
+        // of ρ_b g: the differences' error, 0.8% for the Lucy kernel, and what motion is left).
+        let mut seed = 7u64;
+        let mut uniform = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (h, mut worst) = (0.001 / 100.0, 0.0f64);
+        for _ in 0..8 {
+            let c = glam::DVec3::new(0.02 * uniform(), 0.02 * uniform(), 0.005 + 0.002 * uniform());
+            let region = sable::measure::Region { min: c - h, max: c + h };
+            let cube = sable::coarse::Grid { region, points: [3, 3, 3], kernel, width: 0.001 };
+            let f = sable::coarse::coarse_grain(&sys, &cube);
+            let raw = |n: usize| f.contact_stress[n] + f.kinetic_stress[n];
+            let div: glam::DVec3 = (0..3)
+                .map(|col| {
+                    let step = [1, 3, 9][col];
+                    (raw(13 + step).col(col) - raw(13 - step).col(col)) / (2.0 * h)
+                })
+                .sum();
+            let gravity = f.density[13] * glam::DVec3::new(0.0, 0.0, -g);
+            worst = worst.max((div - gravity).length() / (rho * g));
+        }
+        eprintln!("coarse-grained ({kernel}) in 3D: |div sigma - rho g| within {worst:.2e} of rho_b g");
+        assert!(worst < 0.02, "{kernel}: {worst}");
     }
-    // And in the bulk it grows as ρ_b g (H − z): from 4 to 8 mm, the slope of σ_zz is −ρ g with the
-    // profile's own density there, within 2%.
-    let prof = sable::measure::profile_z(
-        &sys,
-        &sable::measure::Region { min: glam::DVec3::new(0.0, 0.0, 0.004), max: glam::DVec3::new(0.02, 0.02, 0.008) },
-        2,
-        w,
-    );
-    let slope = (prof[1].szz - prof[0].szz) / (prof[1].z - prof[0].z);
-    let rho: f64 = sable::measure::profile_z(
-        &sys,
-        &sable::measure::Region { min: glam::DVec3::new(0.0, 0.0, 0.004), max: glam::DVec3::new(0.02, 0.02, 0.008) },
-        41,
-        w,
-    )
-    .iter()
-    .map(|q| q.density)
-    .sum::<f64>()
-        / 41.0;
-    eprintln!(
-        "coarse-grained: sigma_zz against the weight above within {worst:.2e}; slope {slope:.4e} Pa/m against -rho g = {:.4e} (rho {rho:.1} kg/m3)",
-        -rho * g
-    );
-    assert!(worst < 1e-3, "{worst}");
-    assert!((slope + rho * g).abs() < 0.02 * rho * g, "{slope} against {}", -rho * g);
 }
 
 /// An elastic gas in a periodic box (343 frictionless spheres, e = 1, packing fraction 0.0224, speeds
@@ -650,7 +681,8 @@ fn an_elastic_gas_has_the_pressure_of_a_hard_sphere_gas() {
     let mut it = Integrator::new(s.scheme, s.dt).unwrap();
     let all = sable::measure::Region { min: glam::DVec3::ZERO, max: glam::DVec3::splat(l) };
     let volume = l * l * l;
-    let (mut ratio_sum, mut rows) = (0.0, 0);
+    let (mut ratio_sum, mut rows, mut cg_rows) = (0.0, 0, 0);
+    let mut cg_worst = 0.0f64;
     for step in 1..=s.steps() {
         it.step(&mut sys);
         if step % 20 == 0 {
@@ -662,8 +694,39 @@ fn an_elastic_gas_has_the_pressure_of_a_hard_sphere_gas() {
             assert!((kinetic - ideal).abs() < 1e-9 * ideal, "kinetic {kinetic} against n m <v2>/3 {ideal}");
             ratio_sum += m.pressure() / ideal;
             rows += 1;
+            if step % 400 == 0 {
+                // Coarse-grained on a periodic 8³ grid (Gaussian, w = twice the spacing): the grid's mean of
+                // the contact stress is the box's Love–Weber sum (each kernel's lattice sum is 1/h³ to
+                // 1e-30), and its kinetic pressure the ideal gas's within 2% (less each point's own mean
+                // velocity: about 1/N of it, N ≈ 240 the beads a kernel spans).
+                let h = l / 8.0;
+                let grid = sable::coarse::Grid {
+                    region: sable::measure::Region {
+                        min: glam::DVec3::splat(0.5 * h),
+                        max: glam::DVec3::splat(l - 0.5 * h),
+                    },
+                    points: [8, 8, 8],
+                    kernel: sable::coarse::Kernel::Gaussian,
+                    width: 2.0 * h,
+                };
+                let f = sable::coarse::coarse_grain(&sys, &grid);
+                let mean = |t: &[glam::DMat3]| t.iter().fold(glam::DMat3::ZERO, |a, b| a + *b) * (1.0 / t.len() as f64);
+                let (c, k) = (mean(&f.contact_stress), mean(&f.kinetic_stress));
+                let scale = ideal.max(m.contact_stress.abs().to_cols_array().iter().fold(0.0, |a, b| a.max(*b)));
+                assert!(
+                    (c - m.contact_stress).abs().to_cols_array().iter().all(|d| *d < 1e-6 * scale),
+                    "contact stress {c} against {}",
+                    m.contact_stress
+                );
+                let cg = (k.x_axis.x + k.y_axis.y + k.z_axis.z) / 3.0;
+                assert!((cg - ideal).abs() < 0.02 * ideal, "coarse-grained kinetic pressure {cg} against {ideal}");
+                cg_rows += 1;
+                cg_worst = cg_worst.max((cg - ideal).abs() / ideal);
+            }
         }
     }
+    assert_eq!(cg_rows, 100);
+    eprintln!("coarse-grained kinetic pressure within {cg_worst:.2e} of n m <v2>/3 over {cg_rows} rows");
     let z = ratio_sum / rows as f64;
     let phi = n * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3) / volume;
     let cs = (1.0 + phi + phi * phi - phi.powi(3)) / (1.0 - phi).powi(3);

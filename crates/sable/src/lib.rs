@@ -26,6 +26,7 @@
 //!    ([`checkpoint`], bytes by [`codec`]).
 
 pub mod checkpoint;
+pub mod coarse;
 pub mod codec;
 pub mod cohesion;
 pub mod constants;
