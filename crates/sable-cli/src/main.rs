@@ -1,6 +1,7 @@
 //! The `sable` command: a thin layer over the `sable` library that parses arguments and writes tables,
 //! JSON, CSV files and plots.
 
+mod coarse_grain;
 mod convergence_cmd;
 mod exercise_cmd;
 mod output;

@@ -669,6 +669,107 @@ pub fn measure(path: &Path, scenario: &str, name: &str, rows: &[Vec<f64>]) -> Re
     output::write_png(path, pixels, w, h)
 }
 
+/// A panel's axis label and its curves (each a legend label and its values).
+type Panel<'a> = (&'a str, Vec<(&'a str, Vec<f64>)>);
+
+/// The last profile of a `[[coarse_grain]]` along `axis` (its coordinate upwards): solid fraction, normal
+/// stresses and velocity, three panels side by side.
+pub fn profile(
+    path: &Path,
+    scenario: &str,
+    name: &str,
+    axis: usize,
+    f: &sable::coarse::Fields,
+    time: f64,
+) -> Result<(), CliError> {
+    register_font();
+    let n = f.grid.len();
+    let at: Vec<f64> = (0..n).map(|k| f.grid.point(k)[axis]).collect();
+    let stress: Vec<glam::DMat3> = (0..n).map(|k| f.stress(k)).collect();
+    let panels_data: [Panel; 3] = [
+        ("solid fraction", vec![("solid fraction", f.solid_fraction.clone())]),
+        (
+            "normal stress (Pa)",
+            vec![
+                ("σ_xx", stress.iter().map(|s| s.x_axis.x).collect()),
+                ("σ_yy", stress.iter().map(|s| s.y_axis.y).collect()),
+                ("σ_zz", stress.iter().map(|s| s.z_axis.z).collect()),
+            ],
+        ),
+        (
+            "velocity (m/s)",
+            vec![
+                ("v_x", f.velocity.iter().map(|v| v.x).collect()),
+                ("v_y", f.velocity.iter().map(|v| v.y).collect()),
+                ("v_z", f.velocity.iter().map(|v| v.z).collect()),
+            ],
+        ),
+    ];
+    let (w, h) = (1200u32, 700u32);
+    let mut pixels = vec![0u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut pixels, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
+        let (title, body) = root.split_vertically(40);
+        title
+            .titled(
+                &format!(
+                    "{scenario}: coarse-grained '{name}' at t = {} s ({} kernel, width {:.3e} m)",
+                    tick(time, time),
+                    f.grid.kernel,
+                    f.grid.width
+                ),
+                ("sans-serif", 20),
+            )
+            .map_err(|e| plot_err(path, e))?;
+        let (a0, a1) = range(at.iter().copied());
+        let axis_label = format!("{} (m)", ["x", "y", "z"][axis]);
+        for (panel, (label, curves)) in body.split_evenly((1, 3)).iter().zip(panels_data) {
+            let (x0, x1) = range(curves.iter().flat_map(|(_, v)| v.iter().copied()));
+            let mut chart = ChartBuilder::on(panel)
+                .margin(12)
+                .x_label_area_size(40)
+                .y_label_area_size(70)
+                .build_cartesian_2d(x0..x1, a0..a1)
+                .map_err(|e| plot_err(path, e))?;
+            chart
+                .configure_mesh()
+                .x_desc(label)
+                .y_desc(axis_label.as_str())
+                .x_labels(4)
+                .x_label_formatter(&|v| tick(*v, x1 - x0))
+                .y_label_formatter(&|v| tick(*v, a1 - a0))
+                .label_style(("sans-serif", 14))
+                .draw()
+                .map_err(|e| plot_err(path, e))?;
+            let many = curves.len() > 1;
+            for (k, (what, values)) in curves.iter().enumerate() {
+                let color = Palette99::pick(k).to_rgba();
+                let drawn = chart
+                    .draw_series(LineSeries::new(values.iter().zip(&at).map(|(x, y)| (*x, *y)), color.stroke_width(2)))
+                    .map_err(|e| plot_err(path, e))?;
+                if many {
+                    drawn
+                        .label(*what)
+                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+                }
+            }
+            if many {
+                chart
+                    .configure_series_labels()
+                    .position(SeriesLabelPosition::UpperRight)
+                    .background_style(WHITE.mix(0.8))
+                    .border_style(BLACK)
+                    .label_font(("sans-serif", 13))
+                    .draw()
+                    .map_err(|e| plot_err(path, e))?;
+            }
+        }
+        root.present().map_err(|e| plot_err(path, e))?;
+    }
+    output::write_png(path, pixels, w, h)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

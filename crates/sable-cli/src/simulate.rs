@@ -20,6 +20,7 @@ use sable_scenario::Scenario;
 use sable_scenario::advice::advise;
 
 use crate::CliError;
+use crate::coarse_grain::{self, CoarseGrainOutput};
 use crate::{output, plot, render, vtk};
 
 /// How to run a scenario.
@@ -541,6 +542,15 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
         });
         outputs.push(Box::new(VtkOutput { dir: d.clone(), every, last: steps, pvd, meshes, contacts }));
     }
+    let mut grains: Vec<CoarseGrainOutput> = Vec::new();
+    if let Some(d) = &dir {
+        for cg in &scenario.coarse_grains {
+            if let Some(every) = cg.every.or(o.vtk_every).filter(|&k| k > 0) {
+                let resume = opts.resume.then_some(first_step - 1);
+                grains.push(CoarseGrainOutput::open(d, cg, every, steps, resume)?);
+            }
+        }
+    }
     let mode = match (opts.quiet, std::io::stderr().is_terminal()) {
         (true, _) => ProgressMode::Off,
         (false, true) => ProgressMode::Bar,
@@ -556,6 +566,9 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
         let mut list: Vec<&mut dyn Output> = outputs.iter_mut().map(|o| o.as_mut() as &mut dyn Output).collect();
         for t in tables_out.iter_mut() {
             list.push(t);
+        }
+        for g in grains.iter_mut() {
+            list.push(g);
         }
         list.push(&mut progress);
         sim.run(steps, &mut list, store.as_mut().map(|s| s as &mut dyn CheckpointStore), Some(&stop))
@@ -626,6 +639,12 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
                     let name = &scenario.measures[k].name;
                     plot::measure(&d.join(format!("measure_{name}.png")), &scenario.name, name, &t.rows)?;
                 }
+            }
+        }
+        for g in &grains {
+            if let (Some(axis), Some(f)) = (coarse_grain::profile_axis(g.entry()), &g.latest) {
+                let name = &g.entry().name;
+                plot::profile(&d.join(format!("cg_{name}.png")), &scenario.name, name, axis, f, sys.time)?;
             }
         }
     }
@@ -738,7 +757,7 @@ fn note_cleared(dir: &Path, removed: &[String]) {
     }
 }
 
-fn output_error(e: CliError) -> OutputError {
+pub(crate) fn output_error(e: CliError) -> OutputError {
     match e {
         CliError::Output(m)
         | CliError::Input(m)

@@ -1,5 +1,6 @@
-//! VTK XML PolyData (`.vtp`) particle snapshots (and the meshes' surfaces) and the `.pvd` collection that
-//! lists them with their times, as ParaView and OVITO open them. Arrays are written inline in binary (base64, UInt64 headers).
+//! VTK XML PolyData (`.vtp`) particle snapshots (and the meshes' surfaces, the contact network), image
+//! data (`.vti`) of coarse-grained fields, and the `.pvd` collection that lists them with their times, as
+//! ParaView and OVITO open them. Arrays are written inline in binary (base64, UInt64 headers).
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -149,16 +150,27 @@ pub fn write_meshes(path: &Path, sys: &System) -> Result<(), CliError> {
     write_atomic(path, s.as_bytes())
 }
 
-/// The step of a snapshot file this module writes (`particles_`, `meshes_`, `contacts_<step>.vtp`, the step
-/// in 9 or more digits), `None` for any other name.
+/// The step of a snapshot file this module writes (`particles_`, `meshes_`, `contacts_<step>.vtp`,
+/// `cg_<name>_<step>.vti`, the step in 9 or more digits), `None` for any other name.
 pub fn snapshot_step(name: &str) -> Option<u64> {
-    let digits =
-        ["particles_", "meshes_", "contacts_"].iter().find_map(|p| name.strip_prefix(p))?.strip_suffix(".vtp")?;
+    let digits = match name.strip_prefix("cg_") {
+        Some(rest) => rest.strip_suffix(".vti")?.rsplit_once('_')?.1,
+        None => {
+            ["particles_", "meshes_", "contacts_"].iter().find_map(|p| name.strip_prefix(p))?.strip_suffix(".vtp")?
+        }
+    };
     (digits.len() >= 9 && digits.bytes().all(|b| b.is_ascii_digit())).then(|| digits.parse().ok()).flatten()
 }
 
+/// Whether `name` is a collection or table that goes with the snapshots: `particles.pvd`, `meshes.pvd`,
+/// `contacts.pvd`, and a `[[coarse_grain]]`'s `cg_<name>.pvd` and `cg_<name>.csv`.
+fn is_snapshot_index(name: &str) -> bool {
+    ["particles.pvd", "meshes.pvd", "contacts.pvd"].contains(&name)
+        || (name.starts_with("cg_") && (name.ends_with(".pvd") || name.ends_with(".csv")))
+}
+
 /// Removes from `dir` the snapshots (see [`snapshot_step`]) of steps after `after` (`None`: all of them,
-/// and the `.pvd` collections): those of an earlier run, which ParaView would show with this one's. Returns
+/// and the `.pvd` collections and coarse-grained profiles): those of an earlier run, which ParaView would show with this one's. Returns
 /// the names removed, sorted.
 pub fn clear_snapshots(dir: &Path, after: Option<u64>) -> Result<Vec<String>, CliError> {
     let Ok(entries) = std::fs::read_dir(dir) else { return Ok(Vec::new()) };
@@ -168,7 +180,7 @@ pub fn clear_snapshots(dir: &Path, after: Option<u64>) -> Result<Vec<String>, Cl
         let stale = match (snapshot_step(&name), after) {
             (Some(step), Some(after)) => step > after,
             (Some(_), None) => true,
-            (None, None) => ["particles.pvd", "meshes.pvd", "contacts.pvd"].contains(&name.as_str()),
+            (None, None) => is_snapshot_index(&name),
             (None, Some(_)) => false,
         };
         if stale && e.file_type().is_ok_and(|t| t.is_file()) {
@@ -238,5 +250,38 @@ pub fn write_contacts(path: &Path, sys: &System) -> Result<(), CliError> {
         writeln!(s, "<DataArray type=\"Int64\" Name=\"connectivity\" format=\"binary\">{}</DataArray>", encode(&conn));
     let _ = writeln!(s, "<DataArray type=\"Int64\" Name=\"offsets\" format=\"binary\">{}</DataArray>", encode(&offs));
     s.push_str("</Lines>\n</Piece>\n</PolyData>\n</VTKFile>\n");
+    write_atomic(path, s.as_bytes())
+}
+
+/// Writes coarse-grained `fields` to `path` as VTK image data: the grid's points (an averaged axis has one,
+/// at the box's middle, and the box's length as its spacing), point data `density` (kg/m³),
+/// `solid_fraction`, `velocity` (m/s), `stress` (9 components, symmetrised, compressive positive, Pa),
+/// `pressure` and `deviatoric_stress` (von Mises q, Pa).
+pub fn write_vti(path: &Path, fields: &sable::coarse::Fields) -> Result<(), CliError> {
+    let g = &fields.grid;
+    let n = g.len();
+    let [nx, ny, nz] = g.points;
+    let (o, h) = (g.origin(), g.spacing());
+    let length = g.region.max - g.region.min;
+    let h = DVec3::from_array(std::array::from_fn(|k| if g.points[k] > 1 { h[k] } else { length[k] }));
+    let extent = format!("0 {} 0 {} 0 {}", nx - 1, ny - 1, nz - 1);
+    let mut s = String::with_capacity(n * 250 + 1024);
+    s.push_str("<?xml version=\"1.0\"?>\n");
+    s.push_str("<VTKFile type=\"ImageData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n");
+    let _ = writeln!(
+        s,
+        "<ImageData WholeExtent=\"{extent}\" Origin=\"{:e} {:e} {:e}\" Spacing=\"{:e} {:e} {:e}\">",
+        o.x, o.y, o.z, h.x, h.y, h.z
+    );
+    let _ = writeln!(s, "<Piece Extent=\"{extent}\">");
+    s.push_str("<PointData Scalars=\"density\" Vectors=\"velocity\" Tensors=\"stress\">\n");
+    f64_array(&mut s, "density", 1, fields.density.iter().copied());
+    f64_array(&mut s, "solid_fraction", 1, fields.solid_fraction.iter().copied());
+    vec_array(&mut s, "velocity", &fields.velocity);
+    let stress: Vec<glam::DMat3> = (0..n).map(|k| fields.stress(k)).collect();
+    f64_array(&mut s, "stress", 9, stress.iter().flat_map(|m| m.to_cols_array()));
+    f64_array(&mut s, "pressure", 1, stress.iter().map(sable::measure::pressure));
+    f64_array(&mut s, "deviatoric_stress", 1, stress.iter().map(sable::measure::deviatoric));
+    s.push_str("</PointData>\n<CellData>\n</CellData>\n</Piece>\n</ImageData>\n</VTKFile>\n");
     write_atomic(path, s.as_bytes())
 }

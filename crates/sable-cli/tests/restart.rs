@@ -56,6 +56,22 @@ min = [0.0, 0.0, 0.0]
 max = [0.012, 0.012, 0.01]
 every = 300
 
+[[coarse_grain]]
+name = "bed"
+min = [0.0, 0.0, 0.0]
+max = [0.012, 0.012, 0.012]
+points = [1, 1, 13]
+width = 0.0005
+every = 1500
+
+[[coarse_grain]]
+name = "box"
+min = [0.0, 0.0, 0.0]
+max = [0.012, 0.012, 0.012]
+points = [3, 3, 5]
+kernel = "lucy"
+width = 0.002
+
 [output]
 vtk_every = 4000
 series_every = 200
@@ -114,9 +130,20 @@ fn sigterm_then_resume_equals_the_uninterrupted_run() {
     let o = resume(&file, &dir.join("cut"));
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     // Final state (positions, velocities, spins, contact history) and every output, bit for bit.
-    for f in
-        ["checkpoint.bin", "series.csv", "walls.csv", "measure_bed.csv", "particles.pvd", "particles_000020000.vtp"]
-    {
+    for f in [
+        "checkpoint.bin",
+        "series.csv",
+        "walls.csv",
+        "measure_bed.csv",
+        "particles.pvd",
+        "particles_000020000.vtp",
+        "cg_bed.csv",
+        "cg_bed.pvd",
+        "cg_bed_000019500.vti",
+        "cg_bed_000020000.vti",
+        "cg_box.pvd",
+        "cg_box_000020000.vti",
+    ] {
         same_file(&dir.join("full").join(f), &dir.join("cut").join(f));
     }
 }
@@ -130,7 +157,15 @@ fn sigkill_leaves_a_checkpoint_that_resumes_to_the_same_result() {
     assert_eq!(status.code(), None, "killed by a signal");
     let o = resume(&file, &dir.join("cut"));
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    for f in ["checkpoint.bin", "series.csv", "walls.csv", "measure_bed.csv", "particles_000020000.vtp"] {
+    for f in [
+        "checkpoint.bin",
+        "series.csv",
+        "walls.csv",
+        "measure_bed.csv",
+        "particles_000020000.vtp",
+        "cg_bed.csv",
+        "cg_box.pvd",
+    ] {
         same_file(&dir.join("full").join(f), &dir.join("cut").join(f));
     }
 }

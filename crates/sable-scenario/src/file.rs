@@ -38,6 +38,9 @@ pub struct ScenarioFile {
     /// Measurements over regions, each written to its own CSV file.
     #[serde(default, rename = "measure")]
     pub measures: Vec<MeasureSection>,
+    /// Coarse-grained fields on grids, each written as VTK image data (and a CSV profile along one axis).
+    #[serde(default, rename = "coarse_grain")]
+    pub coarse_grains: Vec<CoarseGrainSection>,
     /// Particles inserted during the run.
     #[serde(default, rename = "insert")]
     pub inserts: Vec<InsertSection>,
@@ -537,6 +540,27 @@ pub struct MeasureSection {
     /// With it, the column `surface_angle_deg`: the slope of the free surface in bins of this width along x
     /// (m; [`sable::measure::surface_angle`]).
     pub surface_bin: Option<f64>,
+}
+
+/// `[[coarse_grain]]`: density, solid fraction, velocity and stress coarse-grained on a grid of `points`
+/// over the box `[min, max]` ([`sable::coarse`]), written to `cg_<name>_<step>.vti` (and `cg_<name>.pvd`)
+/// every `every` steps and at the last one; with one resolved axis also as rows of `cg_<name>.csv`.
+#[derive(Debug, Clone, Deserialize)]
+pub struct CoarseGrainSection {
+    /// The files' name part: `cg_<name>…` (letters, digits, `-` and `_`).
+    pub name: String,
+    /// Lower corner, m.
+    pub min: Vec3,
+    /// Upper corner, m.
+    pub max: Vec3,
+    /// Points along x, y and z (1: that axis is averaged over `[min, max]`).
+    pub points: [usize; 3],
+    /// The kernel's width: the Gaussian's standard deviation, the Lucy kernel's cut-off radius, m.
+    pub width: f64,
+    /// `gaussian` (the default) or `lucy`.
+    pub kernel: Option<String>,
+    /// Steps between outputs (default: `[output] vtk_every`).
+    pub every: Option<u64>,
 }
 
 /// `[[particles]]`: one source of particles.

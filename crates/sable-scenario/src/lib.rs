@@ -107,6 +107,19 @@ pub struct Scenario {
     pub sources: Vec<insert::Insertion>,
     /// The `[[measure]]` entries, in order.
     pub measures: Vec<Measure>,
+    /// The `[[coarse_grain]]` entries, in order.
+    pub coarse_grains: Vec<CoarseGrain>,
+}
+
+/// A `[[coarse_grain]]` entry: fields on a grid every `every` steps ([`sable::coarse::coarse_grain`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CoarseGrain {
+    /// Its name (`cg_<name>_<step>.vti`, `cg_<name>.pvd`, `cg_<name>.csv`).
+    pub name: String,
+    /// Where and how.
+    pub grid: sable::coarse::Grid,
+    /// Steps between outputs (`None`: the VTK snapshots' interval).
+    pub every: Option<u64>,
 }
 
 /// A `[[measure]]` entry: a region measured every `every` steps ([`sable::measure::sample`]).
@@ -924,6 +937,24 @@ impl Scenario {
                     every: m.every,
                     reductions: m.reduce.iter().filter_map(|r| r.parse().ok()).collect(),
                     surface_bin: m.surface_bin,
+                })
+                .collect(),
+            coarse_grains: f
+                .coarse_grains
+                .iter()
+                .map(|c| CoarseGrain {
+                    name: c.name.clone(),
+                    grid: sable::coarse::Grid {
+                        region: sable::measure::Region { min: vec3(c.min), max: vec3(c.max) },
+                        points: c.points,
+                        kernel: c
+                            .kernel
+                            .as_deref()
+                            .and_then(|k| k.parse().ok())
+                            .unwrap_or(sable::coarse::Kernel::Gaussian),
+                        width: c.width,
+                    },
+                    every: c.every,
                 })
                 .collect(),
         };

@@ -187,6 +187,18 @@ pub(crate) const SECTIONS: &[(&str, &[(&str, Ty)])] = &[
         &[("name", Str), ("min", Vec3), ("max", Vec3), ("every", Count), ("reduce", Strs), ("surface_bin", Num)],
     ),
     (
+        "coarse_grain.*",
+        &[
+            ("name", Str),
+            ("min", Vec3),
+            ("max", Vec3),
+            ("points", Count3),
+            ("width", Num),
+            ("kernel", Str),
+            ("every", Count),
+        ],
+    ),
+    (
         "insert.*",
         &[
             ("material", Str),

@@ -473,10 +473,7 @@ pub fn check_file(f: &ScenarioFile, errors: &mut Errors<'_>) {
         if !(0..3).all(|a| m.min[a] < m.max[a]) {
             errors.add(&format!("measure.{k}.max"), format!("{:?} must be above min {:?} on every axis", m.max, m.min));
         }
-        let name_ok = !m.name.is_empty()
-            && m.name.len() <= 64
-            && m.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
-        if !name_ok {
+        if !file_name_part(&m.name) {
             errors.add(
                 &format!("measure.{k}.name"),
                 format!(
@@ -504,6 +501,44 @@ pub fn check_file(f: &ScenarioFile, errors: &mut Errors<'_>) {
             if let Err(e) = r.parse::<sable::measure::Reduction>() {
                 errors.add(&format!("measure.{k}.reduce.{j}"), e);
             }
+        }
+    }
+    let mut grained: Vec<&str> = Vec::new();
+    for (k, c) in f.coarse_grains.iter().enumerate() {
+        let at = |key: &str| format!("coarse_grain.{k}.{key}");
+        errors.vec(&at("min"), c.min);
+        errors.vec(&at("max"), c.max);
+        if !(0..3).all(|a| c.min[a] < c.max[a]) {
+            errors.add(&at("max"), format!("{:?} must be above min {:?} on every axis", c.max, c.min));
+        }
+        if !file_name_part(&c.name) {
+            errors.add(
+                &at("name"),
+                format!("'{}' is not allowed: 1 to 64 letters, digits, '-' or '_' (it names cg_<name>.vti)", c.name),
+            );
+        } else if grained.contains(&c.name.as_str()) {
+            errors.add(&at("name"), format!("'{}' names another [[coarse_grain]] already", c.name));
+        }
+        grained.push(&c.name);
+        if c.points.contains(&0) {
+            errors.add(&at("points"), format!("{:?}: at least 1 point on every axis (1: averaged over it)", c.points));
+        } else if c.points.iter().map(|&n| n as u128).product::<u128>() > 10_000_000 {
+            errors.add(&at("points"), format!("{:?} is more than 10 000 000 points", c.points));
+        }
+        errors.positive(&at("width"), c.width);
+        if let Some(Err(e)) = c.kernel.as_deref().map(str::parse::<sable::coarse::Kernel>) {
+            errors.add(&at("kernel"), e);
+        }
+        match (c.every, f.output.vtk_every) {
+            (Some(0), _) => errors.add(&at("every"), "0 is not allowed: a number of steps >= 1"),
+            (None, None | Some(0)) => errors.add(
+                &format!("coarse_grain.{k}"),
+                "needs 'every' (steps between outputs) when [output] has no vtk_every to take it from",
+            ),
+            _ => {}
+        }
+        if f.materials.is_empty() {
+            errors.add(&format!("coarse_grain.{k}"), "coarse-graining needs contacts (at least one [[material]])");
         }
     }
     if names.is_empty() && (!f.walls.is_empty() || !f.meshes.is_empty() || f.box_walls.is_some()) {
@@ -728,4 +763,9 @@ pub fn check_file(f: &ScenarioFile, errors: &mut Errors<'_>) {
             );
         }
     }
+}
+
+/// Whether `name` may name an output file: 1 to 64 letters, digits, `-` or `_`.
+fn file_name_part(name: &str) -> bool {
+    !name.is_empty() && name.len() <= 64 && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
 }

@@ -809,6 +809,40 @@ fn measure_entries_are_checked_with_their_lines() {
     }
 }
 
+/// `[[coarse_grain]]` entries are checked with their lines: the region, the name, at least one point per
+/// axis, a positive width, a known kernel, an interval (or the VTK snapshots').
+#[test]
+fn coarse_grain_entries_are_checked_with_their_lines() {
+    let good = format!(
+        "{GOOD}\n[[coarse_grain]]\nname = \"z\"\nmin = [0.0, 0.0, 0.0]\nmax = [0.02, 0.02, 0.01]\npoints = [1, 1, 11]\n\
+         width = 1e-3\nkernel = \"lucy\"\nevery = 10\n"
+    );
+    let s = parse(&good).unwrap();
+    let cg = &s.coarse_grains[0];
+    assert_eq!((cg.name.as_str(), cg.every, cg.grid.points), ("z", Some(10), [1, 1, 11]));
+    assert_eq!((cg.grid.kernel, cg.grid.width), (sable::coarse::Kernel::Lucy, 1e-3));
+    let bad = format!(
+        "{GOOD}\n[[coarse_grain]]\nname = \"a b\"\nmin = [0.0, 0.0, 0.0]\nmax = [0.02, 0.0, 0.01]\npoints = [0, 1, 11]\n\
+         width = -1.0\nkernel = \"box\"\nevery = 0\n\n\
+         [[coarse_grain]]\nname = \"z\"\nmin = [0.0, 0.0, 0.0]\nmax = [0.02, 0.02, 0.01]\npoints = [1000, 1000, 1000]\nwidth = 1e-3\n\n\
+         [[coarse_grain]]\nname = \"z\"\nmin = [0.0, 0.0, 0.0]\nmax = [0.02, 0.02, 0.01]\npoints = [1, 1, 3]\nwidth = 1e-3\nevery = 5\n"
+    );
+    let err = parse(&bad).unwrap_err().to_string();
+    for want in [
+        "line 28: coarse_grain.0.name: 'a b' is not allowed: 1 to 64 letters, digits, '-' or '_' (it names cg_<name>.vti)",
+        "line 30: coarse_grain.0.max: [0.02, 0.0, 0.01] must be above min [0.0, 0.0, 0.0] on every axis",
+        "line 31: coarse_grain.0.points: [0, 1, 11]: at least 1 point on every axis (1: averaged over it)",
+        "line 32: coarse_grain.0.width: -1 is not allowed: must be a finite number > 0",
+        "line 33: coarse_grain.0.kernel: unknown kernel 'box': gaussian or lucy",
+        "line 34: coarse_grain.0.every: 0 is not allowed",
+        "coarse_grain.1: needs 'every' (steps between outputs) when [output] has no vtk_every",
+        "line 40: coarse_grain.1.points: [1000, 1000, 1000] is more than 10 000 000 points",
+        "coarse_grain.2.name: 'z' names another [[coarse_grain]] already",
+    ] {
+        assert!(err.contains(want), "'{want}' missing from:\n{err}");
+    }
+}
+
 /// Several required keys missing are all reported, each at its own table's line as written (serde stops
 /// at the first; each one found is filled in and the file read again).
 #[test]

@@ -70,16 +70,25 @@ impl Sample {
 
     /// The pressure, tr σ / 3, Pa.
     pub fn pressure(&self) -> f64 {
-        let s = self.stress();
-        (s.x_axis.x + s.y_axis.y + s.z_axis.z) / 3.0
+        pressure(&self.stress())
     }
 
     /// The deviatoric (von Mises) stress √(3/2 s:s), s = σ − p I, Pa.
     pub fn deviatoric(&self) -> f64 {
-        let s = self.stress() - DMat3::from_diagonal(DVec3::splat(self.pressure()));
-        let ss: f64 = [s.x_axis, s.y_axis, s.z_axis].iter().map(|c| c.length_squared()).sum();
-        (1.5 * ss).sqrt()
+        deviatoric(&self.stress())
     }
+}
+
+/// The pressure of the stress tensor `s`, tr s / 3, Pa.
+pub fn pressure(s: &DMat3) -> f64 {
+    (s.x_axis.x + s.y_axis.y + s.z_axis.z) / 3.0
+}
+
+/// The deviatoric (von Mises) stress of the symmetric stress tensor `s`, √(3/2 d:d) with d = s − p I, Pa.
+pub fn deviatoric(s: &DMat3) -> f64 {
+    let d = *s - DMat3::from_diagonal(DVec3::splat(pressure(s)));
+    let dd: f64 = [d.x_axis, d.y_axis, d.z_axis].iter().map(|c| c.length_squared()).sum();
+    (1.5 * dd).sqrt()
 }
 
 /// Measures `region` of `sys` at its current state (the contacts as [`crate::granular::Contacts::records`]
