@@ -118,20 +118,29 @@ fn run_writes_the_final_state_exact_times_integer_ids_and_clears_stale_snapshots
     let file = write(&dir, "two.toml", &TWO_SPHERES.replace("vtk_every = 250", "vtk_every = 200"));
     let out = dir.join("out");
     std::fs::create_dir_all(&out).unwrap();
-    for stale in ["particles_000000300.vtp", "meshes_000000200.vtp", "particles.pvd", "notes.txt"] {
+    for stale in [
+        "particles_000000300.vtp",
+        "meshes_000000200.vtp",
+        "particles.pvd",
+        "cg_bed_000000300.vti",
+        "cg_bed.pvd",
+        "cg_bed.csv",
+        "cg_notes.txt",
+        "notes.txt",
+    ] {
         std::fs::write(out.join(stale), "an earlier run's").unwrap();
     }
     let o = sable(&["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
-        err.contains("removed 3 files an earlier run left in")
-            && err.contains("meshes_000000200.vtp … particles_000000300.vtp"),
+        err.contains("removed 6 files an earlier run left in") && err.contains("cg_bed.csv … particles_000000300.vtp"),
         "{err}"
     );
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(stdout.contains("\"Scale By Array\" on") && stdout.contains("\"Use Scale Function\" off"), "{stdout}");
     assert_eq!(std::fs::read_to_string(out.join("notes.txt")).unwrap(), "an earlier run's");
+    assert_eq!(std::fs::read_to_string(out.join("cg_notes.txt")).unwrap(), "an earlier run's");
     let mut names: Vec<String> = std::fs::read_dir(&out)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
