@@ -5,8 +5,8 @@
 
 Checks that particles.pvd loads at its last time with the arrays sable writes, that the particle recipe
 printed by `sable run` (Point Gaussian, Shader Preset "Sphere", Gaussian Radius 1, "Scale By Array" on with
-radius, "Use Scale Function" off) exists as properties of this ParaView, and that every cg_<name>.pvd of a
-[[coarse_grain]] loads as image data with its dimensions and fields. With --screenshots, renders the
+radius, "Use Scale Function" off) exists as properties of this ParaView, that contacts.pvd (with
+contact_network) loads as lines with their cell data, and that every cg_<name>.pvd of a [[coarse_grain]] loads as image data with its dimensions and fields. With --screenshots, renders the
 particles and a vertical slice of each 3D grid's pressure (needs a display: xvfb-run). Exit status 1 on
 any failure. ParaView is not a dependency of sable: this is run by hand (Debian: apt-get install paraview
 xvfb).
@@ -60,6 +60,20 @@ def main():
         ResetCamera()
         SaveScreenshot(os.path.join(shots, "particles.png"), view)
     Hide(particles, view)
+    contacts = os.path.join(out, "contacts.pvd")
+    if os.path.exists(contacts):
+        reader = PVDReader(FileName=contacts)
+        t = last_time(reader)
+        reader.UpdatePipeline(t)
+        data = sm.Fetch(reader)
+        cd = data.GetCellData()
+        have = {cd.GetArray(k).GetName(): cd.GetArray(k).GetNumberOfComponents() for k in range(cd.GetNumberOfArrays())}
+        print(f"contacts.pvd: {len(reader.TimestepValues)} times, last {t}, {data.GetNumberOfLines()} lines, {have}")
+        for name, comps in {"force": 3, "normal_force": 1, "tangential_force": 1, "overlap": 1, "id_i": 1, "id_j": 1}.items():
+            if have.get(name) != comps:
+                failures.append(f"contacts: cell array {name} with {comps} components missing")
+        if data.GetNumberOfLines() == 0:
+            failures.append("contacts: no line at the last time")
     for pvd in sorted(glob.glob(os.path.join(out, "cg_*.pvd"))):
         reader = PVDReader(FileName=pvd)
         t = last_time(reader)
