@@ -550,6 +550,13 @@ impl Contacts {
         &self.list
     }
 
+    /// The share of the listed pairs whose two particles lie in different chunks of the contact pass (0
+    /// without pairs): how scattered the particles' order in memory is ([`crate::order`]).
+    pub fn crossing_share(&self) -> f64 {
+        let crossing = self.cross_start.last().copied().unwrap_or(0);
+        if self.list.is_empty() { 0.0 } else { f64::from(crossing) / self.list.len() as f64 }
+    }
+
     /// Tangential history of each pair slot of the neighbour list at the last evaluation, in m (zero
     /// where [`Contacts::pair_touching`] is false).
     pub fn pair_history(&self) -> Vec<DVec3> {
@@ -927,11 +934,26 @@ impl Contacts {
                 }
             }
         }
+        self.with_compact_state(list, contact_of, compact, (!pairs.rolling.is_empty()).then_some(rolling), walls)
+    }
+
+    /// [`Contacts::with_state`] with the pairs' state already compact: `contact_of` per slot (or
+    /// `NO_CONTACT`), the histories of the touching pairs in slot order (the rolling ones with EPSD2,
+    /// `None` without).
+    fn with_compact_state(
+        &self,
+        list: NeighborList,
+        contact_of: Vec<u32>,
+        mut compact: Vec<[f64; 3]>,
+        rolling: Option<Vec<[f64; 3]>>,
+        walls: WallState,
+    ) -> Self {
         // The zero history new contacts read (see `run`).
         compact.push([0.0; 3]);
-        if !pairs.rolling.is_empty() {
-            rolling.push([0.0; 3]);
-        }
+        let rolling = rolling.map_or(Vec::new(), |mut r| {
+            r.push([0.0; 3]);
+            r
+        });
         let mut contacts = Contacts {
             list,
             contact_of,
@@ -960,17 +982,23 @@ impl Contacts {
     /// kept particles, and between a kept particle and a wall, keeps its flag and its histories
     /// (tangential, and rolling with EPSD2), whatever the new indices (a pair whose particles swap roles
     /// gets its histories negated, as both are measured from the first particle's side).
-    pub(crate) fn renumber(&self, new_index: &[Option<u32>]) -> Self {
+    pub(crate) fn renumber(&mut self, new_index: &[Option<u32>]) -> Self {
         let (list, old_slot) = self.list.renumber(new_index);
-        let (touching_all, history_all, rolling_all) = (self.pair_touching(), self.pair_history(), self.pair_rolling());
-        let signed = |all: &[DVec3]| -> Vec<DVec3> {
-            if all.is_empty() {
-                return Vec::new();
+        // Each new slot's contact, in slot order, its histories negated where the pair's particles swapped.
+        let with_rolling = !self.rolling.is_empty();
+        let mut contact_of = vec![NO_CONTACT; old_slot.len()];
+        let (mut history, mut rolling) = (Vec::new(), Vec::new());
+        for (k, &(s, flip)) in old_slot.iter().enumerate() {
+            let c = self.contact_of[s];
+            if c != NO_CONTACT {
+                let sign = if flip { -1.0 } else { 1.0 };
+                contact_of[k] = history.len() as u32;
+                history.push(self.history[c as usize].map(|x| sign * x));
+                if with_rolling {
+                    rolling.push(self.rolling[c as usize].map(|x| sign * x));
+                }
             }
-            old_slot.iter().map(|&(s, flip)| if flip { -all[s] } else { all[s] }).collect()
-        };
-        let touching: Vec<bool> = old_slot.iter().map(|&(s, _)| touching_all[s]).collect();
-        let (history, rolling) = (signed(&history_all), signed(&rolling_all));
+        }
         let mut walls = WallState::default();
         if self.wall_start.len() == new_index.len() + 1 {
             // The old index of each new particle.
@@ -995,11 +1023,30 @@ impl Contacts {
                 walls.start.push(walls.ids.len() as u32);
             }
         }
-        let pairs = PairState { touching: &touching, history: &history, rolling: &rolling };
-        let mut c = self.with_state(list, pairs, walls);
+        // The old per-slot and per-particle state is not needed any more: dropped rather than copied into
+        // the new contacts (which clone the rest).
+        self.drop_state();
+        let mut c = self.with_compact_state(list, contact_of, history, with_rolling.then_some(rolling), walls);
         (c.bad_slot, c.bad_wall, c.bad_mesh) = (usize::MAX, usize::MAX, usize::MAX);
         c.rebuild_due = None;
         c
+    }
+
+    /// Empties the neighbour list and the per-slot and per-particle state (what [`Contacts::with_state`]
+    /// replaces), leaving this a shell of the model, materials, walls and settings.
+    fn drop_state(&mut self) {
+        self.list = NeighborList::default();
+        for v in [&mut self.contact_of, &mut self.cross_start, &mut self.cross_slots] {
+            *v = Vec::new();
+        }
+        for v in [&mut self.history, &mut self.history_prev, &mut self.rolling, &mut self.rolling_prev] {
+            *v = Vec::new();
+        }
+        self.other = Vec::new();
+        (self.wall_start, self.wall_ids, self.wall_particle) = (Vec::new(), Vec::new(), Vec::new());
+        self.wall_touching = Vec::new();
+        (self.wall_history, self.wall_rolling, self.wall_normal) = (Vec::new(), Vec::new(), Vec::new());
+        self.wall_load = Vec::new();
     }
 
     /// Drops the rebuild test made for the next evaluation (the particles changed since).

@@ -44,6 +44,7 @@ pub mod material;
 pub mod measure;
 pub mod mesh;
 pub mod neighbor;
+pub mod order;
 pub mod outlet;
 pub mod par;
 pub mod rolling;

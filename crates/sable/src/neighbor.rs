@@ -453,22 +453,27 @@ impl NeighborList {
             list.builds = 0;
             return (list, Vec::new());
         }
-        let mut pairs: Vec<(u32, u32, usize, bool)> = Vec::with_capacity(self.len());
-        for (s, i, j) in self.pairs() {
-            if let (Some(a), Some(b)) = (new_index[i], new_index[j]) {
-                pairs.push(if a < b { (a, b, s, false) } else { (b, a, s, true) });
-            }
-        }
-        // Already in order when the kept particles keep theirs (a removal): then the slots keep their order.
-        if !pairs.windows(2).all(|w| (w[0].0, w[0].1) < (w[1].0, w[1].1)) {
-            pairs.sort_unstable_by_key(|p| (p.0, p.1));
-        }
+        // Each kept pair as (new i, new j, old slot, swapped), placed by rows (a counting sort on the new i),
+        // then each row sorted on j: the new list's slots in order, in time linear in the pairs.
+        let renamed = |(s, i, j): (usize, usize, usize)| match (new_index[i], new_index[j]) {
+            (Some(a), Some(b)) => Some(if a < b { (a, b, s, false) } else { (b, a, s, true) }),
+            _ => None,
+        };
         list.row_start = vec![0; m + 1];
-        for p in &pairs {
-            list.row_start[p.0 as usize + 1] += 1;
+        for (a, ..) in self.pairs().filter_map(renamed) {
+            list.row_start[a as usize + 1] += 1;
         }
         for k in 0..m {
             list.row_start[k + 1] += list.row_start[k];
+        }
+        let mut fill: Vec<u32> = list.row_start[..m].to_vec();
+        let mut pairs = vec![(0u32, 0u32, 0usize, false); list.row_start[m] as usize];
+        for p in self.pairs().filter_map(renamed) {
+            pairs[fill[p.0 as usize] as usize] = p;
+            fill[p.0 as usize] += 1;
+        }
+        for k in 0..m {
+            pairs[list.row_start[k] as usize..list.row_start[k + 1] as usize].sort_unstable_by_key(|p| p.1);
         }
         list.cols = pairs.iter().map(|p| p.1).collect();
         list.positions_at_build = vec![DVec3::ZERO; m];

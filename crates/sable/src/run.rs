@@ -24,6 +24,7 @@ use thiserror::Error;
 
 use crate::checkpoint;
 use crate::integrate::Integrator;
+use crate::order;
 use crate::outlet::{self, Outlet};
 use crate::system::{EnergyWatch, Failure, System, Tally};
 use std::sync::Arc;
@@ -103,6 +104,32 @@ fn remove(sys: &mut System, it: &mut Integrator, ids: &[u64]) -> Result<usize, c
     Ok(n_old - order.len())
 }
 
+/// Puts the particles of `sys` and `it` in the order `order` (see [`Simulation::reorder_particles`]).
+fn reorder(sys: &mut System, it: &mut Integrator, order: &[usize]) -> Result<(), crate::ParamError> {
+    remember_origin(sys);
+    sys.reorder_particles(order)?;
+    it.select(order, order.len());
+    Ok(())
+}
+
+/// After a neighbour-list build: when the list finds the particles scattered in memory (more than
+/// [`order::SCATTERED`] of its pairs crossing chunks), puts them in the order of cells as wide as the
+/// smallest radius ([`order::raster_order`]), their periodic images wrapped into the box.
+fn keep_local(sys: &mut System, it: &mut Integrator) {
+    let Some(c) = sys.contacts() else { return };
+    if c.crossing_share() <= order::SCATTERED {
+        return;
+    }
+    let p = sys.particles();
+    let cell = p.radius.iter().fold(f64::INFINITY, |a, &r| a.min(r));
+    let pos: Vec<DVec3> = match c.periodic() {
+        Some(b) => p.pos.iter().map(|x| b.wrap(*x)).collect(),
+        None => p.pos.clone(),
+    };
+    let order = order::raster_order(&pos, cell);
+    reorder(sys, it, &order).expect("a permutation of the particles");
+}
+
 /// Before the particle set first changes: keeps the fingerprint of the set the run started with, which
 /// its checkpoints must still match.
 fn remember_origin(sys: &mut System) {
@@ -179,9 +206,7 @@ impl Simulation {
     /// ids, contact and wall histories follow the particles. The trajectory is the same up to round-off
     /// (the forces on a particle are then summed in another order).
     pub fn reorder_particles(&mut self, order: &[usize]) -> Result<(), crate::ParamError> {
-        self.system.reorder_particles(order)?;
-        self.integrator.select(order, order.len());
-        Ok(())
+        reorder(&mut self.system, &mut self.integrator, order)
     }
 
     /// Adds particles between steps, checked as a new system's (finite state, mass > 0; with contacts,
@@ -221,8 +246,13 @@ impl Simulation {
         // The energy watch compares with the energy at the start: particles that come and go change it
         // by what they carry, so it is off then (the other checks stay).
         let energy = (self.outlets.is_empty() && self.sources.is_empty()).then(|| EnergyWatch::new(sys));
+        let builds = |sys: &System| sys.contacts().map_or(0, |c| c.neighbor_list().builds());
         for step in sys.steps + 1..=last_step {
+            let before = builds(sys);
             it.step(sys);
+            if builds(sys) != before {
+                keep_local(sys, it);
+            }
             if !self.outlets.is_empty() {
                 let gone = outlet::leaving(&self.outlets, &sys.particles().pos, &sys.particles().id);
                 if !gone.is_empty() {

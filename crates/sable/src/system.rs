@@ -300,7 +300,7 @@ impl System {
             new_index[i] = Some(k as u32);
         }
         self.particles.select(order);
-        self.contacts = self.contacts.as_ref().map(|c| c.renumber(&new_index));
+        self.contacts = self.contacts.as_mut().map(|c| c.renumber(&new_index));
         self.coef = Coefficients::new(&self.particles, &self.field);
         self.checked = None;
     }
