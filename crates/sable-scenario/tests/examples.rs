@@ -470,8 +470,9 @@ fn discharge_rate(rows: &[(f64, f64)], total: f64, from: f64, to: f64) -> f64 {
 /// `examples/silo.toml`, reduced (2500 beads of E = 1 MPa, dt 3e-5 s, the gate open at 0.3 s, 1.05 s): the
 /// discharge through the 6 d orifice runs at Beverloo's rate W = C ρ_b √g (D − k d)^{5/2} with the
 /// constants `python3 bench/beverloo.py` fits over orifices of 5 to 10 d (C = 0.531, k = 1.53) within 10%,
-/// and at the same rate within 6% while 10–30% and 30–50% of the fill has left (the fill's height falls
-/// from 2 D to 1.3 D).
+/// and at the same rate within 10% while 10–30% and 30–50% of the fill has left (the fill's height falls
+/// from 2 D to 1.3 D). The discharge is chaotic: a round-off change moves each rate by several percent
+/// (19.16 and 19.11 g/s in one realisation, 18.06 and 19.57 g/s once the particles were sorted in memory).
 #[test]
 fn the_silo_drains_at_beverloos_rate_whatever_the_fill_height() {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples/silo.toml");
@@ -504,7 +505,7 @@ fn the_silo_drains_at_beverloos_rate_whatever_the_fill_height() {
     for w in [early, late] {
         assert!((w - beverloo).abs() < 0.1 * beverloo, "W = {w} kg/s against Beverloo's {beverloo}");
     }
-    assert!((early - late).abs() < 0.06 * late, "{early} then {late} kg/s");
+    assert!((early - late).abs() < 0.1 * late, "{early} then {late} kg/s");
 }
 
 /// `examples/periodic-bed.toml`, settled (E = 1 MPa, e = 0.1, dt 1e-5 s, 0.4 s): the stress of a region
