@@ -75,18 +75,7 @@ impl CoarseGrainOutput {
         let pvd_path = dir.join(format!("cg_{}.pvd", cg.name));
         if let Some(step) = resume {
             match std::fs::read_to_string(&pvd_path) {
-                Ok(text) => {
-                    for line in text.lines().filter(|l| l.starts_with("<DataSet")) {
-                        let attr =
-                            |name: &str| line.split(&format!("{name}=\"")).nth(1).and_then(|r| r.split('"').next());
-                        let (Some(t), Some(file)) = (attr("timestep"), attr("file")) else { continue };
-                        if let (Ok(t), Some(s)) = (t.parse::<f64>(), vtk::snapshot_step(file))
-                            && s <= step
-                        {
-                            pvd.push((t, file.to_string()));
-                        }
-                    }
-                }
+                Ok(text) => pvd = vtk::pvd_entries_up_to(&text, step),
                 // None written yet: the first output comes after the checkpoint.
                 Err(e) if e.kind() == std::io::ErrorKind::NotFound && step < every => {}
                 Err(e) => return Err(refuse(&pvd_path, format!("{e}: the collection cannot be continued"))),

@@ -413,16 +413,7 @@ fn truncate_outputs(dir: &Path, step: u64, scenario: &Scenario) -> Result<(PvdEn
         let text = std::fs::read_to_string(&path).map_err(|e| {
             refuse(&path, format!("{e}: the VTK collection cannot be continued (restore it, or set vtk_every = 0)"))
         })?;
-        for line in text.lines().filter(|l| l.starts_with("<DataSet")) {
-            let attr = |name: &str| line.split(&format!("{name}=\"")).nth(1).and_then(|r| r.split('"').next());
-            let (Some(t), Some(file)) = (attr("timestep"), attr("file")) else { continue };
-            let file_step = file.trim_start_matches("particles_").trim_end_matches(".vtp").parse::<u64>();
-            if let (Ok(t), Ok(s)) = (t.parse::<f64>(), file_step)
-                && s <= step
-            {
-                pvd.push((t, file.to_string()));
-            }
-        }
+        pvd = vtk::pvd_entries_up_to(&text, step);
         vtk::write_pvd(&path, &pvd)?;
     }
     Ok((pvd, kept))

@@ -106,6 +106,22 @@ pub fn write_pvd(path: &Path, entries: &[(f64, String)]) -> Result<(), CliError>
     write_atomic(path, s.as_bytes())
 }
 
+/// The entries of a `.pvd` collection's text (as [`write_pvd`] writes it) whose snapshot is of a step up to
+/// `step` ([`snapshot_step`]), in order: what a resumed run keeps of it.
+pub fn pvd_entries_up_to(text: &str, step: u64) -> Vec<(f64, String)> {
+    let mut kept = Vec::new();
+    for line in text.lines().filter(|l| l.starts_with("<DataSet")) {
+        let attr = |name: &str| line.split(&format!("{name}=\"")).nth(1).and_then(|r| r.split('"').next());
+        let (Some(t), Some(file)) = (attr("timestep"), attr("file")) else { continue };
+        if let (Ok(t), Some(s)) = (t.parse::<f64>(), snapshot_step(file))
+            && s <= step
+        {
+            kept.push((t, file.to_string()));
+        }
+    }
+    kept
+}
+
 /// Whether `sys` has triangle meshes among its walls (their surfaces then go to `meshes_<step>.vtp`).
 pub fn has_meshes(sys: &System) -> bool {
     sys.contacts().is_some_and(|c| c.walls().iter().any(|w| matches!(w.shape, Shape::Mesh { .. })))
