@@ -257,6 +257,15 @@ fn time_unit(t_max: f64) -> (f64, &'static str) {
     }
 }
 
+/// The colours of a panel's curves, in order.
+const PALETTE: [RGBColor; 5] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+];
+
 /// Draws a legend in its own area (right of the curves, so that it never covers them): a line of each
 /// colour and its label.
 fn side_legend<DB: DrawingBackend>(
@@ -302,13 +311,7 @@ pub fn series(path: &Path, name: &str, columns: &[&str; 8], rows: &[[f64; 8]]) -
         let panels = body.split_evenly((groups.len(), 1));
         let (t_scale, t_unit) = time_unit(rows.iter().map(|r| r[0]).fold(0.0, f64::max));
         let (t0, t1) = range(rows.iter().map(|r| r[0] * t_scale));
-        let colors = [
-            RGBColor(31, 119, 180),
-            RGBColor(255, 127, 14),
-            RGBColor(44, 160, 44),
-            RGBColor(214, 39, 40),
-            RGBColor(148, 103, 189),
-        ];
+        let colors = PALETTE;
         for (panel, (label, cols)) in panels.iter().zip(&groups) {
             let cols = cols.as_slice();
             let (plot_area, legend_area) = panel.split_horizontally(w - 300);
@@ -632,8 +635,9 @@ pub fn measure(path: &Path, scenario: &str, name: &str, rows: &[Vec<f64>]) -> Re
             ("contacts per particle", &[(3, "coordination number")]),
         ];
         for (panel, (label, series)) in panels.iter().zip(curves) {
+            let (plot_area, legend_area) = panel.split_horizontally(w - 230);
             let (y0, y1) = range(rows.iter().flat_map(|r| series.iter().map(move |(c, _)| r[*c])));
-            let mut chart = ChartBuilder::on(panel)
+            let mut chart = ChartBuilder::on(&plot_area)
                 .margin(10)
                 .x_label_area_size(35)
                 .y_label_area_size(90)
@@ -643,26 +647,18 @@ pub fn measure(path: &Path, scenario: &str, name: &str, rows: &[Vec<f64>]) -> Re
                 .configure_mesh()
                 .x_desc("time (s)")
                 .y_desc(label)
-                .y_label_formatter(&|v| format!("{v:.3e}"))
+                .y_label_formatter(&|v| tick(*v, y1 - y0))
                 .label_style(("sans-serif", 14))
                 .draw()
                 .map_err(|e| plot_err(path, e))?;
-            for (k, (c, what)) in series.iter().enumerate() {
-                let color = Palette99::pick(k).to_rgba();
+            let mut entries = Vec::new();
+            for ((c, what), color) in series.iter().zip(PALETTE) {
                 chart
                     .draw_series(LineSeries::new(rows.iter().map(|r| (r[0], r[*c])), color.stroke_width(2)))
-                    .map_err(|e| plot_err(path, e))?
-                    .label(*what)
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+                    .map_err(|e| plot_err(path, e))?;
+                entries.push((what.to_string(), color));
             }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 13))
-                .draw()
-                .map_err(|e| plot_err(path, e))?;
+            side_legend(&legend_area, &entries).map_err(|e| plot_err(path, e))?;
         }
         root.present().map_err(|e| plot_err(path, e))?;
     }
@@ -725,8 +721,10 @@ pub fn profile(
         let (a0, a1) = range(at.iter().copied());
         let axis_label = format!("{} (m)", ["x", "y", "z"][axis]);
         for (panel, (label, curves)) in body.split_evenly((1, 3)).iter().zip(panels_data) {
+            // The legend below the panel's curves, never over them.
+            let (plot_area, legend_area) = panel.split_vertically(h - 40 - 100);
             let (x0, x1) = range(curves.iter().flat_map(|(_, v)| v.iter().copied()));
-            let mut chart = ChartBuilder::on(panel)
+            let mut chart = ChartBuilder::on(&plot_area)
                 .margin(12)
                 .x_label_area_size(40)
                 .y_label_area_size(70)
@@ -742,27 +740,15 @@ pub fn profile(
                 .label_style(("sans-serif", 14))
                 .draw()
                 .map_err(|e| plot_err(path, e))?;
-            let many = curves.len() > 1;
-            for (k, (what, values)) in curves.iter().enumerate() {
-                let color = Palette99::pick(k).to_rgba();
-                let drawn = chart
+            let mut entries = Vec::new();
+            for ((what, values), color) in curves.iter().zip(PALETTE) {
+                chart
                     .draw_series(LineSeries::new(values.iter().zip(&at).map(|(x, y)| (*x, *y)), color.stroke_width(2)))
                     .map_err(|e| plot_err(path, e))?;
-                if many {
-                    drawn
-                        .label(*what)
-                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
-                }
+                entries.push((what.to_string(), color));
             }
-            if many {
-                chart
-                    .configure_series_labels()
-                    .position(SeriesLabelPosition::UpperRight)
-                    .background_style(WHITE.mix(0.8))
-                    .border_style(BLACK)
-                    .label_font(("sans-serif", 13))
-                    .draw()
-                    .map_err(|e| plot_err(path, e))?;
+            if entries.len() > 1 {
+                side_legend(&legend_area, &entries).map_err(|e| plot_err(path, e))?;
             }
         }
         root.present().map_err(|e| plot_err(path, e))?;
