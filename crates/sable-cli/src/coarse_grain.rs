@@ -3,8 +3,9 @@
 //! plot of the last one in `cg_<name>.png`. Resumed runs continue them as an uninterrupted run would have
 //! written them.
 
+use std::fmt::Write as _;
 use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::{BufWriter, Write as _};
 use std::path::{Path, PathBuf};
 
 use sable::coarse::{Fields, coarse_grain};
@@ -142,27 +143,17 @@ impl Output for CoarseGrainOutput {
             for n in 0..f.grid.len() {
                 let s = f.stress(n);
                 let v = f.velocity[n];
-                let row = [
-                    f.grid.point(n)[axis],
-                    f.density[n],
-                    f.solid_fraction[n],
-                    v.x,
-                    v.y,
-                    v.z,
-                    s.x_axis.x,
-                    s.y_axis.y,
-                    s.z_axis.z,
-                    s.y_axis.x,
-                    s.z_axis.x,
-                    s.z_axis.y,
+                let _ = write!(text, "{step},{:e},{:e}", sys.time, f.grid.point(n)[axis]);
+                let values = [f.density[n], f.solid_fraction[n], v.x, v.y, v.z];
+                let stress = sable::measure::components(&s);
+                let more = [
                     sable::measure::pressure(&s),
                     sable::measure::deviatoric(&s),
                     f.contact_stress[n].z_axis.z,
                     f.kinetic_stress[n].z_axis.z,
                 ];
-                text.push_str(&format!("{step},{:e}", sys.time));
-                for x in row {
-                    text.push_str(&format!(",{x:e}"));
+                for x in values.iter().chain(&stress).chain(&more) {
+                    let _ = write!(text, ",{x:e}");
                 }
                 text.push('\n');
             }

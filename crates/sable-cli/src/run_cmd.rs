@@ -540,6 +540,7 @@ pub fn bench(a: BenchArgs) -> Result<(), CliError> {
             "contacts_per_particle": r.contacts_per_particle,
             "neighbor_builds": r.neighbor_builds,
             "neighbors_per_particle": r.neighbors_per_particle,
+            "crossing_share": r.crossing_share,
         });
         println!("{}", serde_json::to_string_pretty(&doc).map_err(|e| CliError::Output(e.to_string()))?);
     } else {

@@ -85,6 +85,9 @@ pub struct RunSummary {
     pub neighbor_builds: u64,
     /// Pairs in the neighbour list per particle (half list), at the end.
     pub neighbors_per_particle: f64,
+    /// The share of those pairs whose particles lie in different chunks of the contact pass, at the end:
+    /// how scattered the particles are in memory (`sable::order`; above 0.75 they are sorted).
+    pub crossing_share: f64,
     /// Differences from the checkpoint's run accepted on resume (`--allow-change`), one line each, with
     /// the step they apply from; empty otherwise.
     pub changes: Vec<String>,
@@ -291,26 +294,11 @@ fn measure_row(sys: &System, m: &sable_scenario::Measure) -> Vec<f64> {
 /// The [`MEASURE_COLUMNS`] of a row.
 fn standard_measure_row(sys: &System, region: &sable::measure::Region) -> Vec<f64> {
     let m = sable::measure::sample(sys, region);
-    let s = m.stress();
     let v = m.mean_velocity;
-    vec![
-        sys.time,
-        m.particles as f64,
-        m.packing_fraction,
-        m.coordination,
-        v.x,
-        v.y,
-        v.z,
-        m.max_speed,
-        s.x_axis.x,
-        s.y_axis.y,
-        s.z_axis.z,
-        s.y_axis.x,
-        s.z_axis.x,
-        s.z_axis.y,
-        m.pressure(),
-        m.deviatoric(),
-    ]
+    let mut row = vec![sys.time, m.particles as f64, m.packing_fraction, m.coordination, v.x, v.y, v.z, m.max_speed];
+    row.extend(sable::measure::components(&m.stress()));
+    row.extend([m.pressure(), m.deviatoric()]);
+    row
 }
 
 /// What a CSV table of the output directory is.
@@ -676,6 +664,7 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
         max_overlap_ratio: stats.max_overlap_ratio,
         neighbor_builds: sys.contacts().map_or(0, |c| c.neighbor_list().builds()),
         neighbors_per_particle: sys.contacts().map_or(0.0, |c| c.neighbor_list().len() as f64 / n.max(1) as f64),
+        crossing_share: sys.contacts().map_or(0.0, |c| c.crossing_share()),
         changes: changes.iter().map(|c| format!("from step {}: {c}", first_step - 1)).collect(),
         walls: match &scenario.granular {
             Some(g) => {

@@ -355,9 +355,12 @@ fn a_step_that_does_not_divide_t_end_is_warned_of() {
 fn the_benchmark_runs_on_generated_packings_with_its_figures_bit_for_bit() {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("bench_generate");
     std::fs::create_dir_all(&dir).unwrap();
-    for (kind, mean_z, kinetic) in
-        [("loose", 0.025327527795710365, 6.116607388488027e-5), ("dense", 0.014635028277298463, 8.661121791736095e-6)]
-    {
+    // With the crossing shares of their lattice orders (docs/GRANULAR.md, "Particle order in memory"):
+    // below 0.75, so they are not sorted, and their bits are the suite's.
+    for (kind, mean_z, kinetic, share) in [
+        ("loose", 0.025327527795710365, 6.116607388488027e-5, 0.0088),
+        ("dense", 0.014635028277298463, 8.661121791736095e-6, 0.1573),
+    ] {
         let saved = dir.join(format!("{kind}.csv"));
         let v = json(&[
             "bench",
@@ -375,6 +378,8 @@ fn the_benchmark_runs_on_generated_packings_with_its_figures_bit_for_bit() {
         assert_eq!((v["n"].as_u64(), v["steps"].as_u64()), (Some(10_000), Some(2000)));
         assert_eq!(v["mean_z"].as_f64().unwrap().to_bits(), f64::to_bits(mean_z), "{kind}: {v}");
         assert_eq!(v["kinetic_energy"].as_f64().unwrap().to_bits(), f64::to_bits(kinetic), "{kind}: {v}");
+        let crossing = v["crossing_share"].as_f64().unwrap();
+        assert!((crossing - share).abs() < 5e-4, "{kind}: crossing share {crossing}");
         let text = std::fs::read_to_string(&saved).unwrap();
         assert!(text.starts_with("# box 0e0 ") && text.lines().count() == 10_002, "{}", &text[..80]);
     }

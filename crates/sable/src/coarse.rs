@@ -246,9 +246,12 @@ const GL_NODES: [f64; 4] =
 const GL_WEIGHTS: [f64; 4] =
     [0.362_683_783_378_362, 0.313_706_645_877_887_3, 0.222_381_034_453_374_5, 0.101_228_536_290_376_3];
 
-/// The kernel of one grid, its normalisation and resolved axes worked out once.
+/// The kernel of one grid, its normalisation, resolved axes and points' geometry worked out once.
 struct KernelEval {
     grid: Grid,
+    /// The grid's first point and spacing, m.
+    origin: DVec3,
+    spacing: DVec3,
     resolved: DVec3,
     dims: i32,
     width: f64,
@@ -269,7 +272,16 @@ impl KernelEval {
             (Kernel::Lucy, _) => 105.0 / (16.0 * std::f64::consts::PI * w.powi(3)),
         };
         let resolved = DVec3::from_array(grid.resolved().map(|r| if r { 1.0 } else { 0.0 }));
-        KernelEval { grid: *grid, resolved, dims, width: w, reach: grid.reach(), norm }
+        KernelEval {
+            grid: *grid,
+            origin: grid.origin(),
+            spacing: grid.spacing(),
+            resolved,
+            dims,
+            width: w,
+            reach: grid.reach(),
+            norm,
+        }
     }
 
     /// Whether `x` is within the grid's range along every averaged axis.
@@ -361,7 +373,7 @@ impl KernelEval {
     /// Calls `f(index, point)` for the grid points within the kernel's reach of the segment from `a` to
     /// `b` (its bounding box grown by the reach along the resolved axes).
     fn each_point(&self, a: DVec3, b: DVec3, mut f: impl FnMut(usize, DVec3)) {
-        let (o, h, pts) = (self.grid.origin(), self.grid.spacing(), self.grid.points);
+        let (o, h, pts) = (self.origin, self.spacing, self.grid.points);
         let mut range = [(0usize, 0usize); 3];
         for k in 0..3 {
             if pts[k] > 1 {

@@ -79,6 +79,12 @@ impl Sample {
     }
 }
 
+/// The six components of the symmetric stress tensor `s` in the order the tables write them: σ_xx, σ_yy,
+/// σ_zz, σ_xy, σ_xz, σ_yz, Pa.
+pub fn components(s: &DMat3) -> [f64; 6] {
+    [s.x_axis.x, s.y_axis.y, s.z_axis.z, s.y_axis.x, s.z_axis.x, s.z_axis.y]
+}
+
 /// The pressure of the stress tensor `s`, tr s / 3, Pa.
 pub fn pressure(s: &DMat3) -> f64 {
     (s.x_axis.x + s.y_axis.y + s.z_axis.z) / 3.0

@@ -19,11 +19,12 @@
 use glam::DVec3;
 
 /// The share of pairs crossing chunks above which the particles are put in order. A random order crosses
-/// in 1 − 1/chunks of its pairs (94% with 16 chunks or more, 99.6% measured on the shuffled dense 10⁶
-/// packing); lattice orders cross in far fewer (measured: 16% and 18% on the benchmark's dense 10⁴ and 10⁵
-/// packings, 56% on the dense 10⁶, whose layers are longer than a chunk), and so does this module's
-/// order, so a packing already local is left as it is (the shared benchmark's figures keep their bits) and
-/// a sorted one is not sorted again until its particles have mixed.
+/// in 1 − 1/chunks of its pairs on average (94% with 16 chunks, 99.6% with the 245 chunks of 10⁶
+/// particles); lattice orders cross in far fewer (`sable bench --input FILE --steps 1 --json`, its
+/// `crossing_share`: 0.157 and 0.175 on the benchmark's dense 10⁴ and 10⁵ packings, 0.563 on the dense
+/// 10⁶, whose layers are longer than a chunk), and so does this module's order (0.563 on the shuffled 10⁶
+/// once sorted), so a packing already local is left as it is (the shared benchmark's figures keep their
+/// bits) and a sorted one is not sorted again until its particles have mixed.
 pub const SCATTERED: f64 = 0.75;
 
 /// The permutation that puts `pos` in the order of cubic cells of side `cell` (m) over the points'

@@ -2,66 +2,11 @@
 //! build (`sable::order`): the same physics as from the ordered packing (to round-off), the same bits
 //! whatever the thread count, and checkpoints that resume bit for bit.
 
+mod common;
+
+use common::{dense_box, dense_box_with_order};
 use glam::DVec3;
-use sable::contact::{ContactLaw, ContactModel, Wall};
-use sable::granular::Contacts;
-use sable::material::{Material, MaterialTable};
-use sable::state::sphere_mass;
-use sable::{ForceField, Integrator, ParticleInit, Particles, Scheme, Simulation, System, checkpoint};
-
-/// About 10 000 polydisperse spheres on a slightly compressed lattice in a box, with random velocities and
-/// spins, pushed in lattice order or, with `shuffled`, in a random order (the same spheres); with the
-/// lattice index of each id (ids are given in the order of pushing).
-fn dense_box_with_order(shuffled: bool) -> (System, Vec<usize>) {
-    let (n_side, r, spacing) = (22usize, 0.5e-3, 0.99e-3);
-    let mut seed = 99u64;
-    let mut rand = move || {
-        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    };
-    let mut spheres = Vec::new();
-    for k in 0..21 {
-        for j in 0..n_side {
-            for i in 0..n_side {
-                let pos = DVec3::new(i as f64, j as f64, k as f64) * spacing + DVec3::splat(r);
-                let radius = r * (1.0 + 0.02 * rand());
-                spheres.push(ParticleInit {
-                    pos,
-                    vel: DVec3::new(rand(), rand(), rand()) * 0.05,
-                    omega: DVec3::new(rand(), rand(), rand()) * 50.0,
-                    mass: sphere_mass(2500.0, radius),
-                    radius,
-                    ..Default::default()
-                });
-            }
-        }
-    }
-    let mut order: Vec<usize> = (0..spheres.len()).collect();
-    if shuffled {
-        for k in (1..order.len()).rev() {
-            let j = ((rand() + 0.5) * (k + 1) as f64) as usize;
-            order.swap(k, j.min(k));
-        }
-    }
-    let mut p = Particles::new();
-    for &k in &order {
-        p.push(spheres[k]);
-    }
-    let table = MaterialTable::new(vec![Material::new("bench", 5e6, 0.45, 2500.0, 0.3, 0.5)], &[]).unwrap();
-    let hi = DVec3::new(n_side as f64 * spacing + r, n_side as f64 * spacing + r, 0.05);
-    let walls = Wall::open_box(DVec3::ZERO, hi, false, 0);
-    let contacts =
-        Contacts::new(ContactModel { law: ContactLaw::HertzMindlin, ..Default::default() }, table, walls, 0.5e-3)
-            .unwrap();
-    let sys =
-        System::with_contacts(p, ForceField { gravity: DVec3::new(0.0, 0.0, -9.81), ..Default::default() }, contacts)
-            .unwrap();
-    (sys, order)
-}
-
-fn dense_box(shuffled: bool) -> System {
-    dense_box_with_order(shuffled).0
-}
+use sable::{Integrator, Scheme, Simulation, System, checkpoint};
 
 fn simulation(shuffled: bool) -> Simulation {
     Simulation::new(dense_box(shuffled), Integrator::new(Scheme::LeapfrogDkd, 5e-6).unwrap())
@@ -90,7 +35,6 @@ fn a_shuffled_packing_is_put_in_order_and_moves_as_the_ordered_one() {
     let mut ordered = simulation(false);
     run_to(&mut ordered, 1);
     let lattice_share = ordered.system.contacts().unwrap().crossing_share();
-    let first: Vec<u64> = ordered.system.particles().id.clone();
     let (sys, lattice) = dense_box_with_order(true);
     let mut shuffled = Simulation::new(sys, Integrator::new(Scheme::LeapfrogDkd, 5e-6).unwrap());
     let given: Vec<u64> = shuffled.system.particles().id.clone();
@@ -100,7 +44,6 @@ fn a_shuffled_packing_is_put_in_order_and_moves_as_the_ordered_one() {
     let sorted_share = shuffled.system.contacts().unwrap().crossing_share();
     eprintln!("crossing shares: lattice order {lattice_share:.4}, shuffled then sorted {sorted_share:.4}");
     // The lattice order is local already: left as it is.
-    assert_eq!(ordered.system.particles().id, first);
     assert!(ordered.system.particles().id.iter().enumerate().all(|(k, &id)| id == k as u64));
     assert!(lattice_share < sable::order::SCATTERED, "{lattice_share}");
     assert!(sorted_share < 0.5, "{sorted_share}");
