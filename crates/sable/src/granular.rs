@@ -39,6 +39,9 @@ use crate::neighbor::{NeighborList, csr_rows, remap_csr};
 use crate::state::Particles;
 use crate::wall::{FlatPlane, Posed, Shape, WallContact, WallQuery};
 
+mod handover;
+pub use handover::{PairHistory, WallHistory};
+
 /// Particles per parallel task of a contact evaluation, for `n` particles: a function of `n` alone, so
 /// that the sums do not depend on the thread count. Long enough that most pairs lie within one chunk
 /// (their second particle's share is then added directly), short enough to share the work.
@@ -205,6 +208,8 @@ pub struct Contacts {
     dash_vel: Vec<DVec3>,
     dash_omega: Vec<DVec3>,
     dash_reach: f64,
+    /// Histories handed over from another process, put into the slots at the next list build.
+    adopted: Option<Box<handover::Adopted>>,
 }
 
 impl Contacts {
@@ -270,6 +275,7 @@ impl Contacts {
             dash_vel: Vec::new(),
             dash_omega: Vec::new(),
             dash_reach: 0.0,
+            adopted: None,
         })
     }
 
@@ -1097,19 +1103,7 @@ impl Contacts {
         debug_assert_eq!(rebuild, self.list.needs_rebuild(&p.pos), "stale rebuild test");
         let rebuild = rebuild || self.meshes_moved(t);
         if rebuild {
-            // Keep only what the merge of the contact indices needs of the old list.
-            let old_rows = std::mem::take(&mut self.list.row_start);
-            let old_cols = std::mem::take(&mut self.list.cols);
-            let mut list = std::mem::take(&mut self.list);
-            self.build_list(&mut list, p);
-            self.list = list;
-            // The contacts stay where they are; only the slots pointing to them move.
-            let mut contact_of = Vec::new();
-            self.list.remap_rows(&old_rows, &old_cols, &self.contact_of, NO_CONTACT, &mut contact_of);
-            self.contact_of = contact_of;
-            drop((old_rows, old_cols));
-            self.index_crossing();
-            self.build_wall_slots(p, t);
+            self.rebuild(p, t);
         } else if self.wall_start.len() != n + 1 {
             self.build_wall_slots(p, t);
         }
@@ -1117,6 +1111,36 @@ impl Contacts {
         self.prepare_rolling();
         // The law and its options are chosen once here; the loops below are monomorphised for them.
         with_law!(self.model, law => self.run_with(law, p, (t, dt), force, torque, has))
+    }
+
+    /// Builds the neighbour list and the wall slots for the particles `p` at time `t` (s), carrying every
+    /// contact's history over (and putting in the adopted ones, [`Contacts::adopt_histories`]).
+    fn rebuild(&mut self, p: &Particles, t: f64) {
+        // Keep only what the merge of the contact indices needs of the old list.
+        let old_rows = std::mem::take(&mut self.list.row_start);
+        let old_cols = std::mem::take(&mut self.list.cols);
+        let mut list = std::mem::take(&mut self.list);
+        self.build_list(&mut list, p);
+        self.list = list;
+        // The contacts stay where they are; only the slots pointing to them move.
+        let mut contact_of = Vec::new();
+        self.list.remap_rows(&old_rows, &old_cols, &self.contact_of, NO_CONTACT, &mut contact_of);
+        self.contact_of = contact_of;
+        drop((old_rows, old_cols));
+        self.index_crossing();
+        self.build_wall_slots(p, t);
+        self.apply_adopted(p);
+    }
+
+    /// Builds the neighbour list now, between steps, for the particles `p` at time `t` (s), wrapping
+    /// them into the periodic box first: the adopted histories take their slots, so that the state can
+    /// be checkpointed or reordered without them.
+    pub(crate) fn build_now(&mut self, p: &mut Particles, t: f64) {
+        self.expire_list();
+        self.wrap_for_rebuild(&mut p.pos);
+        self.rebuild(p, t);
+        self.contact_of.resize(self.list.len(), NO_CONTACT);
+        self.rebuild_due = None;
     }
 
     /// The rolling resistance model in use, if any.
@@ -1185,7 +1209,7 @@ impl Contacts {
     /// Whether a moving mesh has moved more than half the skin since the last build of the wall slots
     /// (an upper bound on its points' displacement: the turn times the radius of its bounding sphere, plus
     /// the displacement of that sphere's centre): its candidates must then be found again.
-    fn meshes_moved(&self, t: f64) -> bool {
+    pub(crate) fn meshes_moved(&self, t: f64) -> bool {
         if self.walls_built_at.is_nan() {
             return false;
         }

@@ -783,6 +783,15 @@ impl Integrator {
         }
     }
 
+    /// With leapfrog-dkd and contacts, after a step: the next evaluation's positions the step left
+    /// (`x + v Δt/2`, one per particle of `sys`) and the rebuild test done on them, for a distributed run
+    /// to overwrite with another process's values (its ghosts', [`crate::decompose`]) and with the test's
+    /// result agreed by all processes; `None` when the next step will drift from the positions itself.
+    pub(crate) fn look_ahead_mut(&mut self, sys: &System) -> Option<(&mut [DVec3], &mut bool)> {
+        let ready = self.ahead_at_step == Some(sys.steps) && self.buf.ahead.len() == sys.particles().len();
+        ready.then_some((&mut self.buf.ahead[..], &mut self.buf.ahead_far))
+    }
+
     /// The domain checked in the last pass of each step (see [`Integrator::with_domain`]), m.
     pub fn domain(&self) -> Option<(DVec3, DVec3)> {
         self.domain

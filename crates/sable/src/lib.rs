@@ -32,6 +32,7 @@ pub mod cohesion;
 pub mod constants;
 pub mod contact;
 pub mod convergence;
+pub mod decompose;
 pub mod domain;
 pub mod error;
 pub mod exact;

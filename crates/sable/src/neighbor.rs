@@ -38,6 +38,8 @@ pub struct NeighborList {
     builds: u64,
     /// Cells of the last build's grid.
     cells: usize,
+    /// The next rebuild test fails whatever the displacements ([`NeighborList::expire`]).
+    expired: bool,
 }
 
 impl NeighborList {
@@ -93,8 +95,14 @@ impl NeighborList {
     /// calls for a rebuild, for `n` particles; `None` when the list must be rebuilt anyway (never built,
     /// another particle count).
     pub fn rebuild_reference(&self, n: usize) -> Option<(&[DVec3], f64)> {
-        (self.builds > 0 && n == self.positions_at_build.len())
+        (self.builds > 0 && !self.expired && n == self.positions_at_build.len())
             .then_some((&self.positions_at_build[..], 0.25 * self.skin * self.skin))
+    }
+
+    /// Makes the list call for a rebuild at its next test, whatever the displacements (the particles it
+    /// must hold changed: another process's were handed over).
+    pub fn expire(&mut self) {
+        self.expired = true;
     }
 
     /// Drifts the particles, `x += v h` (`h` in s), and returns [`NeighborList::needs_rebuild`] for the new
@@ -128,6 +136,7 @@ impl NeighborList {
     /// (with an empty list) when there are no particles.
     fn start_build(&mut self, pos: &[DVec3]) -> bool {
         self.builds += 1;
+        self.expired = false;
         self.positions_at_build.clear();
         self.positions_at_build.extend_from_slice(pos);
         self.row_start.clear();
@@ -437,7 +446,7 @@ impl NeighborList {
         // Without a build, nothing of the rows is meaningful (the next evaluation builds the list).
         let (row_start, cols) = if builds > 0 { (row_start, cols) } else { (Vec::new(), Vec::new()) };
         let rows = csr_rows(&row_start);
-        Ok(NeighborList { skin, row_start, cols, rows, positions_at_build, builds, cells: 0 })
+        Ok(NeighborList { skin, row_start, cols, rows, positions_at_build, builds, cells: 0, expired: false })
     }
 
     /// The list for the particles renumbered by `new_index` (`new_index[i]`: the new index of particle

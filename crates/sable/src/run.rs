@@ -132,7 +132,7 @@ fn keep_local(sys: &mut System, it: &mut Integrator) {
 
 /// Before the particle set first changes: keeps the fingerprint of the set the run started with, which
 /// its checkpoints must still match.
-fn remember_origin(sys: &mut System) {
+pub(crate) fn remember_origin(sys: &mut System) {
     if sys.origin.is_none() {
         sys.origin = Some(checkpoint::particles_hash(sys.particles()));
     }

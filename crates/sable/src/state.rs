@@ -104,6 +104,17 @@ impl Particles {
         self.pos.len() - 1
     }
 
+    /// Appends one particle with the persistent id `id` (a particle handed over by another process, which
+    /// keeps the id it had there; the caller makes sure no other particle has it) and returns its index.
+    /// Later pushes get ids above it.
+    pub fn push_with_id(&mut self, p: ParticleInit, id: u64) -> usize {
+        let next = self.next_id;
+        let i = self.push(p);
+        self.id[i] = id;
+        self.next_id = next.max(id + 1);
+        i
+    }
+
     /// Whether the particles carry the magnetic arrays (orientation, moment, susceptibility).
     pub fn is_magnetic(&self) -> bool {
         !self.moment.is_empty()

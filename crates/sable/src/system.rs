@@ -293,6 +293,27 @@ impl System {
         Ok(())
     }
 
+    /// Keeps the particles `order` lists (each at most once, in that order) with their contact state,
+    /// without counting the others as removed: they were handed to another process, not taken out of
+    /// the run (see [`crate::decompose`]).
+    pub(crate) fn hand_over(&mut self, order: &[usize]) {
+        self.select(order);
+    }
+
+    /// Appends particles handed over by another process with their ids (not counted as inserted: they
+    /// were in the run already). The caller checked them when the run started.
+    pub(crate) fn take_over(&mut self, rows: &[(ParticleInit, u64, f64)]) {
+        for &(p, id, inertia) in rows {
+            let i = self.particles.push_with_id(p, id);
+            self.particles.inertia[i] = inertia;
+        }
+        if let Some(c) = self.contacts.as_mut() {
+            c.forget_rebuild_test();
+        }
+        self.coef = Coefficients::new(&self.particles, &self.field);
+        self.checked = None;
+    }
+
     /// Keeps the particles `order` lists, in that order (each at most once), with their contact state.
     fn select(&mut self, order: &[usize]) {
         let mut new_index = vec![None; self.particles.len()];

@@ -1,0 +1,259 @@
+//! The domain decomposition with ranks as threads (`ThreadComm`): the same run as one process to
+//! round-off, bit for bit reproducible for a given number of ranks, histories carried across sub-domain
+//! boundaries, checkpoints resumed with another number of ranks.
+
+use std::collections::HashMap;
+
+use glam::DVec3;
+use sable::contact::{ContactLaw, ContactModel, Wall};
+use sable::decompose::{Comm, Partitioned, ThreadComm};
+use sable::domain::Periodic;
+use sable::granular::{Contacts, PairHistory};
+use sable::material::{Material, MaterialTable};
+use sable::state::sphere_mass;
+use sable::{ForceField, Integrator, ParticleInit, Particles, Scheme, Simulation, System};
+
+const R: f64 = 0.5e-3;
+const DT: f64 = 2e-6;
+
+/// A granular gas falling onto a floor between two side walls, periodic along x (16 mm): about 1150
+/// spheres on a loose lattice with random velocities of up to 0.5 m/s, which carry many across the
+/// sub-domain boundaries within a few hundred steps.
+fn falling_gas() -> Simulation {
+    let mut seed = 7u64;
+    let mut rand = move || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    let (lx, ly) = (16e-3, 6e-3);
+    let mut p = Particles::new();
+    for k in 0..12 {
+        for j in 0..5 {
+            for i in 0..14 {
+                let pos = DVec3::new(
+                    (i as f64 + 0.5) * lx / 14.0 + 0.5e-3,
+                    (j as f64 + 0.6) * 1.1e-3,
+                    (k as f64 + 0.6) * 1.15e-3,
+                );
+                let radius = R * (1.0 + 0.1 * rand());
+                let vel = DVec3::new(rand(), rand(), rand());
+                p.push(ParticleInit {
+                    pos: pos + DVec3::new(rand(), 0.0, rand()) * 0.1e-3,
+                    vel,
+                    omega: DVec3::new(rand(), rand(), rand()) * 100.0,
+                    mass: sphere_mass(2500.0, radius),
+                    radius,
+                    ..Default::default()
+                });
+            }
+        }
+    }
+    let table = MaterialTable::new(vec![Material::new("glass", 5e6, 0.3, 2500.0, 0.5, 0.5)], &[]).unwrap();
+    let walls = vec![
+        Wall::plane(DVec3::ZERO, DVec3::Z, DVec3::ZERO, 0),
+        Wall::plane(DVec3::ZERO, DVec3::Y, DVec3::ZERO, 0),
+        Wall::plane(DVec3::new(0.0, ly, 0.0), -DVec3::Y, DVec3::ZERO, 0),
+    ];
+    let periodic = Periodic::new(DVec3::ZERO, DVec3::new(lx, ly, 0.1), [true, false, false]).unwrap();
+    let model = ContactModel { law: ContactLaw::HertzMindlin, ..Default::default() };
+    let contacts = Contacts::new(model, table, walls, 0.2e-3).unwrap().with_periodic(periodic).unwrap();
+    let field = ForceField { gravity: DVec3::new(0.0, 0.0, -9.81), ..Default::default() };
+    let sys = System::with_contacts(p, field, contacts).unwrap();
+    Simulation::new(sys, Integrator::new(Scheme::LeapfrogDkd, DT).unwrap())
+}
+
+/// Steps a single-process simulation to `last`.
+fn run_single(sim: &mut Simulation, last: u64) {
+    while sim.system.steps < last {
+        sim.integrator.step(&mut sim.system);
+    }
+}
+
+/// Runs `sim` on `ranks` threads to step `last` and returns the gathered run and the particles handed
+/// over between ranks.
+fn run_ranks(sim: &Simulation, ranks: usize, last: u64) -> (Simulation, u64) {
+    let threads: Vec<_> = ThreadComm::group(ranks)
+        .into_iter()
+        .map(|comm| {
+            let sim = sim.clone();
+            std::thread::spawn(move || {
+                let mut part = Partitioned::new(sim, comm).unwrap();
+                part.run_to(last).unwrap();
+                let moved = part.traffic().handed_over;
+                let moved = sable::decompose::sum(part.comm(), &[moved as f64])[0] as u64;
+                (part.gather(), moved)
+            })
+        })
+        .collect();
+    let mut out = None;
+    for t in threads {
+        let (gathered, moved) = t.join().expect("a rank thread");
+        if let Some(g) = gathered {
+            out = Some((g, moved));
+        }
+    }
+    out.expect("rank 0 gathers")
+}
+
+/// Positions, velocities and spins by id.
+fn by_id(p: &Particles) -> HashMap<u64, [DVec3; 3]> {
+    (0..p.len()).map(|i| (p.id[i], [p.pos[i], p.vel[i], p.omega[i]])).collect()
+}
+
+/// The largest differences of position (m, across the periodic box), velocity (m/s) and spin (rad/s)
+/// between two sets of the same particles.
+fn largest_differences(a: &Particles, b: &Particles, box_x: f64) -> [f64; 3] {
+    assert_eq!(a.len(), b.len(), "the same particles");
+    let b = by_id(b);
+    let mut worst = [0.0f64; 3];
+    for i in 0..a.len() {
+        let other = b[&a.id[i]];
+        let mut d = a.pos[i] - other[0];
+        d.x -= box_x * (d.x / box_x).round();
+        worst[0] = worst[0].max(d.length());
+        worst[1] = worst[1].max((a.vel[i] - other[1]).length());
+        worst[2] = worst[2].max((a.omega[i] - other[2]).length());
+    }
+    worst
+}
+
+fn touching_pairs(sim: &Simulation) -> HashMap<[u64; 2], PairHistory> {
+    let c = sim.system.contacts().unwrap();
+    c.histories_of(sim.system.particles(), |_| true).0.into_iter().map(|h| (h.ids, h)).collect()
+}
+
+#[test]
+fn two_and_three_ranks_follow_the_single_process_run_and_repeat_their_bits() {
+    let start = falling_gas();
+    let steps = 600;
+    let mut single = start.clone();
+    run_single(&mut single, steps);
+    for ranks in [2, 3] {
+        let (a, moved) = run_ranks(&start, ranks, steps);
+        assert!(moved > 20, "{ranks} ranks: particles crossed sub-domains ({moved})");
+        assert_eq!(a.system.steps, steps);
+        let [dx, dv, dw] = largest_differences(a.system.particles(), single.system.particles(), 16e-3);
+        // Round-off only: the forces on a particle are summed in another order.
+        assert!(dx < 1e-12 && dv < 1e-9 && dw < 1e-5, "{ranks} ranks: {dx:e} m, {dv:e} m/s, {dw:e} rad/s");
+        let (sa, ss) = (a.system.contact_stats(), single.system.contact_stats());
+        assert_eq!((sa.pair_contacts, sa.wall_contacts), (ss.pair_contacts, ss.wall_contacts), "{ranks} ranks");
+        let (ha, hs) = (touching_pairs(&a), touching_pairs(&single));
+        assert_eq!(ha.len(), hs.len());
+        for (k, h) in &hs {
+            let d = (ha[k].history - h.history).length();
+            assert!(d < 1e-15, "{ranks} ranks: pair {k:?} history differs by {d:e} m");
+        }
+        // The same number of ranks repeats the run bit for bit.
+        let (b, _) = run_ranks(&start, ranks, steps);
+        assert_eq!(a.system.particles(), b.system.particles(), "{ranks} ranks: bitwise reproducible");
+    }
+}
+
+#[test]
+fn a_contact_sliding_across_a_sub_domain_boundary_keeps_its_tangential_history() {
+    // Two spheres, one on the other, on the floor; both slide along +x across the boundary at x = 8 mm,
+    // spinning slowly about y, so that their contact points move against each other and against the
+    // floor: both tangential springs are loaded, below the Coulomb limit (so that they remember their
+    // past, which a sliding contact forgets). They start beyond rank 1's reach (2 R + skin = 1.1 mm from
+    // its sub-domain), so that rank 1 holds them only from a migration on and knows their histories only
+    // from what rank 0 hands over.
+    let table = MaterialTable::new(vec![Material::new("steel", 2e8, 0.3, 7800.0, 0.6, 0.4)], &[]).unwrap();
+    let mut p = Particles::new();
+    let m = sphere_mass(7800.0, R);
+    let (vel, omega) = (DVec3::new(0.6, 0.0, 0.0), DVec3::new(0.0, 0.2, 0.0));
+    p.push(ParticleInit {
+        pos: DVec3::new(6.7e-3, 3e-3, (1.0 - 1.7e-4) * R),
+        vel,
+        omega,
+        mass: m,
+        radius: R,
+        ..Default::default()
+    });
+    p.push(ParticleInit {
+        pos: DVec3::new(6.7e-3, 3e-3, (3.0 - 3.0e-4) * R),
+        vel,
+        omega,
+        mass: m,
+        radius: R,
+        ..Default::default()
+    });
+    // (Both overlaps near their static values under gravity, 1.7e-4 R and 1.3e-4 R.)
+    // Spectators far from the boundary keep both sub-domains populated.
+    for k in 0..4 {
+        p.push(ParticleInit {
+            pos: DVec3::new(2e-3 + k as f64 * 1e-3, 3e-3, R),
+            mass: m,
+            radius: R,
+            ..Default::default()
+        });
+        p.push(ParticleInit {
+            pos: DVec3::new(10e-3 + k as f64 * 1e-3, 3e-3, R),
+            mass: m,
+            radius: R,
+            ..Default::default()
+        });
+    }
+    let walls = vec![Wall::plane(DVec3::ZERO, DVec3::Z, DVec3::ZERO, 0)];
+    let periodic = Periodic::new(DVec3::ZERO, DVec3::new(16e-3, 1.0, 1.0), [true, false, false]).unwrap();
+    let model = ContactModel { law: ContactLaw::HertzMindlin, ..Default::default() };
+    let contacts = Contacts::new(model, table, walls, 0.1e-3).unwrap().with_periodic(periodic).unwrap();
+    let field = ForceField { gravity: DVec3::new(0.0, 0.0, -9.81), ..Default::default() };
+    let sys = System::with_contacts(p, field, contacts).unwrap();
+    let start = Simulation::new(sys, Integrator::new(Scheme::LeapfrogDkd, 1e-6).unwrap());
+    // 0.6 m/s for 2500 µs: 1.5 mm, from 1.3 mm before the boundary to 0.2 mm beyond.
+    let steps = 2500;
+    let mut single = start.clone();
+    run_single(&mut single, steps);
+    let (split, moved) = run_ranks(&start, 2, steps);
+    assert!(moved >= 2, "both spheres changed rank ({moved})");
+    let (hs, ha) = (touching_pairs(&single), touching_pairs(&split));
+    let pair = hs.get(&[0, 1]).expect("the spheres still touch");
+    let h = pair.history.length();
+    assert!(h > 5e-9, "a loaded tangential spring ({h:e} m)");
+    let d = (ha[&[0, 1]].history - pair.history).length();
+    assert!(d < 1e-12 * h.max(1e-9) + 1e-18, "the pair's history differs by {d:e} m of {h:e}");
+    let wall = |sim: &Simulation| {
+        let c = sim.system.contacts().unwrap();
+        c.histories_of(sim.system.particles(), |_| true).1.into_iter().find(|w| w.id == 0 && w.touching).unwrap()
+    };
+    let (ws, wa) = (wall(&single), wall(&split));
+    assert!(ws.history.length() > 1e-8, "the floor's spring is loaded");
+    assert!((ws.history - wa.history).length() < 1e-12 * ws.history.length(), "{ws:?} against {wa:?}");
+    let [dx, dv, dw] = largest_differences(split.system.particles(), single.system.particles(), 16e-3);
+    assert!(dx < 1e-15 && dv < 1e-12 && dw < 1e-9, "{dx:e} m, {dv:e} m/s, {dw:e} rad/s");
+    // Both spheres crossed the boundary.
+    let p = split.system.particles();
+    assert!(p.pos[0].x > 8.1e-3 && p.pos[1].x > 8.1e-3, "{:?} {:?}", p.pos[0], p.pos[1]);
+}
+
+#[test]
+fn a_checkpoint_of_two_ranks_resumes_on_three_and_in_one_process() {
+    let start = falling_gas();
+    let (half, _) = run_ranks(&start, 2, 300);
+    let bytes = sable::checkpoint::encode(&half.system, &half.integrator);
+    // Resumed into freshly built runs of the same scenario.
+    let resumed = || {
+        let mut sim = falling_gas();
+        sable::checkpoint::decode_into(&bytes, &mut sim.system, &mut sim.integrator).unwrap();
+        assert_eq!(sim.system.steps, 300);
+        sim
+    };
+    let (three, _) = run_ranks(&resumed(), 3, 600);
+    let mut one = resumed();
+    run_single(&mut one, 600);
+    let mut single = start.clone();
+    run_single(&mut single, 600);
+    for (name, sim) in [("3 ranks", &three), ("1 process", &one)] {
+        let [dx, dv, dw] = largest_differences(sim.system.particles(), single.system.particles(), 16e-3);
+        assert!(dx < 1e-12 && dv < 1e-9 && dw < 1e-5, "{name}: {dx:e} m, {dv:e} m/s, {dw:e} rad/s");
+        let (s, t) = (sim.system.contact_stats(), single.system.contact_stats());
+        assert_eq!((s.pair_contacts, s.wall_contacts), (t.pair_contacts, t.wall_contacts), "{name}");
+    }
+    // A rank count the box cannot be cut into is refused with the key named.
+    let comm = ThreadComm::group(1).pop().unwrap();
+    assert_eq!(comm.size(), 1);
+    let mut kdk = falling_gas();
+    kdk.integrator = Integrator::new(Scheme::LeapfrogKdk, DT).unwrap();
+    let err = Partitioned::new(kdk, comm).unwrap_err();
+    assert!(err.to_string().contains("scheme"), "{err}");
+}
