@@ -28,6 +28,7 @@
 //! particles, magnetic particles, second-order dashpots, servo walls, outlets and sources.
 
 mod comm;
+mod driver;
 mod grid;
 mod wire;
 
@@ -37,6 +38,7 @@ use std::time::Instant;
 use glam::DVec3;
 
 pub use comm::{Comm, Single, ThreadComm, any, sum};
+pub use driver::DistributedEnd;
 pub use grid::Grid;
 use wire::{Bundle, GHOST_VALUES, Row};
 
@@ -82,6 +84,15 @@ pub struct Partitioned<C: Comm> {
     traffic: Traffic,
 }
 
+/// What all ranks agreed after a step ([`Partitioned::step_agreeing`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Agreed {
+    /// Some rank asked to stop.
+    pub stop: bool,
+    /// Rank 0 wants the state gathered.
+    pub want: bool,
+}
+
 /// A rank's failure, or the first rank's when several failed: the same on every rank.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("rank {rank}: {message}")]
@@ -125,6 +136,8 @@ impl<C: Comm> Partitioned<C> {
         // halo: partners within both (with a margin) exchange every message.
         let partners = grid.partners(comm.rank(), halo + skin);
         crate::run::remember_origin(&mut global.system);
+        // The energy account starts from the whole system's elastic energy, the same on every rank.
+        global.integrator.start_account(&global.system);
         let mut part = Partitioned {
             sim: global,
             comm,
@@ -203,12 +216,18 @@ impl<C: Comm> Partitioned<C> {
 
     /// Advances the run by one step on every rank.
     pub fn step(&mut self) -> Result<(), RankFailure> {
+        self.step_agreeing(false, false).map(|_| ())
+    }
+
+    /// Advances the run by one step on every rank and agrees on what comes next: whether some rank asked
+    /// to stop (`stop`: its stop flag was raised), and whether rank 0 wants the state gathered (`want`,
+    /// read from rank 0 only). The rebuild test and failures are agreed in the same collective call.
+    pub fn step_agreeing(&mut self, stop: bool, want: bool) -> Result<Agreed, RankFailure> {
         let sim = &mut self.sim;
         sim.integrator.step(&mut sim.system);
         let t0 = Instant::now();
         self.refresh_ghosts();
         let sys = &mut self.sim.system;
-        let dt = self.sim.integrator.dt();
         // The state after the step, ghosts included now that they hold their owners' values.
         sys.checked = None;
         let failure = sys.health(self.sim.integrator.domain()).map(|f| {
@@ -218,35 +237,33 @@ impl<C: Comm> Partitioned<C> {
             };
             let cause = crate::run::describe(&f, sys, &self.sim.integrator);
             match id {
-                Some(id) => format!("{cause} (particle id {id}) at step {}", sys.steps),
-                None => format!("{cause} at step {}", sys.steps),
+                Some(id) => format!("{cause} (particle id {id})"),
+                None => cause,
             }
         });
-        let next_eval = sys.time + 0.5 * dt;
-        let contacts = sys.contacts().expect("a granular system");
-        let meshes = contacts.meshes_moved(next_eval);
+        let next_eval = sys.time + 0.5 * self.sim.integrator.dt();
+        let meshes = sys.contacts().expect("a granular system").meshes_moved(next_eval);
         let far = self.sim.integrator.look_ahead_mut(&self.sim.system).is_some_and(|(_, far)| *far) || meshes;
-        // One collective per step: each rank's rebuild test and failure.
-        let mut msg = vec![u8::from(far)];
+        // One collective per step: each rank's rebuild test, stop request, rank 0's wish, failure.
+        let mut msg = vec![u8::from(far), u8::from(stop), u8::from(want)];
         if let Some(f) = &failure {
             msg.extend_from_slice(f.as_bytes());
         }
         let all = self.comm.all_gather(msg);
-        if let Some((rank, m)) = all.iter().enumerate().find(|(_, m)| m.len() > 1) {
-            self.traffic.seconds += t0.elapsed().as_secs_f64();
-            return Err(RankFailure { rank, message: String::from_utf8_lossy(&m[1..]).into_owned() });
-        }
-        let rebuild = all.iter().any(|m| m.first() == Some(&1));
-        if rebuild {
-            let r = self.migrate();
-            self.traffic.seconds += t0.elapsed().as_secs_f64();
-            return r;
-        }
-        if let Some((_, far)) = self.sim.integrator.look_ahead_mut(&self.sim.system) {
-            *far = false;
-        }
+        let failed = all.iter().enumerate().find(|(_, m)| m.len() > 3);
+        let result = if let Some((rank, m)) = failed {
+            Err(RankFailure { rank, message: String::from_utf8_lossy(&m[3..]).into_owned() })
+        } else if all.iter().any(|m| m.first() == Some(&1)) {
+            self.migrate()
+        } else {
+            if let Some((_, far)) = self.sim.integrator.look_ahead_mut(&self.sim.system) {
+                *far = false;
+            }
+            Ok(())
+        };
         self.traffic.seconds += t0.elapsed().as_secs_f64();
-        Ok(())
+        result?;
+        Ok(Agreed { stop: all.iter().any(|m| m.get(1) == Some(&1)), want: all[0].get(2) == Some(&1) })
     }
 
     /// Steps up to step `last` (nothing when the run is there).
@@ -304,6 +321,7 @@ impl<C: Comm> Partitioned<C> {
         let sys = &self.sim.system;
         let p = sys.particles();
         let contacts = sys.contacts().expect("a granular system");
+        let work = self.sim.integrator.work();
         // 1. Owned particles whose next position lies in another sub-domain go there with their histories.
         let slot = |q: usize| self.partners.binary_search(&q);
         let mut leaving: Vec<Vec<usize>> = vec![Vec::new(); self.partners.len()];
@@ -328,7 +346,7 @@ impl<C: Comm> Partitioned<C> {
                 gone[i] = true;
             }
             let (pairs, walls) = contacts.histories_of(p, |i| chosen[i]);
-            let rows = out.iter().map(|&i| Row::of(p, i)).collect();
+            let rows = out.iter().map(|&i| Row::of(p, work, i)).collect();
             let bytes = Bundle { rows, pairs, walls }.encode();
             self.traffic.migration_bytes += bytes.len() as u64;
             self.traffic.handed_over += out.len() as u64;
@@ -357,7 +375,7 @@ impl<C: Comm> Partitioned<C> {
         let periodic = contacts.periodic().copied();
         let mut owned_rows: Vec<(Row, DVec3)> = Vec::new();
         for i in (0..p.len()).filter(|&i| self.owned[i] && !gone[i]) {
-            owned_rows.push((Row::of(p, i), xb[i]));
+            owned_rows.push((Row::of(p, work, i), xb[i]));
         }
         for b in &arrived {
             for r in &b.rows {
@@ -417,22 +435,21 @@ impl<C: Comm> Partitioned<C> {
         }
         // Appended in a fixed order (owned as listed, then ghosts by partner), so that the run is the
         // same every time.
-        let mut new_rows: Vec<(crate::ParticleInit, u64, f64)> = Vec::new();
+        let mut new_rows: Vec<Row> = Vec::new();
         for (r, _) in &owned_rows {
             if !present.contains(&r.id) {
-                new_rows.push((r.init, r.id, r.inertia));
+                new_rows.push(*r);
             }
         }
         for b in &ghosts {
-            for r in &b.rows {
-                if !present.contains(&r.id) {
-                    new_rows.push((r.init, r.id, r.inertia));
-                }
-            }
+            new_rows.extend(b.rows.iter().filter(|r| !present.contains(&r.id)));
         }
-        if !new_rows.is_empty() {
-            sys.take_over(&new_rows);
-            it.particles_added(sys.particles().len());
+        append(sys, it, &new_rows);
+        // The work done on the particles that arrived, as their last owner counted it.
+        for i in 0..sys.particles().len() {
+            if let Some((r, true)) = wanted.get(&sys.particles().id[i]) {
+                it.set_work(i, r.work);
+            }
         }
         // The histories of the particles that arrived replace whatever this rank had of their pairs.
         let arrived_ids: Vec<u64> = arrived.iter().flat_map(|b| b.rows.iter().map(|r| r.id)).collect();
@@ -496,7 +513,7 @@ impl<C: Comm> Partitioned<C> {
         let mine: Vec<usize> = (0..p.len()).filter(|&i| self.owned[i]).collect();
         let owned = &self.owned;
         let (pairs, walls) = contacts.histories_of(p, |i| owned[i]);
-        let rows = mine.iter().map(|&i| Row::of(p, i)).collect();
+        let rows = mine.iter().map(|&i| Row::of(p, self.sim.integrator.work(), i)).collect();
         let bytes = Bundle { rows, pairs, walls }.encode();
         let all = self.comm.gather(bytes)?;
         let mut sim = self.sim.clone();
@@ -507,15 +524,12 @@ impl<C: Comm> Partitioned<C> {
         let (mut ids, mut pairs, mut walls) = (Vec::new(), Vec::new(), Vec::new());
         for (rank, b) in all.iter().enumerate().skip(1) {
             let b = Bundle::decode(b).unwrap_or_else(|e| panic!("rank {rank}'s particles: {e}"));
-            rows.extend(b.rows.iter().map(|r| (r.init, r.id, r.inertia)));
             ids.extend(b.rows.iter().map(|r| r.id));
+            rows.extend(b.rows);
             pairs.extend(b.pairs);
             walls.extend(b.walls);
         }
-        if !rows.is_empty() {
-            sim.system.take_over(&rows);
-            sim.integrator.particles_added(sim.system.particles().len());
-        }
+        append(&mut sim.system, &mut sim.integrator, &rows);
         let t = sim.system.time;
         let (p, _, _, c) = sim.system.parts_mut();
         let c = c.expect("a granular system");
@@ -525,6 +539,21 @@ impl<C: Comm> Partitioned<C> {
         order.sort_unstable_by_key(|&i| p.id[i]);
         sim.reorder_particles(&order).expect("a permutation");
         Some(sim)
+    }
+}
+
+/// Appends the particles `rows` (handed over from other ranks) to `sys` and `it`, with the work done on
+/// them.
+fn append(sys: &mut crate::System, it: &mut crate::Integrator, rows: &[Row]) {
+    if rows.is_empty() {
+        return;
+    }
+    let n = sys.particles().len();
+    let new: Vec<_> = rows.iter().map(|r| (r.init, r.id, r.inertia)).collect();
+    sys.take_over(&new);
+    it.particles_added(sys.particles().len());
+    for (k, r) in rows.iter().enumerate() {
+        it.set_work(n + k, r.work);
     }
 }
 

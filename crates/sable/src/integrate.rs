@@ -946,12 +946,31 @@ impl Integrator {
         self.buf.masked(&self.buf.torque)
     }
 
-    /// Advances `sys` by one time step.
-    pub fn step(&mut self, sys: &mut System) {
+    /// Starts the energy account (the contacts' elastic energy at the first step), if not yet started:
+    /// done by the first step, or before a run is shared among processes, from the whole system.
+    pub(crate) fn start_account(&mut self, sys: &System) {
         if !self.buf.work_started {
             self.buf.elastic_origin = sys.elastic_energy(self.buf.since_eval);
             self.buf.work_started = true;
         }
+    }
+
+    /// The work the contacts did on each particle since the start, J (empty before the first step).
+    pub(crate) fn work(&self) -> &[f64] {
+        &self.buf.work
+    }
+
+    /// Sets the work done on particle `i` (one handed over from another process), J; nothing before
+    /// the first step.
+    pub(crate) fn set_work(&mut self, i: usize, work: f64) {
+        if let Some(w) = self.buf.work.get_mut(i) {
+            *w = work;
+        }
+    }
+
+    /// Advances `sys` by one time step.
+    pub fn step(&mut self, sys: &mut System) {
+        self.start_account(sys);
         let h = self.dt;
         let (step_index, t) = (sys.steps, sys.time);
         let (p, field, coef, mut contacts) = sys.parts_mut();

@@ -40,6 +40,14 @@ pub trait Output {
     /// from it); the output decides, from the step, whether to record anything.
     fn record(&mut self, step: u64, sys: &System, it: &Integrator) -> Result<(), OutputError>;
 
+    /// Whether `record` at step `step` reads the state beyond the step number and the particle count
+    /// (true unless the output says otherwise): a distributed run gathers the whole state onto one
+    /// process only at the steps some output needs it ([`crate::decompose`]).
+    fn needs_state(&self, step: u64) -> bool {
+        let _ = step;
+        true
+    }
+
     /// Makes what was recorded durable: called before every checkpoint, on a blow-up or a stop, and at
     /// the end of the run.
     fn flush(&mut self) -> Result<(), OutputError> {

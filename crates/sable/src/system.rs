@@ -303,6 +303,7 @@ impl System {
     /// Appends particles handed over by another process with their ids (not counted as inserted: they
     /// were in the run already). The caller checked them when the run started.
     pub(crate) fn take_over(&mut self, rows: &[(ParticleInit, u64, f64)]) {
+        // (Each row: the particle, its id, its moment of inertia in kg·m².)
         for &(p, id, inertia) in rows {
             let i = self.particles.push_with_id(p, id);
             self.particles.inertia[i] = inertia;

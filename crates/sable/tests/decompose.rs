@@ -257,3 +257,87 @@ fn a_checkpoint_of_two_ranks_resumes_on_three_and_in_one_process() {
     let err = Partitioned::new(kdk, comm).unwrap_err();
     assert!(err.to_string().contains("scheme"), "{err}");
 }
+
+/// Records the mean height every `every` steps.
+#[derive(Default)]
+struct MeanHeight {
+    every: u64,
+    rows: Vec<(u64, f64, usize)>,
+}
+
+impl sable::Output for MeanHeight {
+    fn record(&mut self, step: u64, sys: &System, _: &Integrator) -> Result<(), sable::run::OutputError> {
+        if step.is_multiple_of(self.every) {
+            let p = sys.particles();
+            self.rows.push((step, p.pos.iter().map(|x| x.z).sum::<f64>() / p.len() as f64, p.len()));
+        }
+        Ok(())
+    }
+
+    fn needs_state(&self, step: u64) -> bool {
+        step.is_multiple_of(self.every)
+    }
+}
+
+struct Memory(Vec<Vec<u8>>);
+
+impl sable::run::CheckpointStore for Memory {
+    fn store(&mut self, bytes: &[u8]) -> Result<(), sable::run::OutputError> {
+        self.0.push(bytes.to_vec());
+        Ok(())
+    }
+}
+
+#[test]
+fn the_distributed_loop_records_on_rank_0_and_a_stop_on_one_rank_stops_all_at_one_step() {
+    use sable::decompose::DistributedEnd;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let start = falling_gas();
+    let mut single = start.clone();
+    let mut reference = MeanHeight { every: 100, ..Default::default() };
+    single.run(400, &mut [&mut reference], None, None).unwrap();
+    let threads: Vec<_> = ThreadComm::group(2)
+        .into_iter()
+        .map(|comm| {
+            let sim = start.clone();
+            std::thread::spawn(move || {
+                let rank = comm.rank();
+                let mut part = Partitioned::new(sim, comm).unwrap();
+                let mut heights = MeanHeight { every: 100, ..Default::default() };
+                let mut store = Memory(Vec::new());
+                // Rank 1 alone raises its stop flag after the first run: both stop after the same step.
+                let stop = AtomicBool::new(false);
+                let mut outputs: Vec<&mut dyn sable::Output> = if rank == 0 { vec![&mut heights] } else { vec![] };
+                let end = part.run(400, &mut outputs, (rank == 0).then_some(&mut store as _), Some(150), Some(&stop));
+                assert!(matches!(end, Ok(DistributedEnd::Done(_))));
+                if rank == 1 {
+                    stop.store(true, Ordering::Relaxed);
+                }
+                let mut outputs: Vec<&mut dyn sable::Output> = vec![];
+                let end = part.run(800, &mut outputs, None, Some(150), Some(&stop)).unwrap();
+                let step = match end {
+                    DistributedEnd::Interrupted { step, gathered } => {
+                        assert_eq!(gathered.is_some(), rank == 0);
+                        step
+                    }
+                    other => panic!("{other:?}"),
+                };
+                (rank, heights.rows, store.0.len(), step)
+            })
+        })
+        .collect();
+    for t in threads {
+        let (rank, rows, stored, step) = t.join().unwrap();
+        assert_eq!(step, 401, "rank {rank} stopped after the first step of the second run");
+        if rank == 0 {
+            // Steps 0..400 by 100, as the single process recorded them, to round-off.
+            assert_eq!(rows.len(), reference.rows.len());
+            for (a, b) in rows.iter().zip(&reference.rows) {
+                assert_eq!((a.0, a.2), (b.0, b.2));
+                assert!((a.1 - b.1).abs() < 1e-15, "{a:?} against {b:?}");
+            }
+            // Checkpoints at steps 150 and 300 of the first run.
+            assert_eq!(stored, 2);
+        }
+    }
+}

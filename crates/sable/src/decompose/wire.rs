@@ -8,16 +8,19 @@ use crate::granular::{PairHistory, WallHistory};
 use crate::state::{ParticleInit, Particles};
 
 /// One particle as handed over: what [`Particles`] holds of it (magnetic particles are not
-/// distributed), its id and moment of inertia (kg·m²).
+/// distributed), its id, moment of inertia (kg·m²) and the work the contacts did on it so far (J, for
+/// the energy balance).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Row {
     pub init: ParticleInit,
     pub id: u64,
     pub inertia: f64,
+    pub work: f64,
 }
 
 impl Row {
-    pub fn of(p: &Particles, i: usize) -> Row {
+    /// Particle `i` of `p`, on which the contacts did the work `work[i]` (0 where `work` is empty).
+    pub fn of(p: &Particles, work: &[f64], i: usize) -> Row {
         let init = ParticleInit {
             pos: p.pos[i],
             vel: p.vel[i],
@@ -28,7 +31,7 @@ impl Row {
             material: p.material[i],
             ..Default::default()
         };
-        Row { init, id: p.id[i], inertia: p.inertia[i] }
+        Row { init, id: p.id[i], inertia: p.inertia[i], work: work.get(i).copied().unwrap_or(0.0) }
     }
 }
 
@@ -52,6 +55,7 @@ impl Bundle {
         w.f64s(&r.iter().map(|r| r.init.radius).collect::<Vec<_>>());
         w.f64s(&r.iter().map(|r| r.init.charge).collect::<Vec<_>>());
         w.f64s(&r.iter().map(|r| r.inertia).collect::<Vec<_>>());
+        w.f64s(&r.iter().map(|r| r.work).collect::<Vec<_>>());
         w.u32s(&r.iter().map(|r| r.init.material).collect::<Vec<_>>());
         let p = &self.pairs;
         w.u64s(&p.iter().flat_map(|h| h.ids).collect::<Vec<_>>());
@@ -72,12 +76,10 @@ impl Bundle {
         let ids = r.u64s()?;
         let (pos, vel, omega) = (r.vec3s()?, r.vec3s()?, r.vec3s()?);
         let (mass, radius, charge, inertia) = (r.f64s()?, r.f64s()?, r.f64s()?, r.f64s()?);
-        let material = r.u32s()?;
+        let (work, material) = (r.f64s()?, r.u32s()?);
         let n = ids.len();
-        if [pos.len(), vel.len(), omega.len(), mass.len(), radius.len(), charge.len(), inertia.len(), material.len()]
-            .iter()
-            .any(|&l| l != n)
-        {
+        let lens = [pos.len(), vel.len(), omega.len(), mass.len(), radius.len(), charge.len(), inertia.len()];
+        if lens.iter().chain([&work.len(), &material.len()]).any(|&l| l != n) {
             return Err(crate::codec::err("handed-over particles: arrays of different lengths"));
         }
         let rows = (0..n)
@@ -94,6 +96,7 @@ impl Bundle {
                 },
                 id: ids[k],
                 inertia: inertia[k],
+                work: work[k],
             })
             .collect();
         let (pair_ids, history, rolling) = (r.u64s()?, r.vec3s()?, r.vec3s()?);
@@ -164,6 +167,7 @@ mod tests {
             },
             id: 123_456_789_012,
             inertia: 0.4 * 1.5e-6 * 1e-6,
+            work: -3.5e-9,
         };
         let b = Bundle {
             rows: vec![row, Row { id: 7, ..row }],

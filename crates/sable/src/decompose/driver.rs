@@ -1,0 +1,92 @@
+//! The run loop of a decomposed run: [`Partitioned::run`], the distributed counterpart of
+//! [`crate::Simulation::run`], with the outputs and the checkpoints on rank 0.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use super::{Comm, Partitioned, RankFailure};
+use crate::checkpoint;
+use crate::run::{CheckpointStore, Output, OutputError, Simulation};
+
+/// How a decomposed run ended, on each rank.
+#[derive(Debug)]
+pub enum DistributedEnd {
+    /// The last step was reached; on rank 0, the whole final state.
+    Done(Option<Simulation>),
+    /// Some rank's stop flag was raised: every rank stopped after `step`, rank 0 stored a checkpoint
+    /// (when it has a store) and holds the whole state.
+    Interrupted {
+        /// The last step taken.
+        step: u64,
+        /// On rank 0, the whole state after it.
+        gathered: Option<Simulation>,
+    },
+    /// A rank's state failed a check after `step` (the same failure on every rank).
+    BlowUp {
+        /// The step that failed.
+        step: u64,
+        /// The first failing rank and its message.
+        failure: RankFailure,
+    },
+}
+
+impl<C: Comm> Partitioned<C> {
+    /// Steps every rank up to step `last_step`. Rank 0 hands the whole state to `outputs` after each
+    /// step (gathered only at the steps some output [`Output::needs_state`]; the others get the last
+    /// gathered state) and stores a checkpoint of the whole run every `checkpoint_every` steps and when
+    /// a stop is agreed; the other ranks pass no outputs and no store, and the same `checkpoint_every`.
+    /// `stop` is this rank's stop flag; a raised flag on any rank stops every rank at the same step.
+    /// Fails, on rank 0 only, when an output or the store fails: the caller must then end the other
+    /// ranks (the `sable` command aborts the MPI job).
+    pub fn run(
+        &mut self,
+        last_step: u64,
+        outputs: &mut [&mut dyn Output],
+        mut store: Option<&mut dyn CheckpointStore>,
+        checkpoint_every: Option<u64>,
+        stop: Option<&AtomicBool>,
+    ) -> Result<DistributedEnd, OutputError> {
+        let checkpoint_every = checkpoint_every.filter(|&k| k > 0);
+        let flush = |outputs: &mut [&mut dyn Output]| outputs.iter_mut().try_for_each(|o| o.flush());
+        let rank0 = self.comm.rank() == 0;
+        // The whole state as last gathered (rank 0 only).
+        let mut last = self.gather();
+        if let Some(g) = &last
+            && g.system.steps == 0
+        {
+            for o in outputs.iter_mut() {
+                o.record(0, &g.system, &g.integrator)?;
+            }
+        }
+        for step in self.sim.system.steps + 1..=last_step {
+            let want = rank0 && outputs.iter().any(|o| o.needs_state(step));
+            let ask = stop.is_some_and(|f| f.load(Ordering::Relaxed));
+            let agreed = match self.step_agreeing(ask, want) {
+                Ok(a) => a,
+                Err(failure) => {
+                    flush(outputs)?;
+                    return Ok(DistributedEnd::BlowUp { step, failure });
+                }
+            };
+            let checkpoint_due = checkpoint_every.is_some_and(|k| step.is_multiple_of(k));
+            if agreed.want || checkpoint_due || agreed.stop || step == last_step {
+                last = self.gather();
+            }
+            if let Some(g) = &last {
+                for o in outputs.iter_mut() {
+                    o.record(step, &g.system, &g.integrator)?;
+                }
+                if checkpoint_due || agreed.stop {
+                    flush(outputs)?;
+                    if let Some(s) = store.as_mut() {
+                        s.store(&checkpoint::encode(&g.system, &g.integrator))?;
+                    }
+                }
+            }
+            if agreed.stop {
+                return Ok(DistributedEnd::Interrupted { step, gathered: last });
+            }
+        }
+        flush(outputs)?;
+        Ok(DistributedEnd::Done(last))
+    }
+}
