@@ -128,6 +128,10 @@ impl CoarseGrainOutput {
 }
 
 impl Output for CoarseGrainOutput {
+    fn needs_state(&self, step: u64) -> bool {
+        step.is_multiple_of(self.every) || step == self.last
+    }
+
     fn record(&mut self, step: u64, sys: &System, _: &Integrator) -> Result<(), OutputError> {
         if !(step.is_multiple_of(self.every) || step == self.last) {
             return Ok(());

@@ -6,6 +6,7 @@ mod convergence_cmd;
 mod exercise_cmd;
 mod output;
 mod plot;
+mod ranks;
 mod render;
 mod run_cmd;
 mod simulate;
@@ -190,6 +191,10 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    // MPI starts (with the `mpi` feature) for the commands a job may share among its ranks, and ends
+    // when `_session` is dropped, after the result is printed.
+    let _session = ranks::start(matches!(cli.command, Command::Run(_) | Command::Bench(_) | Command::Scaling(_)));
+    let (rank, ranks) = ranks::rank_and_size();
     let result = match cli.command {
         Command::Exercise(ex) => exercise_cmd::run(ex),
         Command::Convergence(args) => convergence_cmd::run(args),
@@ -199,27 +204,52 @@ fn main() -> ExitCode {
         Command::Scaling(args) => run_cmd::scaling(args),
         Command::Verify(args) => verify_cmd::run(args),
     };
+    if ranks > 1 {
+        // The ranks of a distributed run reach the same end and rank 0 tells it; they wait for each other
+        // before leaving (rank 0 may still be writing the last checkpoint). An error of the input or of
+        // an output may be one rank's alone, with the others waiting for it: rank 0 aborts the job with
+        // its code, another rank leaves at once (and the MPI launcher ends the job).
+        let code = exit_code(&result);
+        let local = matches!(result, Err(CliError::Input(_) | CliError::Output(_)));
+        if rank > 0 {
+            if !local {
+                ranks::barrier();
+            }
+            return ExitCode::from(code);
+        }
+        if local {
+            report(result);
+            ranks::abort(i32::from(code));
+            return ExitCode::from(code);
+        }
+        let exit = report(result);
+        ranks::barrier();
+        return exit;
+    }
+    report(result)
+}
+
+/// The exit status of a command's result (see [`CliError`]).
+fn exit_code(result: &Result<(), CliError>) -> u8 {
     match result {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(CliError::Input(msg)) => {
-            eprintln!("error: {msg}");
-            ExitCode::from(2)
-        }
-        Err(CliError::Output(msg)) => {
-            eprintln!("error: {msg}");
-            ExitCode::from(1)
-        }
-        Err(CliError::BlowUp(msg)) => {
-            eprintln!("error: {msg}");
-            ExitCode::from(3)
-        }
-        Err(CliError::Interrupted(msg)) => {
-            eprintln!("{msg}");
-            ExitCode::from(130)
-        }
-        Err(CliError::Failed(msg)) => {
-            eprintln!("error: {msg}");
-            ExitCode::from(4)
+        Ok(()) => 0,
+        Err(CliError::Input(_)) => 2,
+        Err(CliError::Output(_)) => 1,
+        Err(CliError::BlowUp(_)) => 3,
+        Err(CliError::Interrupted(_)) => 130,
+        Err(CliError::Failed(_)) => 4,
+    }
+}
+
+/// Prints a command's error, if any, and returns its exit status.
+fn report(result: Result<(), CliError>) -> ExitCode {
+    let code = exit_code(&result);
+    match result {
+        Ok(()) => {}
+        Err(CliError::Interrupted(msg)) => eprintln!("{msg}"),
+        Err(CliError::Input(msg) | CliError::Output(msg) | CliError::BlowUp(msg) | CliError::Failed(msg)) => {
+            eprintln!("error: {msg}")
         }
     }
+    ExitCode::from(code)
 }

@@ -297,7 +297,10 @@ pub fn run(a: RunArgs) -> Result<(), CliError> {
         resume: a.resume.is_some(),
         allow: a.allow_change.clone(),
     };
-    let (summary, _) = simulate::run(&s, &opts)?;
+    let Some((summary, _)) = simulate::run(&s, &opts)? else {
+        // Another rank than 0 of a distributed run: rank 0 reports.
+        return Ok(());
+    };
     if a.json {
         println!("{}", serde_json::to_string_pretty(&summary).map_err(|e| CliError::Output(e.to_string()))?);
     } else {
@@ -521,12 +524,15 @@ pub fn bench(a: BenchArgs) -> Result<(), CliError> {
     }
     let s = built?;
     let opts = RunOptions { out_dir: None, quiet: true, threads: a.threads, ..RunOptions::default() };
-    let (r, _) = simulate::run(&s, &opts)?;
+    let Some((r, _)) = simulate::run(&s, &opts)? else {
+        return Ok(());
+    };
     if a.json {
         let doc = serde_json::json!({
             "n": r.n,
             "steps": r.steps,
             "threads": r.threads,
+            "ranks": r.ranks,
             "scheme": r.scheme,
             "seconds": r.seconds,
             "particle_steps_per_s": r.particle_steps_per_s,
@@ -564,7 +570,9 @@ pub fn scaling(a: ScalingArgs) -> Result<(), CliError> {
     for input in &a.inputs {
         let s = bench_scenario(input, a.steps, a.scheme, 5e-6, "lagged")?;
         let opts = RunOptions { out_dir: None, quiet: true, threads: a.threads, ..RunOptions::default() };
-        let (r, _) = simulate::run(&s, &opts)?;
+        let Some((r, _)) = simulate::run(&s, &opts)? else {
+            continue;
+        };
         let per_step = r.seconds / r.steps as f64;
         println!(
             "{:>10} {:>8} {:>14.4e} {:>16.4e} {:>12.3}",

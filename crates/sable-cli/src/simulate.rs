@@ -13,6 +13,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
 use sable::checkpoint;
+use sable::decompose::{DistributedEnd, Partitioned};
 use sable::granular::Violation;
 use sable::run::{CheckpointStore, OutputError};
 use sable::{Failure, Integrator, Output, RunEnd, Simulation, System};
@@ -51,8 +52,10 @@ pub struct RunSummary {
     pub n: usize,
     /// Steps taken.
     pub steps: u64,
-    /// Worker threads.
+    /// Worker threads (of each rank).
     pub threads: usize,
+    /// Processes the run was shared among (the ranks of an MPI job; 1 otherwise).
+    pub ranks: usize,
     /// Wall-clock seconds of the step loop (set-up and final output excluded).
     pub seconds: f64,
     /// n × steps / seconds.
@@ -146,8 +149,10 @@ pub const SERIES_COLUMNS: [&str; 8] = [
     "dissipated_J",
 ];
 
-/// Runs `scenario` to its end time (from its checkpoint when `opts.resume`).
-pub fn run(scenario: &Scenario, opts: &RunOptions) -> Result<(RunSummary, System), CliError> {
+/// Runs `scenario` to its end time (from its checkpoint when `opts.resume`). In an MPI job of several
+/// ranks (feature `mpi`) the run is shared among them ([`sable::decompose`]): rank 0 writes every output
+/// and gets the summary and the final state, the other ranks `None`.
+pub fn run(scenario: &Scenario, opts: &RunOptions) -> Result<Option<(RunSummary, System)>, CliError> {
     let threads = opts
         .threads
         .or(scenario.threads)
@@ -421,19 +426,46 @@ pub fn stop_flag() -> Arc<AtomicBool> {
     }))
 }
 
-fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result<(RunSummary, System), CliError> {
+fn run_in_pool(
+    scenario: &Scenario,
+    opts: &RunOptions,
+    threads: usize,
+) -> Result<Option<(RunSummary, System)>, CliError> {
     let mut sim = scenario.simulation().map_err(|e| CliError::Input(e.to_string()))?;
     let (sys, it) = (&mut sim.system, &mut sim.integrator);
     let mut steps = scenario.steps();
     let mut changes = Vec::new();
     let o = &scenario.output;
-    let dir = opts.out_dir.clone();
+    // Shared among the ranks of an MPI job: rank 0 writes the outputs, every rank reads the checkpoint.
+    let comm = crate::ranks::world();
+    let ranks = comm.as_ref().map_or(1, |c| c.size());
+    let root = comm.as_ref().is_none_or(|c| c.rank() == 0);
+    let dir = if root { opts.out_dir.clone() } else { None };
+    let mut first_step = 1;
+    if opts.resume
+        && let Some(d) = &opts.out_dir
+    {
+        let accepted = resume_from(d, sys, it, &opts.allow)?;
+        if accepted.iter().any(|(c, _)| *c == checkpoint::Change::Dt) {
+            // Steps of the new dt from the checkpoint's time to t_end (the step count so far is in the
+            // old dt's steps).
+            steps = sys.steps.saturating_add(sable_scenario::steps_to(scenario.t_end - sys.time, scenario.dt));
+        }
+        changes = accepted.into_iter().map(|(_, what)| what).collect();
+        if sys.steps > steps {
+            return Err(CliError::Input(format!(
+                "cannot resume: the checkpoint is at step {} (t = {:e} s), past the scenario's end (t_end = {:e} s, \
+                 {steps} steps): raise t_end to continue",
+                sys.steps, sys.time, scenario.t_end
+            )));
+        }
+        first_step = sys.steps + 1;
+    }
     let vtk_every = o.vtk_every.filter(|&k| k > 0 && dir.is_some());
     let series_every = o.series_every.filter(|&k| k > 0 && dir.is_some());
     let checkpoint_every = o.checkpoint_every.filter(|&k| k > 0 && dir.is_some());
     let mut pvd: Vec<(f64, String)> = Vec::new();
     let mut tables_out: Vec<CsvOutput> = Vec::new();
-    let mut first_step = 1;
     if let Some(d) = &dir {
         if !opts.resume {
             output::ensure_dir(d)?;
@@ -441,21 +473,6 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
         }
         let mut kept = Vec::new();
         if opts.resume {
-            let accepted = resume_from(d, sys, it, &opts.allow)?;
-            if accepted.iter().any(|(c, _)| *c == checkpoint::Change::Dt) {
-                // Steps of the new dt from the checkpoint's time to t_end (the step count so far is in
-                // the old dt's steps).
-                steps = sys.steps.saturating_add(sable_scenario::steps_to(scenario.t_end - sys.time, scenario.dt));
-            }
-            changes = accepted.into_iter().map(|(_, what)| what).collect();
-            if sys.steps > steps {
-                return Err(CliError::Input(format!(
-                    "cannot resume: the checkpoint is at step {} (t = {:e} s), past the scenario's end (t_end = {:e} s, \
-                     {steps} steps): raise t_end to continue",
-                    sys.steps, sys.time, scenario.t_end
-                )));
-            }
-            first_step = sys.steps + 1;
             (pvd, kept) = truncate_outputs(d, sys.steps, scenario)?;
             // Snapshots after the checkpoint are the interrupted run's; this run writes its own.
             note_cleared(d, &vtk::clear_snapshots(d, Some(sys.steps))?);
@@ -501,7 +518,7 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
                 tables_out.push(CsvOutput { kind, file, out, rows: kept.next().unwrap_or_default(), every, row });
             }
         }
-    } else if opts.resume {
+    } else if opts.resume && opts.out_dir.is_none() {
         return Err(CliError::Input("--resume needs an output directory".into()));
     }
     let mut outputs: Vec<Box<dyn Output>> = Vec::new();
@@ -530,7 +547,7 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
             }
         }
     }
-    let mode = match (opts.quiet, std::io::stderr().is_terminal()) {
+    let mode = match (opts.quiet || !root, std::io::stderr().is_terminal()) {
         (true, _) => ProgressMode::Off,
         (false, true) => ProgressMode::Bar,
         (false, false) => ProgressMode::Lines,
@@ -550,8 +567,35 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
             list.push(g);
         }
         list.push(&mut progress);
-        sim.run(steps, &mut list, store.as_mut().map(|s| s as &mut dyn CheckpointStore), Some(&stop))
-            .map_err(|e| CliError::Output(e.0))?
+        let store = store.as_mut().map(|s| s as &mut dyn CheckpointStore);
+        match comm {
+            None => sim.run(steps, &mut list, store, Some(&stop)).map_err(|e| CliError::Output(e.0))?,
+            Some(comm) => {
+                let every = o.checkpoint_every.filter(|&k| k > 0 && opts.out_dir.is_some());
+                let mut part = Partitioned::new(sim, comm)?;
+                let end = part.run(steps, &mut list, store, every, Some(&stop)).map_err(|e| CliError::Output(e.0))?;
+                if let Some(b) = progress.bar.take() {
+                    b.finish_and_clear();
+                }
+                match end {
+                    DistributedEnd::Done(Some(g)) => {
+                        sim = g;
+                        RunEnd::Done
+                    }
+                    DistributedEnd::Done(None) => return Ok(None),
+                    DistributedEnd::BlowUp { step, failure } => {
+                        return Err(CliError::BlowUp(format!("blow-up at step {step} (decomposed run): {failure}")));
+                    }
+                    DistributedEnd::Interrupted { step, gathered } => {
+                        let Some(g) = gathered else {
+                            return Err(CliError::Interrupted(format!("interrupted at step {step}")));
+                        };
+                        sim = g;
+                        RunEnd::Interrupted { step }
+                    }
+                }
+            }
+        }
     };
     if let Some(b) = progress.bar.take() {
         b.finish_and_clear();
@@ -648,6 +692,7 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
         n,
         steps: done,
         threads,
+        ranks,
         seconds,
         // The particles of every step (they may come and go).
         particle_steps_per_s: if done > 0 { progress.particle_steps as f64 / seconds } else { 0.0 },
@@ -686,7 +731,7 @@ fn run_in_pool(scenario: &Scenario, opts: &RunOptions, threads: usize) -> Result
         inserted: sys.inserted().count,
         inserted_kg: sys.inserted().mass,
     };
-    Ok((summary, sys))
+    Ok(Some((summary, sys)))
 }
 
 /// What a blow-up most likely owes to, from the time-step advice: a step above the recommended one; else,
@@ -761,6 +806,10 @@ struct VtkOutput {
 }
 
 impl Output for VtkOutput {
+    fn needs_state(&self, step: u64) -> bool {
+        step.is_multiple_of(self.every) || step == self.last
+    }
+
     fn record(&mut self, step: u64, sys: &System, it: &Integrator) -> Result<(), OutputError> {
         if step.is_multiple_of(self.every) || step == self.last {
             let name = format!("particles_{step:09}.vtp");
@@ -808,6 +857,10 @@ impl Output for CsvOutput {
             self.rows.push(row);
         }
         Ok(())
+    }
+
+    fn needs_state(&self, step: u64) -> bool {
+        step.is_multiple_of(self.every)
     }
 
     /// The table reaches the disk before every checkpoint, so that a power loss keeps everything up to
@@ -873,6 +926,11 @@ pub fn human_duration(s: f64) -> String {
 }
 
 impl Output for Progress {
+    /// The progress reads the step and the particle count only.
+    fn needs_state(&self, _: u64) -> bool {
+        false
+    }
+
     fn record(&mut self, step: u64, sys: &System, _: &Integrator) -> Result<(), OutputError> {
         if step == 0 {
             return Ok(());

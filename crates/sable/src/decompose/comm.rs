@@ -35,6 +35,28 @@ pub trait Comm {
     }
 }
 
+impl<C: Comm + ?Sized> Comm for Box<C> {
+    fn rank(&self) -> usize {
+        (**self).rank()
+    }
+
+    fn size(&self) -> usize {
+        (**self).size()
+    }
+
+    fn exchange(&mut self, to: Vec<(usize, Vec<u8>)>, from: &[usize]) -> Vec<Vec<u8>> {
+        (**self).exchange(to, from)
+    }
+
+    fn all_gather(&mut self, bytes: Vec<u8>) -> Vec<Vec<u8>> {
+        (**self).all_gather(bytes)
+    }
+
+    fn gather(&mut self, bytes: Vec<u8>) -> Option<Vec<Vec<u8>>> {
+        (**self).gather(bytes)
+    }
+}
+
 /// Whether any rank's `flag` is true (the same answer on every rank).
 pub fn any(comm: &mut dyn Comm, flag: bool) -> bool {
     comm.all_gather(vec![u8::from(flag)]).iter().any(|b| b.first() == Some(&1))
