@@ -1,0 +1,183 @@
+//! `mpirun -np P sable run`: a run shared among MPI ranks gives the single process's result, its
+//! checkpoints resume with another number of ranks, SIGTERM checkpoints and stops. Needs the `mpi`
+//! feature and `mpirun` (OpenMPI; `--oversubscribe` runs more ranks than cores).
+#![cfg(feature = "mpi")]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn tmp(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// `sable ARGS` on `ranks` MPI ranks (one process without mpirun when `ranks` is 1).
+fn command(ranks: usize, args: &[&str]) -> Command {
+    let mut c = if ranks == 1 {
+        Command::new(env!("CARGO_BIN_EXE_sable"))
+    } else {
+        let mut c = Command::new("mpirun");
+        c.args(["-np", &ranks.to_string(), "--oversubscribe", env!("CARGO_BIN_EXE_sable")]);
+        c
+    };
+    // CI machines run as root, which OpenMPI refuses unless told.
+    c.env("OMPI_ALLOW_RUN_AS_ROOT", "1").env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1").args(args);
+    c
+}
+
+fn sable(ranks: usize, args: &[&str]) -> Output {
+    command(ranks, args).output().expect("run sable")
+}
+
+/// 400 glass beads thrown sideways onto a floor in a cell periodic along x (40 mm, which two ranks cut
+/// in halves, so that beads cross both boundaries, one of them through the periodic faces) and y. The
+/// comparisons stop at 16 ms, while the beads' collisions have not yet amplified the round-off of the
+/// other summation order beyond 1e-9 m in the mean height: a granular gas is chaotic (at 16 ms the
+/// mean heights of 1 and 2 ranks differ by 3e-12 m; in a looser variant of this bed, by 1.5e-7 m at
+/// 40 ms).
+fn bed(t_end: f64) -> String {
+    format!(
+        r#"
+[simulation]
+dt = 4e-6
+t_end = {t_end:e}
+threads = 1
+
+[fields]
+gravity = [0.0, 0.0, -9.81]
+
+[[material]]
+name = "glass"
+young = 1e7
+poisson = 0.25
+density = 2500.0
+restitution = 0.5
+friction = 0.4
+
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [0.04, 0.01, 0.03]
+periodic = [true, true, false]
+
+[[wall]]
+point = [0.0, 0.0, 0.0]
+normal = [0.0, 0.0, 1.0]
+
+[[particles]]
+kind = "random"
+count = 400
+region_min = [0.0, 0.0, 0.001]
+region_max = [0.04, 0.01, 0.012]
+radius_min = 0.0008
+radius_max = 0.001
+seed = 4
+velocity = [0.3, 0.0, -0.5]
+
+[output]
+vtk_every = 1000
+series_every = 100
+checkpoint_every = 1000
+"#
+    )
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.to_string_lossy().into_owned()
+}
+
+/// The JSON summary of a run that succeeded.
+fn summary(o: &Output) -> serde_json::Value {
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice(&o.stdout).expect("a JSON summary")
+}
+
+/// The summaries agree as a decomposed run and the single process should: the mean height within
+/// 1e-9 m, the same contacts with each other and with the floor.
+fn same_run(a: &serde_json::Value, b: &serde_json::Value, what: &str) {
+    let dz = (a["mean_z"].as_f64().unwrap() - b["mean_z"].as_f64().unwrap()).abs();
+    assert!(dz < 1e-9, "{what}: mean z differs by {dz:e} m");
+    for key in ["contacts_per_particle", "wall_contacts", "n"] {
+        assert_eq!(a[key], b[key], "{what}: {key}");
+    }
+}
+
+#[test]
+fn two_and_three_ranks_give_the_single_process_run_and_the_same_files() {
+    let d = tmp("mpi_same");
+    let file = write(&d, "bed.toml", &bed(0.016));
+    let one = summary(&sable(1, &["run", &file, "--out", d.join("one").to_str().unwrap(), "--json"]));
+    // By then the beads have landed: contacts with each other and with the floor, histories loaded.
+    assert!(one["contacts_per_particle"].as_f64().unwrap() > 0.5 && one["wall_contacts"].as_u64().unwrap() > 30);
+    for ranks in [2, 3] {
+        let out = d.join(format!("ranks{ranks}"));
+        let o = sable(ranks, &["run", &file, "--out", out.to_str().unwrap(), "--json"]);
+        let s = summary(&o);
+        assert_eq!(s["ranks"], ranks, "{}", String::from_utf8_lossy(&o.stdout));
+        same_run(&s, &one, &format!("{ranks} ranks"));
+        // The energy balance holds as well: the contacts' work travels with the beads.
+        let drift = s["energy_balance_drift"].as_f64().unwrap().abs();
+        assert!(drift < 1e-12 * s["potential_energy"].as_f64().unwrap().abs(), "drift {drift:e} J");
+        // The same outputs as one process, written once (by rank 0).
+        for f in ["series.csv", "walls.csv", "particles.pvd"] {
+            let (a, b) = (
+                std::fs::read_to_string(d.join("one").join(f)).unwrap(),
+                std::fs::read_to_string(out.join(f)).unwrap(),
+            );
+            assert_eq!(a.lines().count(), b.lines().count(), "{ranks} ranks: {f}");
+        }
+        let vtp = std::fs::read_to_string(out.join("particles_000004000.vtp")).unwrap();
+        assert!(vtp.contains("NumberOfPoints=\"400\""), "the final snapshot holds every bead");
+    }
+}
+
+#[test]
+fn a_checkpoint_of_two_ranks_resumes_in_one_process_and_on_three_ranks() {
+    let d = tmp("mpi_resume");
+    let full = summary(&sable(1, &["run", &write(&d, "full.toml", &bed(0.016)), "--json", "--quiet"]));
+    let half = write(&d, "half.toml", &bed(0.008));
+    let whole = write(&d, "whole.toml", &bed(0.016));
+    for (ranks, name) in [(1, "one"), (3, "three")] {
+        let out = d.join(name);
+        let o = sable(2, &["run", &half, "--out", out.to_str().unwrap(), "--quiet"]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        // The checkpoint of step 2000, the last; the same scenario run longer continues it.
+        let resumed = summary(&sable(ranks, &["run", &whole, "--resume", out.to_str().unwrap(), "--json", "--quiet"]));
+        assert_eq!(resumed["steps"], 2000, "{name}: steps after the resume");
+        same_run(&resumed, &full, &format!("2 ranks, then {name}"));
+    }
+}
+
+#[test]
+fn sigterm_to_mpirun_checkpoints_every_rank_at_one_step_and_stops() {
+    let d = tmp("mpi_sigterm");
+    let file = write(&d, "bed.toml", &bed(0.4));
+    let out = d.join("out");
+    let mut child = command(2, &["run", &file, "--out", out.to_str().unwrap(), "--quiet"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while !out.join("checkpoint.bin").exists() {
+        assert!(start.elapsed() < Duration::from_secs(120), "no checkpoint appeared");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    std::thread::sleep(Duration::from_millis(300));
+    assert!(Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap().success());
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    // mpirun itself exits with 1 after a SIGTERM, whatever its ranks return (130 each here).
+    assert!(!o.status.success());
+    assert!(err.contains("interrupted at step") && err.contains("continue with --resume"), "{err}");
+    // The checkpoint is the agreed step's, and a single process finishes the run from it.
+    let step: u64 = err.split("interrupted at step ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
+    assert!(step > 1000 && step < 100_000, "stopped at step {step}");
+    let short = write(&d, "short.toml", &bed(step as f64 * 4e-6 + 0.004));
+    let resumed = summary(&sable(1, &["run", &short, "--resume", out.to_str().unwrap(), "--json", "--quiet"]));
+    assert_eq!(resumed["steps"], 1000);
+}
