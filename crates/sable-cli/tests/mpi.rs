@@ -157,7 +157,7 @@ fn sigterm_to_mpirun_checkpoints_every_rank_at_one_step_and_stops() {
     let d = tmp("mpi_sigterm");
     let file = write(&d, "bed.toml", &bed(0.4));
     let out = d.join("out");
-    let mut child = command(2, &["run", &file, "--out", out.to_str().unwrap(), "--quiet"])
+    let child = command(2, &["run", &file, "--out", out.to_str().unwrap(), "--quiet"])
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
