@@ -528,7 +528,7 @@ pub fn bench(a: BenchArgs) -> Result<(), CliError> {
         return Ok(());
     };
     if a.json {
-        let doc = serde_json::json!({
+        let mut doc = serde_json::json!({
             "n": r.n,
             "steps": r.steps,
             "threads": r.threads,
@@ -548,6 +548,9 @@ pub fn bench(a: BenchArgs) -> Result<(), CliError> {
             "neighbors_per_particle": r.neighbors_per_particle,
             "crossing_share": r.crossing_share,
         });
+        if let Some(d) = &r.decomposition {
+            doc["decomposition"] = serde_json::to_value(d).map_err(|e| CliError::Output(e.to_string()))?;
+        }
         println!("{}", serde_json::to_string_pretty(&doc).map_err(|e| CliError::Output(e.to_string()))?);
     } else {
         println!("n={} steps={} threads={} scheme={}", r.n, r.steps, r.threads, r.scheme);

@@ -41,6 +41,57 @@ pub struct RunOptions {
     pub allow: Vec<checkpoint::Change>,
 }
 
+/// The sub-domains of a run shared among ranks, and what the ranks exchanged.
+#[derive(Debug, Clone, Serialize)]
+pub struct DecompositionSummary {
+    /// Sub-domains along x, y, z.
+    pub dims: [usize; 3],
+    /// The most time a rank spent exchanging ghosts, agreeing (waiting for the slowest rank included) and
+    /// migrating particles, s.
+    pub communication_seconds: f64,
+    /// That time over the step loop's (rank 0's).
+    pub communication_share: f64,
+    /// Ghosts held at the end, summed over the ranks.
+    pub ghosts: usize,
+    /// Ghost state sent per step, summed over the ranks, bytes.
+    pub ghost_bytes_per_step: f64,
+    /// Ghost messages per step, summed over the ranks.
+    pub messages_per_step: f64,
+    /// Migrations (one per neighbour-list build).
+    pub migrations: u64,
+    /// Particles handed from one rank to another, in all.
+    pub handed_over: u64,
+    /// Bytes sent at migrations, summed over the ranks.
+    pub migration_bytes: u64,
+}
+
+impl DecompositionSummary {
+    /// The figures of `part` after its run of `steps` steps in `seconds` (a collective call: every rank
+    /// makes it).
+    fn of<C: sable::decompose::Comm>(part: &mut Partitioned<C>, seconds: f64, steps: u64) -> Self {
+        let t = part.traffic();
+        let steps = steps.max(1) as f64;
+        let ghosts = part.ghost_count() as f64;
+        let dims = part.grid().dims();
+        let sums = sable::decompose::sum(
+            part.comm(),
+            &[ghosts, t.ghost_bytes as f64, t.ghost_messages as f64, t.handed_over as f64, t.migration_bytes as f64],
+        );
+        let most = sable::decompose::max(part.comm(), &[t.seconds])[0];
+        DecompositionSummary {
+            dims,
+            communication_seconds: most,
+            communication_share: if seconds > 0.0 { most / seconds } else { 0.0 },
+            ghosts: sums[0] as usize,
+            ghost_bytes_per_step: sums[1] / steps,
+            messages_per_step: sums[2] / steps,
+            migrations: t.migrations,
+            handed_over: sums[3] as u64,
+            migration_bytes: sums[4] as u64,
+        }
+    }
+}
+
 /// What a run did, and the state it ended in.
 #[derive(Debug, Clone, Serialize)]
 pub struct RunSummary {
@@ -56,6 +107,9 @@ pub struct RunSummary {
     pub threads: usize,
     /// Processes the run was shared among (the ranks of an MPI job; 1 otherwise).
     pub ranks: usize,
+    /// With several ranks: the sub-domains and what the ranks exchanged.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub decomposition: Option<DecompositionSummary>,
     /// Wall-clock seconds of the step loop (set-up and final output excluded).
     pub seconds: f64,
     /// n × steps / seconds.
@@ -557,6 +611,7 @@ fn run_in_pool(
     sim.checkpoint_every = checkpoint_every;
     let stop = stop_flag();
     let balance_start = sim.integrator.energy(&sim.system).total();
+    let mut decomposition = None;
     let start = Instant::now();
     let end = {
         let mut list: Vec<&mut dyn Output> = outputs.iter_mut().map(|o| o.as_mut() as &mut dyn Output).collect();
@@ -573,7 +628,12 @@ fn run_in_pool(
             Some(comm) => {
                 let every = o.checkpoint_every.filter(|&k| k > 0 && opts.out_dir.is_some());
                 let mut part = Partitioned::new(sim, comm)?;
+                let loop_start = Instant::now();
                 let end = part.run(steps, &mut list, store, every, Some(&stop)).map_err(|e| CliError::Output(e.0))?;
+                if !matches!(end, DistributedEnd::BlowUp { .. }) {
+                    let done = steps.saturating_sub(first_step - 1);
+                    decomposition = Some(DecompositionSummary::of(&mut part, loop_start.elapsed().as_secs_f64(), done));
+                }
                 if let Some(b) = progress.bar.take() {
                     b.finish_and_clear();
                 }
@@ -693,6 +753,7 @@ fn run_in_pool(
         steps: done,
         threads,
         ranks,
+        decomposition,
         seconds,
         // The particles of every step (they may come and go).
         particle_steps_per_s: if done > 0 { progress.particle_steps as f64 / seconds } else { 0.0 },

@@ -37,7 +37,7 @@ use std::time::Instant;
 
 use glam::DVec3;
 
-pub use comm::{Comm, Single, ThreadComm, any, sum};
+pub use comm::{Comm, Single, ThreadComm, any, max, sum};
 pub use driver::DistributedEnd;
 pub use grid::Grid;
 use wire::{Bundle, GHOST_VALUES, Row};
@@ -166,6 +166,11 @@ impl<C: Comm> Partitioned<C> {
     /// Whether local particle `i` is owned by this rank (not a ghost).
     pub fn owns(&self, i: usize) -> bool {
         self.owned[i]
+    }
+
+    /// The number of ghosts this rank holds.
+    pub fn ghost_count(&self) -> usize {
+        self.owned.len() - self.owned_count()
     }
 
     /// The number of particles this rank owns.

@@ -75,6 +75,18 @@ pub fn sum(comm: &mut dyn Comm, values: &[f64]) -> Vec<f64> {
     total
 }
 
+/// The largest over the ranks of each of `values` (each rank passes as many): the same on every rank.
+pub fn max(comm: &mut dyn Comm, values: &[f64]) -> Vec<f64> {
+    let bytes = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+    let mut most = vec![f64::NEG_INFINITY; values.len()];
+    for b in comm.all_gather(bytes) {
+        for (m, c) in most.iter_mut().zip(b.chunks_exact(8)) {
+            *m = m.max(f64::from_le_bytes(c.try_into().expect("8 bytes")));
+        }
+    }
+    most
+}
+
 /// Ranks that are threads of one process: [`ThreadComm::group`] makes one handle per rank, each to be
 /// moved to its own thread. Messages are queued per (sender, receiver).
 #[derive(Debug)]
@@ -167,6 +179,7 @@ mod tests {
                     assert_eq!(got, vec![vec![prev as u8, 1], vec![prev as u8, 2]]);
                     let s = sum(&mut c, &[0.1 * (r as f64 + 1.0), 1.0]);
                     let flag = any(&mut c, r == 2);
+                    assert_eq!(max(&mut c, &[r as f64, -(r as f64)]), vec![2.0, 0.0]);
                     let gathered = c.gather(vec![r as u8]);
                     (r, s, flag, gathered)
                 })
