@@ -26,9 +26,13 @@ pub struct RunArgs {
     /// left, kinetic energy, contacts); on a terminal a progress bar is shown instead.
     #[arg(long, value_name = "SECONDS", default_value_t = 5.0, value_parser = parse_status_every)]
     status_every: f64,
-    /// Worker threads (default: the scenario's `threads`, else all cores).
+    /// Worker threads (default: the scenario's `threads`, else all cores); in an MPI job, of each rank.
     #[arg(long, value_parser = parse_threads)]
     threads: Option<usize>,
+    /// In an MPI job: the sub-domains along x, y and z (e.g. 2x1x1; their product is the number of ranks;
+    /// default: the cut with the least surface).
+    #[arg(long, value_name = "AxBxC", value_parser = parse_grid)]
+    grid: Option<[usize; 3]>,
     /// Print the final summary as JSON on stdout.
     #[arg(long)]
     json: bool,
@@ -64,9 +68,13 @@ pub struct BenchArgs {
     /// Number of timed steps.
     #[arg(long, default_value_t = 2000)]
     steps: u64,
-    /// Worker threads (default: all cores).
+    /// Worker threads (default: all cores); in an MPI job, of each rank.
     #[arg(long, value_parser = parse_threads)]
     threads: Option<usize>,
+    /// In an MPI job: the sub-domains along x, y and z (e.g. 2x1x1; their product is the number of ranks;
+    /// default: the cut with the least surface).
+    #[arg(long, value_name = "AxBxC", value_parser = parse_grid)]
+    grid: Option<[usize; 3]>,
     /// Integration scheme (default leapfrog-dkd; leapfrog-kdk is LIGGGHTS' velocity Verlet).
     #[arg(long, value_name = "ID", default_value = "leapfrog-dkd")]
     scheme: Scheme,
@@ -106,6 +114,15 @@ fn parse_threads(s: &str) -> Result<usize, String> {
     match s.parse::<usize>() {
         Ok(t) if (1..=MAX).contains(&t) => Ok(t),
         _ => Err(format!("'{s}' is not allowed: must be a whole number from 1 to {MAX}")),
+    }
+}
+
+/// Parses `AxBxC`, three whole numbers of at least 1.
+fn parse_grid(s: &str) -> Result<[usize; 3], String> {
+    let parts: Vec<Option<usize>> = s.split('x').map(|p| p.trim().parse().ok().filter(|&n| n >= 1)).collect();
+    match parts[..] {
+        [Some(a), Some(b), Some(c)] => Ok([a, b, c]),
+        _ => Err(format!("'{s}' is not allowed: must be AxBxC, three whole numbers of at least 1 (e.g. 2x1x1)")),
     }
 }
 
@@ -296,6 +313,7 @@ pub fn run(a: RunArgs) -> Result<(), CliError> {
         threads: a.threads,
         resume: a.resume.is_some(),
         allow: a.allow_change.clone(),
+        grid: a.grid,
     };
     let Some((summary, _)) = simulate::run(&s, &opts)? else {
         // Another rank than 0 of a distributed run: rank 0 reports.
@@ -523,7 +541,7 @@ pub fn bench(a: BenchArgs) -> Result<(), CliError> {
         let _ = std::fs::remove_file(&input);
     }
     let s = built?;
-    let opts = RunOptions { out_dir: None, quiet: true, threads: a.threads, ..RunOptions::default() };
+    let opts = RunOptions { out_dir: None, quiet: true, threads: a.threads, grid: a.grid, ..RunOptions::default() };
     let Some((r, _)) = simulate::run(&s, &opts)? else {
         return Ok(());
     };

@@ -39,6 +39,8 @@ pub struct RunOptions {
     pub resume: bool,
     /// Differences from the checkpoint's run accepted on resume (`--allow-change`).
     pub allow: Vec<checkpoint::Change>,
+    /// In an MPI job: the sub-domains along each axis (`None`: the least surface).
+    pub grid: Option<[usize; 3]>,
 }
 
 /// The sub-domains of a run shared among ranks, and what the ranks exchanged.
@@ -627,7 +629,7 @@ fn run_in_pool(
             None => sim.run(steps, &mut list, store, Some(&stop)).map_err(|e| CliError::Output(e.0))?,
             Some(comm) => {
                 let every = o.checkpoint_every.filter(|&k| k > 0 && opts.out_dir.is_some());
-                let mut part = Partitioned::new(sim, comm)?;
+                let mut part = Partitioned::with_grid(sim, comm, opts.grid)?;
                 let loop_start = Instant::now();
                 let end = part.run(steps, &mut list, store, every, Some(&stop)).map_err(|e| CliError::Output(e.0))?;
                 if !matches!(end, DistributedEnd::BlowUp { .. }) {

@@ -118,6 +118,9 @@ fn two_and_three_ranks_give_the_single_process_run_and_the_same_files() {
         let o = sable(ranks, &["run", &file, "--out", out.to_str().unwrap(), "--json"]);
         let s = summary(&o);
         assert_eq!(s["ranks"], ranks, "{}", String::from_utf8_lossy(&o.stdout));
+        // The long periodic axis is cut; each rank holds ghosts from both sides.
+        assert_eq!(s["decomposition"]["dims"], serde_json::json!([ranks, 1, 1]));
+        assert!(s["decomposition"]["handed_over"].as_u64().unwrap() > 10, "beads crossed sub-domains");
         same_run(&s, &one, &format!("{ranks} ranks"));
         // The energy balance holds as well: the contacts' work travels with the beads.
         let drift = s["energy_balance_drift"].as_f64().unwrap().abs();
@@ -133,6 +136,39 @@ fn two_and_three_ranks_give_the_single_process_run_and_the_same_files() {
         let vtp = std::fs::read_to_string(out.join("particles_000004000.vtp")).unwrap();
         assert!(vtp.contains("NumberOfPoints=\"400\""), "the final snapshot holds every bead");
     }
+}
+
+#[test]
+fn a_grid_that_does_not_fit_the_ranks_is_refused_with_one_message() {
+    let d = tmp("mpi_grid");
+    let file = write(&d, "bed.toml", &bed(0.004));
+    let o = sable(2, &["run", &file, "--grid", "3x1x1", "--quiet"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert_eq!(err.matches("error: invalid grid").count(), 1, "{err}");
+    assert!(err.contains("3x1x1") && err.contains("number of ranks, 2"), "{err}");
+    // Cut along y instead of x: the same run.
+    let x = summary(&sable(2, &["run", &file, "--json", "--quiet"]));
+    let y = summary(&sable(2, &["run", &file, "--grid", "1x2x1", "--json", "--quiet"]));
+    assert_eq!(y["decomposition"]["dims"], serde_json::json!([1, 2, 1]));
+    same_run(&x, &y, "cut along y");
+}
+
+#[test]
+fn a_blow_up_on_one_rank_stops_every_rank_with_one_message_and_status_3() {
+    let d = tmp("mpi_blowup");
+    // Thrown upwards at 5 m/s, the beads leave the 30 mm high domain through its top after about 4 ms.
+    let up = bed(0.008).replace("velocity = [0.3, 0.0, -0.5]", "velocity = [0.3, 0.0, 5.0]");
+    let file = write(&d, "up.toml", &up);
+    let one = sable(1, &["run", &file, "--quiet"]);
+    let o = sable(2, &["run", &file, "--quiet"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!((one.status.code(), o.status.code()), (Some(3), Some(3)), "{err}");
+    assert_eq!(err.matches("error: blow-up at step").count(), 1, "{err}");
+    assert!(err.contains("left the domain") && err.contains("particle id"), "{err}");
+    // At the step the single process fails.
+    let step = |text: &str| text.split("blow-up at step ").nth(1).unwrap().split(' ').next().unwrap().to_string();
+    assert_eq!(step(&err), step(&String::from_utf8_lossy(&one.stderr)));
 }
 
 #[test]

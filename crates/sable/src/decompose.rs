@@ -108,7 +108,13 @@ impl<C: Comm> Partitioned<C> {
     /// checkpoint) among the ranks of `comm`: this rank keeps its sub-domain's particles and its ghosts,
     /// with their histories. The sub-domains cut the periodic box along periodic axes and, along the
     /// others, the integrator's domain where finite, else the particles' extent.
-    pub fn new(mut global: Simulation, comm: C) -> Result<Self, ParamError> {
+    pub fn new(global: Simulation, comm: C) -> Result<Self, ParamError> {
+        Self::with_grid(global, comm, None)
+    }
+
+    /// [`Partitioned::new`] with `dims` sub-domains along x, y and z (their product the number of ranks;
+    /// `None`: the cut with the least surface, [`Grid::new`]).
+    pub fn with_grid(mut global: Simulation, comm: C, dims: Option<[usize; 3]>) -> Result<Self, ParamError> {
         check_supported(&global)?;
         let sys = &global.system;
         let p = sys.particles();
@@ -128,7 +134,10 @@ impl<C: Comm> Partitioned<C> {
                 (lo[k], hi[k]) = (b.lo()[k], b.lo()[k] + b.lengths()[k]);
             }
         }
-        let grid = Grid::new(comm.size(), lo, hi, axes)?;
+        let grid = match dims {
+            Some(d) => Grid::with_dims(comm.size(), d, lo, hi, axes)?,
+            None => Grid::new(comm.size(), lo, hi, axes)?,
+        };
         let r_max = p.radius.iter().copied().fold(0.0, f64::max);
         let skin = contacts.neighbor_list().skin();
         let halo = 2.0 * r_max + skin;
@@ -233,8 +242,12 @@ impl<C: Comm> Partitioned<C> {
         let t0 = Instant::now();
         self.refresh_ghosts();
         let sys = &mut self.sim.system;
-        // The state after the step, ghosts included now that they hold their owners' values.
-        sys.checked = None;
+        // The step's last pass checked every local particle: the owned ones as they are, the ghosts before
+        // their owners' values replaced theirs. Healthy, it stands (each ghost is checked by its owner); a
+        // failure there may be a ghost's own wrong values, so the state is checked again as it now is.
+        if sys.checked.is_some_and(|(_, ok)| !ok) {
+            sys.checked = None;
+        }
         let failure = sys.health(self.sim.integrator.domain()).map(|f| {
             let id = match f {
                 crate::Failure::NonFinite { i } | crate::Failure::OutOfDomain { i, .. } => Some(sys.particles().id[i]),

@@ -60,6 +60,34 @@ impl Grid {
         Ok(Grid { dims, lo, hi, periodic })
     }
 
+    /// The grid of `dims` sub-domains of the box `[lo, hi]` (m), for `ranks` ranks: their product must be
+    /// `ranks`, and an axis of zero length cannot be cut.
+    pub fn with_dims(
+        ranks: usize,
+        dims: [usize; 3],
+        lo: DVec3,
+        hi: DVec3,
+        periodic: [bool; 3],
+    ) -> Result<Self, ParamError> {
+        let g = Grid::new(1, lo, hi, periodic)?;
+        let shown = format!("{}x{}x{}", dims[0], dims[1], dims[2]);
+        if dims.iter().product::<usize>() != ranks {
+            return Err(ParamError::new(
+                "grid",
+                shown,
+                format!("sub-domains whose product is the number of ranks, {ranks}"),
+            ));
+        }
+        if (0..3).any(|k| dims[k] > 1 && hi[k] - lo[k] <= 0.0) {
+            return Err(ParamError::new(
+                "grid",
+                shown,
+                "no cut along an axis of zero length (the particles' extent there)",
+            ));
+        }
+        Ok(Grid { dims, ..g })
+    }
+
     /// Sub-domains along each axis.
     pub fn dims(&self) -> [usize; 3] {
         self.dims
@@ -188,6 +216,10 @@ mod tests {
         assert!(Grid::new(4, DVec3::ZERO, DVec3::new(1.0, 0.0, 0.0), [false; 3]).is_ok());
         assert_eq!(Grid::new(4, DVec3::ZERO, DVec3::new(1.0, 0.0, 0.0), [false; 3]).unwrap().dims(), [4, 1, 1]);
         assert!(Grid::new(0, DVec3::ZERO, DVec3::ONE, [false; 3]).is_err());
+        let g = Grid::with_dims(4, [1, 4, 1], DVec3::ZERO, DVec3::new(4.0, 1.0, 1.0), [false; 3]).unwrap();
+        assert_eq!(g.owner(DVec3::new(3.9, 0.6, 0.5)), 2);
+        assert!(Grid::with_dims(4, [2, 1, 1], DVec3::ZERO, DVec3::ONE, [false; 3]).is_err());
+        assert!(Grid::with_dims(2, [1, 1, 2], DVec3::ZERO, DVec3::new(1.0, 1.0, 0.0), [false; 3]).is_err());
     }
 
     #[test]
