@@ -341,3 +341,77 @@ fn the_distributed_loop_records_on_rank_0_and_a_stop_on_one_rank_stops_all_at_on
         }
     }
 }
+
+/// The falling gas without periodic axes, in a box of planes whose floor is a triangle mesh (two
+/// triangles per 2 mm square, reaching beyond the box), so that the spheres meet its faces, edges and
+/// vertices on both sides of the sub-domain boundary.
+fn gas_on_a_mesh() -> Simulation {
+    let mut sim = falling_gas();
+    let (lx, ly) = (16e-3, 6e-3);
+    let (nx, ny) = (10, 5);
+    let (x0, y0, w, d) = (-2e-3, -2e-3, lx + 4e-3, ly + 4e-3);
+    let mut v = Vec::new();
+    for j in 0..=ny {
+        for i in 0..=nx {
+            v.push(DVec3::new(x0 + w * i as f64 / nx as f64, y0 + d * j as f64 / ny as f64, 0.0));
+        }
+    }
+    let id = |i: usize, j: usize| (j * (nx + 1) + i) as u32;
+    let mut t = Vec::new();
+    for j in 0..ny {
+        for i in 0..nx {
+            t.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
+            t.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
+        }
+    }
+    let mesh = sable::mesh::TriMesh::new(v, t, 2.0 * R).unwrap();
+    let floor = Wall::new(
+        sable::wall::Shape::Mesh {
+            mesh: std::sync::Arc::new(mesh),
+            rotation: glam::DQuat::IDENTITY,
+            offset: DVec3::ZERO,
+        },
+        0,
+    );
+    let plane = |p: DVec3, n: DVec3| Wall::plane(p, n, DVec3::ZERO, 0);
+    let walls = vec![
+        floor,
+        plane(DVec3::ZERO, DVec3::Y),
+        plane(DVec3::new(0.0, ly, 0.0), -DVec3::Y),
+        plane(DVec3::ZERO, DVec3::X),
+        plane(DVec3::new(lx + 1e-3, 0.0, 0.0), -DVec3::X),
+    ];
+    let c = sim.system.contacts().unwrap();
+    let contacts = Contacts::new(c.model().clone(), c.materials().clone(), walls, 0.2e-3).unwrap();
+    let sys = System::with_contacts(sim.system.particles().clone(), sim.system.field().clone(), contacts).unwrap();
+    sim.system = sys;
+    sim
+}
+
+#[test]
+fn a_mesh_floor_is_held_by_every_rank_and_its_contacts_keep_their_histories() {
+    let start = gas_on_a_mesh();
+    let steps = 3000;
+    let mut single = start.clone();
+    run_single(&mut single, steps);
+    let (split, moved) = run_ranks(&start, 2, steps);
+    assert!(moved > 10, "particles crossed sub-domains ({moved})");
+    let [dx, dv, dw] = largest_differences(split.system.particles(), single.system.particles(), 1e9);
+    assert!(dx < 1e-12 && dv < 1e-9 && dw < 1e-5, "{dx:e} m, {dv:e} m/s, {dw:e} rad/s");
+    // Every mesh contact, with its history and normal, as in one process.
+    let mesh_contacts = |sim: &Simulation| {
+        let c = sim.system.contacts().unwrap();
+        let mut w: Vec<_> = c.histories_of(sim.system.particles(), |_| true).1;
+        w.retain(|h| h.wall == 0 && h.touching);
+        w.sort_by_key(|h| (h.id, h.rank));
+        w
+    };
+    let (a, b) = (mesh_contacts(&split), mesh_contacts(&single));
+    // (A gas: at any instant a dozen spheres touch the floor, 12 at the end.)
+    assert!(a.len() >= 8 && a.iter().all(|h| h.history.length() > 0.0), "spheres on the mesh: {a:?}");
+    assert_eq!(a.len(), b.len());
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!((x.id, x.rank), (y.id, y.rank));
+        assert!((x.history - y.history).length() < 1e-15 && (x.normal - y.normal).length() < 1e-12, "{x:?} {y:?}");
+    }
+}
