@@ -382,7 +382,7 @@ fn gas_on_a_mesh() -> Simulation {
         plane(DVec3::new(lx + 1e-3, 0.0, 0.0), -DVec3::X),
     ];
     let c = sim.system.contacts().unwrap();
-    let contacts = Contacts::new(c.model().clone(), c.materials().clone(), walls, 0.2e-3).unwrap();
+    let contacts = Contacts::new(*c.model(), c.materials().clone(), walls, 0.2e-3).unwrap();
     let sys = System::with_contacts(sim.system.particles().clone(), sim.system.field().clone(), contacts).unwrap();
     sim.system = sys;
     sim
