@@ -578,21 +578,31 @@ fn run_in_pool(
         return Err(CliError::Input("--resume needs an output directory".into()));
     }
     let mut outputs: Vec<Box<dyn Output>> = Vec::new();
+    // Shared among ranks: each rank writes its piece of every particle snapshot, rank 0 the `.pvtp` that
+    // gathers them and the `.pvd` collection (with the entries a resumed run keeps).
+    let mut pieces: Vec<PieceOutput> = Vec::new();
+    if let (Some(c), Some(every), Some(d)) = (&comm, o.vtk_every.filter(|&k| k > 0), &opts.out_dir) {
+        let pvd = if root { pvd.clone() } else { Vec::new() };
+        pieces.push(PieceOutput { dir: d.clone(), every, last: steps, rank: c.rank(), ranks: c.size(), pvd });
+    }
     if let (Some(every), Some(d)) = (vtk_every, &dir) {
         // The meshes' snapshots are at the particles' steps: on resume, those of the kept particle snapshots.
         let meshes = vtk::has_meshes(&sim.system).then(|| {
             pvd.iter()
-                .map(|(t, f)| (*t, f.replace("particles_", "meshes_")))
+                .map(|(t, f)| (*t, f.replace("particles_", "meshes_").replace(".pvtp", ".vtp")))
                 .filter(|(_, f)| d.join(f).exists())
                 .collect()
         });
         let contacts = o.contact_network.then(|| {
             pvd.iter()
-                .map(|(t, f)| (*t, f.replace("particles_", "contacts_")))
+                .map(|(t, f)| (*t, f.replace("particles_", "contacts_").replace(".pvtp", ".vtp")))
                 .filter(|(_, f)| d.join(f).exists())
                 .collect()
         });
-        outputs.push(Box::new(VtkOutput { dir: d.clone(), every, last: steps, pvd, meshes, contacts }));
+        // Shared among ranks, the particles are written in pieces, one per rank (`PieceOutput`).
+        let particles = comm.is_none();
+        let pvd = if particles { pvd } else { Vec::new() };
+        outputs.push(Box::new(VtkOutput { dir: d.clone(), every, last: steps, particles, pvd, meshes, contacts }));
     }
     let mut grains: Vec<CoarseGrainOutput> = Vec::new();
     if let Some(d) = &dir {
@@ -631,7 +641,10 @@ fn run_in_pool(
                 let every = o.checkpoint_every.filter(|&k| k > 0 && opts.out_dir.is_some());
                 let mut part = Partitioned::with_grid(sim, comm, opts.grid)?;
                 let loop_start = Instant::now();
-                let end = part.run(steps, &mut list, store, every, Some(&stop)).map_err(|e| CliError::Output(e.0))?;
+                let mut piece_list: Vec<&mut dyn Output> = pieces.iter_mut().map(|p| p as &mut dyn Output).collect();
+                let end = part
+                    .run(steps, &mut list, &mut piece_list, store, every, Some(&stop))
+                    .map_err(|e| CliError::Output(e.0))?;
                 if !matches!(end, DistributedEnd::BlowUp { .. }) {
                     let done = steps.saturating_sub(first_step - 1);
                     decomposition = Some(DecompositionSummary::of(&mut part, loop_start.elapsed().as_secs_f64(), done));
@@ -861,6 +874,8 @@ struct VtkOutput {
     every: u64,
     /// The run's last step: the final state is written whatever `every` is.
     last: u64,
+    /// Whether it writes the particles (not when each rank writes its piece, [`PieceOutput`]).
+    particles: bool,
     pvd: PvdEntries,
     /// With triangle meshes: their surfaces at the same steps (`meshes_<step>.vtp`, `meshes.pvd`).
     meshes: Option<PvdEntries>,
@@ -870,15 +885,18 @@ struct VtkOutput {
 
 impl Output for VtkOutput {
     fn needs_state(&self, step: u64) -> bool {
-        step.is_multiple_of(self.every) || step == self.last
+        let writes = self.particles || self.meshes.is_some() || self.contacts.is_some();
+        writes && (step.is_multiple_of(self.every) || step == self.last)
     }
 
     fn record(&mut self, step: u64, sys: &System, it: &Integrator) -> Result<(), OutputError> {
         if step.is_multiple_of(self.every) || step == self.last {
-            let name = format!("particles_{step:09}.vtp");
-            vtk::write_vtp(&self.dir.join(&name), sys, &it.contact_forces()).map_err(output_error)?;
-            self.pvd.push((sys.time, name));
-            vtk::write_pvd(&self.dir.join("particles.pvd"), &self.pvd).map_err(output_error)?;
+            if self.particles {
+                let name = format!("particles_{step:09}.vtp");
+                vtk::write_vtp(&self.dir.join(&name), sys, &it.contact_forces()).map_err(output_error)?;
+                self.pvd.push((sys.time, name));
+                vtk::write_pvd(&self.dir.join("particles.pvd"), &self.pvd).map_err(output_error)?;
+            }
             if let Some(meshes) = &mut self.meshes {
                 let name = format!("meshes_{step:09}.vtp");
                 vtk::write_meshes(&self.dir.join(&name), sys).map_err(output_error)?;
@@ -891,6 +909,39 @@ impl Output for VtkOutput {
                 contacts.push((sys.time, name));
                 vtk::write_pvd(&self.dir.join("contacts.pvd"), contacts).map_err(output_error)?;
             }
+        }
+        Ok(())
+    }
+}
+
+/// In a run shared among ranks: this rank's piece of each particle snapshot (`particles_<step>_<rank>.vtp`,
+/// its own particles with the contact forces of its last evaluation), every `every` steps and at the
+/// run's last step; on rank 0 also the `.pvtp` of the pieces and the `particles.pvd` collection of those.
+struct PieceOutput {
+    dir: PathBuf,
+    every: u64,
+    last: u64,
+    rank: usize,
+    ranks: usize,
+    pvd: PvdEntries,
+}
+
+impl Output for PieceOutput {
+    fn needs_state(&self, step: u64) -> bool {
+        step.is_multiple_of(self.every) || step == self.last
+    }
+
+    fn record(&mut self, step: u64, sys: &System, it: &Integrator) -> Result<(), OutputError> {
+        if !self.needs_state(step) {
+            return Ok(());
+        }
+        let piece = vtk::piece_name(step, self.rank);
+        vtk::write_vtp(&self.dir.join(piece), sys, &it.contact_forces()).map_err(output_error)?;
+        if self.rank == 0 {
+            let name = format!("particles_{step:09}.pvtp");
+            vtk::write_pvtp(&self.dir.join(&name), step, self.ranks).map_err(output_error)?;
+            self.pvd.push((sys.time, name));
+            vtk::write_pvd(&self.dir.join("particles.pvd"), &self.pvd).map_err(output_error)?;
         }
         Ok(())
     }

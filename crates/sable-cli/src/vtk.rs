@@ -90,6 +90,35 @@ pub fn write_vtp(path: &Path, sys: &System, force: &[DVec3]) -> Result<(), CliEr
     write_atomic(path, s.as_bytes())
 }
 
+/// The name of rank `rank`'s piece of the particle snapshot of step `step` in a run shared among ranks.
+pub fn piece_name(step: u64, rank: usize) -> String {
+    format!("particles_{step:09}_{rank}.vtp")
+}
+
+/// Writes the parallel collection `path` (`.pvtp`) of the particle snapshot of step `step`, written in
+/// `ranks` pieces ([`piece_name`], in the same directory; their arrays as [`write_vtp`] writes them).
+pub fn write_pvtp(path: &Path, step: u64, ranks: usize) -> Result<(), CliError> {
+    let mut s = String::from("<?xml version=\"1.0\"?>\n");
+    s.push_str("<VTKFile type=\"PPolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n");
+    s.push_str("<PPolyData GhostLevel=\"0\">\n<PPointData Scalars=\"radius\" Vectors=\"velocity\">\n");
+    for (name, ty, comps) in [
+        ("radius", "Float64", 1),
+        ("velocity", "Float64", 3),
+        ("angular_velocity", "Float64", 3),
+        ("force", "Float64", 3),
+        ("material", "Int32", 1),
+        ("id", "Int64", 1),
+    ] {
+        let _ = writeln!(s, "<PDataArray type=\"{ty}\" Name=\"{name}\" NumberOfComponents=\"{comps}\"/>");
+    }
+    s.push_str("</PPointData>\n<PPoints>\n<PDataArray type=\"Float64\" Name=\"Points\" NumberOfComponents=\"3\"/>\n</PPoints>\n");
+    for r in 0..ranks {
+        let _ = writeln!(s, "<Piece Source=\"{}\"/>", piece_name(step, r));
+    }
+    s.push_str("</PPolyData>\n</VTKFile>\n");
+    write_atomic(path, s.as_bytes())
+}
+
 /// A simulated time as ParaView's time axis shows it: the clock's sum of steps rounded to 12 significant
 /// digits (0.3 rather than 0.30000000000021737; steps of 1e-12 of the time are still told apart).
 pub fn tidy_time(t: f64) -> f64 {
@@ -167,12 +196,27 @@ pub fn write_meshes(path: &Path, sys: &System) -> Result<(), CliError> {
 }
 
 /// The step of a snapshot file this module writes (`particles_`, `meshes_`, `contacts_<step>.vtp`,
-/// `cg_<name>_<step>.vti`, the step in 9 or more digits), `None` for any other name.
+/// `cg_<name>_<step>.vti`, and in a run shared among ranks `particles_<step>.pvtp` with its pieces
+/// `particles_<step>_<rank>.vtp`; the step in 9 or more digits), `None` for any other name.
 pub fn snapshot_step(name: &str) -> Option<u64> {
     let digits = match name.strip_prefix("cg_") {
         Some(rest) => rest.strip_suffix(".vti")?.rsplit_once('_')?.1,
         None => {
-            ["particles_", "meshes_", "contacts_"].iter().find_map(|p| name.strip_prefix(p))?.strip_suffix(".vtp")?
+            let rest = ["particles_", "meshes_", "contacts_"].iter().find_map(|p| name.strip_prefix(p))?;
+            match rest.strip_suffix(".pvtp").filter(|_| name.starts_with("particles_")) {
+                Some(step) => step,
+                None => {
+                    let stem = rest.strip_suffix(".vtp")?;
+                    match stem.split_once('_') {
+                        // A rank's piece: the rank after the step.
+                        Some((step, rank)) if name.starts_with("particles_") => {
+                            (!rank.is_empty() && rank.bytes().all(|b| b.is_ascii_digit())).then_some(step)?
+                        }
+                        Some(_) => return None,
+                        None => stem,
+                    }
+                }
+            }
         }
     };
     (digits.len() >= 9 && digits.bytes().all(|b| b.is_ascii_digit())).then(|| digits.parse().ok()).flatten()
@@ -300,4 +344,33 @@ pub fn write_vti(path: &Path, fields: &sable::coarse::Fields) -> Result<(), CliE
     f64_array(&mut s, "deviatoric_stress", 1, stress.iter().map(sable::measure::deviatoric));
     s.push_str("</PointData>\n<CellData>\n</CellData>\n</Piece>\n</ImageData>\n</VTKFile>\n");
     write_atomic(path, s.as_bytes())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn snapshot_names_give_their_steps_and_nothing_else_does() {
+        let steps: Vec<Option<u64>> = [
+            "particles_000001200.vtp",
+            "particles_000001200.pvtp",
+            "particles_000001200_3.vtp",
+            "meshes_000001200.vtp",
+            "contacts_000001200.vtp",
+            "cg_bed_000001200.vti",
+            "meshes_000001200_3.vtp",
+            "meshes_000001200.pvtp",
+            "particles_000001200_.vtp",
+            "particles_000001200_x.vtp",
+            "particles_1200.vtp",
+            "particles.pvd",
+        ]
+        .iter()
+        .map(|n| snapshot_step(n))
+        .collect();
+        let s = Some(1200);
+        assert_eq!(steps, vec![s, s, s, s, s, s, None, None, None, None, None, None]);
+        assert_eq!(piece_name(1200, 3), "particles_000001200_3.vtp");
+    }
 }

@@ -133,8 +133,20 @@ fn two_and_three_ranks_give_the_single_process_run_and_the_same_files() {
             );
             assert_eq!(a.lines().count(), b.lines().count(), "{ranks} ranks: {f}");
         }
-        let vtp = std::fs::read_to_string(out.join("particles_000004000.vtp")).unwrap();
-        assert!(vtp.contains("NumberOfPoints=\"400\""), "the final snapshot holds every bead");
+        // Each snapshot in one piece per rank, gathered by a `.pvtp` that the collection lists; the
+        // pieces hold every bead once.
+        let pvtp = std::fs::read_to_string(out.join("particles_000004000.pvtp")).unwrap();
+        let points: usize = (0..ranks)
+            .map(|r| {
+                let piece = format!("particles_000004000_{r}.vtp");
+                assert!(pvtp.contains(&format!("<Piece Source=\"{piece}\"/>")), "{pvtp}");
+                let text = std::fs::read_to_string(out.join(&piece)).unwrap();
+                text.split("NumberOfPoints=\"").nth(1).unwrap().split('"').next().unwrap().parse::<usize>().unwrap()
+            })
+            .sum();
+        assert_eq!(points, 400, "the final snapshot holds every bead");
+        let pvd = std::fs::read_to_string(out.join("particles.pvd")).unwrap();
+        assert!(pvd.contains("file=\"particles_000004000.pvtp\"") && !out.join("particles_000004000.vtp").exists());
     }
 }
 

@@ -522,6 +522,18 @@ impl<C: Comm> Partitioned<C> {
         (self.send, self.recv) = (send, recv);
     }
 
+    /// This rank's own particles alone, with their contact state and the integrator's buffers (the last
+    /// evaluation's complete forces among them): what it writes of the run when each rank writes its
+    /// piece. A copy.
+    pub fn owned_view(&self) -> Simulation {
+        let mut view = self.sim.clone();
+        let mine: Vec<usize> = (0..self.owned.len()).filter(|&i| self.owned[i]).collect();
+        let n = view.system.particles().len();
+        view.system.hand_over(&mine);
+        view.integrator.select(&mine, n);
+        view
+    }
+
     /// The whole run on rank 0 (`None` on the others): every rank's owned particles, in id order, with
     /// their histories in a list just built, ready to be written or checkpointed (its checkpoint resumes
     /// with any number of ranks, one process included). A collective call.

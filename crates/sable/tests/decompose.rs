@@ -279,6 +279,23 @@ impl sable::Output for MeanHeight {
     }
 }
 
+/// The ids a rank's piece held at each step of a multiple of 200.
+#[derive(Default)]
+struct PieceIds(Vec<(u64, Vec<u64>)>);
+
+impl sable::Output for PieceIds {
+    fn record(&mut self, step: u64, sys: &System, _: &Integrator) -> Result<(), sable::run::OutputError> {
+        if step.is_multiple_of(200) {
+            self.0.push((step, sys.particles().id.clone()));
+        }
+        Ok(())
+    }
+
+    fn needs_state(&self, step: u64) -> bool {
+        step.is_multiple_of(200)
+    }
+}
+
 struct Memory(Vec<Vec<u8>>);
 
 impl sable::run::CheckpointStore for Memory {
@@ -308,13 +325,21 @@ fn the_distributed_loop_records_on_rank_0_and_a_stop_on_one_rank_stops_all_at_on
                 // Rank 1 alone raises its stop flag after the first run: both stop after the same step.
                 let stop = AtomicBool::new(false);
                 let mut outputs: Vec<&mut dyn sable::Output> = if rank == 0 { vec![&mut heights] } else { vec![] };
-                let end = part.run(400, &mut outputs, (rank == 0).then_some(&mut store as _), Some(150), Some(&stop));
+                let mut ids = PieceIds::default();
+                let end = part.run(
+                    400,
+                    &mut outputs,
+                    &mut [&mut ids],
+                    (rank == 0).then_some(&mut store as _),
+                    Some(150),
+                    Some(&stop),
+                );
                 assert!(matches!(end, Ok(DistributedEnd::Done(_))));
                 if rank == 1 {
                     stop.store(true, Ordering::Relaxed);
                 }
                 let mut outputs: Vec<&mut dyn sable::Output> = vec![];
-                let end = part.run(800, &mut outputs, None, Some(150), Some(&stop)).unwrap();
+                let end = part.run(800, &mut outputs, &mut [], None, Some(150), Some(&stop)).unwrap();
                 let step = match end {
                     DistributedEnd::Interrupted { step, gathered } => {
                         assert_eq!(gathered.is_some(), rank == 0);
@@ -322,12 +347,14 @@ fn the_distributed_loop_records_on_rank_0_and_a_stop_on_one_rank_stops_all_at_on
                     }
                     other => panic!("{other:?}"),
                 };
-                (rank, heights.rows, store.0.len(), step)
+                (rank, heights.rows, store.0.len(), step, ids.0)
             })
         })
         .collect();
+    let mut pieces: Vec<(u64, Vec<u64>)> = Vec::new();
     for t in threads {
-        let (rank, rows, stored, step) = t.join().unwrap();
+        let (rank, rows, stored, step, ids) = t.join().unwrap();
+        pieces.extend(ids);
         assert_eq!(step, 401, "rank {rank} stopped after the first step of the second run");
         if rank == 0 {
             // Steps 0..400 by 100, as the single process recorded them, to round-off.
@@ -339,6 +366,12 @@ fn the_distributed_loop_records_on_rank_0_and_a_stop_on_one_rank_stops_all_at_on
             // Checkpoints at steps 150 and 300 of the first run.
             assert_eq!(stored, 2);
         }
+    }
+    // Each rank's piece holds its own particles: together, every particle once, at steps 0, 200, 400.
+    for step in [0, 200, 400] {
+        let mut all: Vec<u64> = pieces.iter().filter(|(s, _)| *s == step).flat_map(|(_, ids)| ids.clone()).collect();
+        all.sort_unstable();
+        assert_eq!(all, (0..start.system.particles().len() as u64).collect::<Vec<_>>(), "step {step}");
     }
 }
 

@@ -34,6 +34,8 @@ impl<C: Comm> Partitioned<C> {
     /// step (gathered only at the steps some output [`Output::needs_state`]; the others get the last
     /// gathered state) and stores a checkpoint of the whole run every `checkpoint_every` steps and when
     /// a stop is agreed; the other ranks pass no outputs and no store, and the same `checkpoint_every`.
+    /// Every rank hands its own particles ([`Partitioned::owned_view`]) to its `pieces` (its share of a
+    /// snapshot written in pieces), at the steps they need the state.
     /// `stop` is this rank's stop flag; a raised flag on any rank stops every rank at the same step.
     /// Fails, on rank 0 only, when an output or the store fails: the caller must then end the other
     /// ranks (the `sable` command aborts the MPI job).
@@ -41,6 +43,7 @@ impl<C: Comm> Partitioned<C> {
         &mut self,
         last_step: u64,
         outputs: &mut [&mut dyn Output],
+        pieces: &mut [&mut dyn Output],
         mut store: Option<&mut dyn CheckpointStore>,
         checkpoint_every: Option<u64>,
         stop: Option<&AtomicBool>,
@@ -57,6 +60,10 @@ impl<C: Comm> Partitioned<C> {
                 o.record(0, &g.system, &g.integrator)?;
             }
         }
+        // (After the gather above: rank 0 has set up the output directory by then.)
+        if self.sim.system.steps == 0 {
+            self.record_pieces(0, pieces)?;
+        }
         for step in self.sim.system.steps + 1..=last_step {
             let want = rank0 && outputs.iter().any(|o| o.needs_state(step));
             let ask = stop.is_some_and(|f| f.load(Ordering::Relaxed));
@@ -64,12 +71,17 @@ impl<C: Comm> Partitioned<C> {
                 Ok(a) => a,
                 Err(failure) => {
                     flush(outputs)?;
+                    flush(pieces)?;
                     return Ok(DistributedEnd::BlowUp { step, failure });
                 }
             };
             let checkpoint_due = checkpoint_every.is_some_and(|k| step.is_multiple_of(k));
             if agreed.want || checkpoint_due || agreed.stop || step == last_step {
                 last = self.gather();
+            }
+            self.record_pieces(step, pieces)?;
+            if checkpoint_due || agreed.stop || step == last_step {
+                flush(pieces)?;
             }
             if let Some(g) = &last {
                 for o in outputs.iter_mut() {
@@ -88,5 +100,15 @@ impl<C: Comm> Partitioned<C> {
         }
         flush(outputs)?;
         Ok(DistributedEnd::Done(last))
+    }
+
+    /// Hands this rank's own particles to the `pieces` that need the state at `step` (to all of them
+    /// then: one copy of the state).
+    fn record_pieces(&mut self, step: u64, pieces: &mut [&mut dyn Output]) -> Result<(), OutputError> {
+        if !pieces.iter().any(|o| o.needs_state(step)) {
+            return Ok(());
+        }
+        let view = self.owned_view();
+        pieces.iter_mut().try_for_each(|o| o.record(step, &view.system, &view.integrator))
     }
 }
