@@ -229,3 +229,98 @@ fn sigterm_to_mpirun_checkpoints_every_rank_at_one_step_and_stops() {
     let resumed = summary(&sable(1, &["run", &short, "--resume", out.to_str().unwrap(), "--json", "--quiet"]));
     assert_eq!(resumed["steps"], 1000);
 }
+
+/// An array of a `.vtp` file as [`vtk`] writes it (binary, base64, a UInt64 byte count first): its raw
+/// little-endian 8-byte values.
+fn vtp_array(text: &str, name: &str) -> Vec<[u8; 8]> {
+    use base64::Engine as _;
+    let b64 =
+        text.split(&format!("Name=\"{name}\"")).nth(1).unwrap().split('>').nth(1).unwrap().split('<').next().unwrap();
+    let raw = base64::engine::general_purpose::STANDARD.decode(b64.trim()).unwrap();
+    raw[8..].chunks_exact(8).map(|c| c.try_into().unwrap()).collect()
+}
+
+/// The contact network of a `contacts_<step>.vtp`: (id_i, id_j) → tangential force, N.
+fn tangential_forces(path: &Path) -> std::collections::BTreeMap<(i64, i64), f64> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let ft = vtp_array(&text, "tangential_force");
+    let (i, j) = (vtp_array(&text, "id_i"), vtp_array(&text, "id_j"));
+    (0..ft.len()).map(|k| ((i64::from_le_bytes(i[k]), i64::from_le_bytes(j[k])), f64::from_le_bytes(ft[k]))).collect()
+}
+
+#[test]
+fn a_contact_sliding_across_the_boundary_keeps_its_tangential_force() {
+    // Two steel spheres, one on the other, on the floor of a cell periodic along x (16 mm, cut at 8 mm by
+    // two ranks); both slide along +x at 0.6 m/s, spinning slowly, so that the pair's and the floor's
+    // tangential springs are loaded below the Coulomb limit (they remember their past). They start 1.3 mm
+    // before the boundary, beyond rank 1's reach (2 R + skin = 1.1 mm), and end 0.2 mm past it: rank 1
+    // knows their histories only from what rank 0 hands over. Spectators at rest on both sides.
+    let r = 5e-4;
+    let (z0, z1) = (r * (1.0 - 1.7e-4), r * (3.0 - 3e-4));
+    let spectators: Vec<String> = (0..4)
+        .flat_map(|k| {
+            [format!("[{}, 0.003, {r}]", 0.002 + 1e-3 * k as f64), format!("[{}, 0.003, {r}]", 0.010 + 1e-3 * k as f64)]
+        })
+        .collect();
+    let n = 2 + spectators.len();
+    let zeros = vec!["[0.0, 0.0, 0.0]"; n - 2].join(", ");
+    let text = format!(
+        r#"
+[simulation]
+dt = 1e-6
+t_end = 2.5e-3
+skin = 1e-4
+threads = 1
+
+[fields]
+gravity = [0.0, 0.0, -9.81]
+
+[[material]]
+name = "steel"
+young = 2e8
+poisson = 0.3
+density = 7800.0
+restitution = 0.6
+friction = 0.4
+
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [0.016, 0.006, 0.004]
+periodic = [true, false, false]
+
+[[wall]]
+point = [0.0, 0.0, 0.0]
+normal = [0.0, 0.0, 1.0]
+
+[[particles]]
+kind = "list"
+radius = {r:e}
+positions = [[0.0067, 0.003, {z0:e}], [0.0067, 0.003, {z1:e}], {spectators}]
+velocities = [[0.6, 0.0, 0.0], [0.6, 0.0, 0.0], {zeros}]
+angular_velocities = [[0.0, 0.2, 0.0], [0.0, 0.2, 0.0], {zeros}]
+
+[output]
+vtk_every = 2500
+contact_network = true
+"#,
+        spectators = spectators.join(", ")
+    );
+    let d = tmp("mpi_slide");
+    let file = write(&d, "slide.toml", &text);
+    let one = summary(&sable(1, &["run", &file, "--out", d.join("one").to_str().unwrap(), "--json", "--quiet"]));
+    let two = summary(&sable(2, &["run", &file, "--out", d.join("two").to_str().unwrap(), "--json", "--quiet"]));
+    assert_eq!(two["decomposition"]["dims"], serde_json::json!([2, 1, 1]));
+    assert!(two["decomposition"]["handed_over"].as_u64().unwrap() >= 2, "both spheres changed rank: {two}");
+    same_run(&two, &one, "2 ranks");
+    let (a, b) = (
+        tangential_forces(&d.join("one/contacts_000002500.vtp")),
+        tangential_forces(&d.join("two/contacts_000002500.vtp")),
+    );
+    // The pair (ids 0 and 1) and sphere 0 on the floor (wall 0: id_j = -1).
+    for key in [(0, 1), (0, -1)] {
+        let (fa, fb) = (a[&key], b[&key]);
+        assert!(fa > 1e-7, "{key:?}: a loaded tangential spring ({fa:e} N)");
+        assert!((fa - fb).abs() <= 1e-9 * fa, "{key:?}: tangential force {fb:e} N on 2 ranks against {fa:e} N");
+    }
+    assert_eq!(a.len(), b.len());
+}
