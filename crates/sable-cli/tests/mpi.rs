@@ -177,7 +177,7 @@ fn a_blow_up_on_one_rank_stops_every_rank_with_one_message_and_status_3() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!((one.status.code(), o.status.code()), (Some(3), Some(3)), "{err}");
     assert_eq!(err.matches("error: blow-up at step").count(), 1, "{err}");
-    assert!(err.contains("left the domain") && err.contains("particle id"), "{err}");
+    assert!(err.contains("left the domain") && err.contains("rank's particle") && err.contains(" is id "), "{err}");
     // At the step the single process fails.
     let step = |text: &str| text.split("blow-up at step ").nth(1).unwrap().split(' ').next().unwrap().to_string();
     assert_eq!(step(&err), step(&String::from_utf8_lossy(&one.stderr)));

@@ -249,15 +249,19 @@ impl<C: Comm> Partitioned<C> {
             sys.checked = None;
         }
         let failure = sys.health(self.sim.integrator.domain()).map(|f| {
-            let id = match f {
-                crate::Failure::NonFinite { i } | crate::Failure::OutOfDomain { i, .. } => Some(sys.particles().id[i]),
-                _ => None,
+            use crate::Failure as F;
+            use crate::granular::Violation as V;
+            // The message numbers particles as this rank holds them: their ids name them in the run.
+            let named: Vec<usize> = match f {
+                F::NonFinite { i } | F::OutOfDomain { i, .. } => vec![i],
+                F::Contact(V::PairOverlap { i, j, .. }) => vec![i, j],
+                F::Contact(V::WallOverlap { i, .. } | V::MeshContacts { i, .. }) => vec![i],
+                F::EnergyGrowth { .. } => Vec::new(),
             };
+            let id = &sys.particles().id;
+            let ids: Vec<String> = named.iter().map(|&i| format!("this rank's particle {i} is id {}", id[i])).collect();
             let cause = crate::run::describe(&f, sys, &self.sim.integrator);
-            match id {
-                Some(id) => format!("{cause} (particle id {id})"),
-                None => cause,
-            }
+            if ids.is_empty() { cause } else { format!("{cause} ({})", ids.join(", ")) }
         });
         let next_eval = sys.time + 0.5 * self.sim.integrator.dt();
         let meshes = sys.contacts().expect("a granular system").meshes_moved(next_eval);
