@@ -587,7 +587,10 @@ pub fn scaling(a: ScalingArgs) -> Result<(), CliError> {
         return Err(CliError::Input("invalid --steps 0: must be at least 1".into()));
     }
     let mut points = Vec::new();
-    println!("{:>10} {:>8} {:>14} {:>16} {:>12}", "n", "threads", "s_per_step", "particle_steps/s", "contacts/p");
+    // In an MPI job, rank 0 alone prints (the other ranks get no results below).
+    if crate::ranks::rank_and_size().0 == 0 {
+        println!("{:>10} {:>8} {:>14} {:>16} {:>12}", "n", "threads", "s_per_step", "particle_steps/s", "contacts/p");
+    }
     for input in &a.inputs {
         let s = bench_scenario(input, a.steps, a.scheme, 5e-6, "lagged")?;
         let opts = RunOptions { out_dir: None, quiet: true, threads: a.threads, ..RunOptions::default() };
@@ -601,7 +604,9 @@ pub fn scaling(a: ScalingArgs) -> Result<(), CliError> {
         );
         points.push((r.n as f64, per_step));
     }
-    if let Some(path) = &a.plot {
+    if let Some(path) = &a.plot
+        && crate::ranks::rank_and_size().0 == 0
+    {
         crate::plot::scaling(path, &points)?;
         println!("wrote {}", path.display());
     }

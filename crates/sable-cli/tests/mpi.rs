@@ -324,3 +324,19 @@ contact_network = true
     }
     assert_eq!(a.len(), b.len());
 }
+
+#[test]
+fn bench_and_scaling_on_two_ranks_print_once_from_rank_0() {
+    let d = tmp("mpi_bench");
+    let packing = d.join("loose1000.csv");
+    let p = packing.to_str().unwrap();
+    let one = summary(&sable(1, &["bench", "--generate", "loose", "1000", "--save", p, "--steps", "100", "--json"]));
+    let two = summary(&sable(2, &["bench", "--input", p, "--steps", "100", "--threads", "1", "--json"]));
+    assert_eq!((two["ranks"].as_u64(), two["n"].as_u64()), (Some(2), Some(1000)));
+    same_run(&one, &two, "bench on 2 ranks");
+    let o = sable(2, &["scaling", "--input", p, "--steps", "20", "--threads", "1"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(out.lines().filter(|l| l.contains("particle_steps/s")).count(), 1, "{out}");
+    assert_eq!(out.lines().filter(|l| l.trim_start().starts_with("1000 ")).count(), 1, "{out}");
+}
