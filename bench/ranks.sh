@@ -26,7 +26,9 @@ for k in sys.argv[2].split('.'): d=d[k]
 print(d)" "$1" "$2"; }
 ratio() { awk -v a="$1" -v b="$2" 'BEGIN{printf "%.2f", a/b}'; }
 # LIGGGHTS' Comm share (% of its loop time) from the newest log of its runner.
-lcomm() { grep -h "^Comm" "$(ls -t "${LIGGGHTS_BENCH_TMP:-/tmp/liggghts_bench}"/log_*.txt | head -1)" | tail -1 | awk -F'|' '{print $NF}' | tr -d ' '; }
+# (Its timed run's line, the first: "Comm  time (%) = SECONDS (PERCENT)".)
+lcomm() { grep -h "^Comm" "$(ls -t "${LIGGGHTS_BENCH_TMP:-/tmp/liggghts_bench}"/log_*.txt | head -1)" | head -1 \
+  | sed 's/.*(\([^()]*\))[^()]*$/\1/'; }
 printf "%-7s %7s | %11s %11s %5s %6s | %11s %11s %5s %11s | %6s %8s %10s\n" kind n lig_1r lig_2r ratio comm% \
   sable_1r sable_2r ratio sable_2thr comm% ghosts bytes/step
 for c in "${cases[@]}"; do
