@@ -3,7 +3,8 @@
     sable run examples/periodic-bed.toml --out /tmp/pb
     xvfb-run -a pvpython bench/paraview_check.py /tmp/pb [--screenshots DIR]
 
-Checks that particles.pvd loads at its last time with the arrays sable writes, that the particle recipe
+Checks that particles.pvd loads at its last time with the arrays sable writes (every id once: a run shared
+among MPI ranks writes pieces gathered by a .pvtp), that the particle recipe
 printed by `sable run` (Point Gaussian, Shader Preset "Sphere", Gaussian Radius 1, "Scale By Array" on with
 radius, "Use Scale Function" off) exists as properties of this ParaView, that contacts.pvd (with
 contact_network) loads as lines with their cell data, and that every cg_<name>.pvd of a [[coarse_grain]] loads as image data with its dimensions and fields. With --screenshots, renders the
@@ -44,6 +45,16 @@ def main():
     for name, comps in want.items():
         if have.get(name) != comps:
             failures.append(f"particles: array {name} with {comps} components missing")
+    # Every particle once (a run written in pieces per rank too), and the contact forces written.
+    n = data.GetNumberOfPoints()
+    if have.get("id") == 1 and have.get("force") == 3:
+        ids = data.GetPointData().GetArray("id")
+        distinct = len({int(ids.GetValue(i)) for i in range(n)})
+        force = data.GetPointData().GetArray("force")
+        biggest = max((sum(force.GetComponent(i, k) ** 2 for k in range(3)) ** 0.5 for i in range(n)), default=0.0)
+        print(f"particles: {distinct} distinct ids, largest contact force {biggest:.4e} N")
+        if distinct != n:
+            failures.append(f"particles: {n} points but {distinct} distinct ids")
     view = GetActiveViewOrCreate("RenderView")
     shown = Show(particles, view)
     shown.SetRepresentationType("Point Gaussian")

@@ -37,7 +37,7 @@ use std::time::Instant;
 
 use glam::DVec3;
 
-pub use comm::{Comm, Single, ThreadComm, any, max, sum};
+pub use comm::{Comm, ThreadComm, any, max, sum};
 pub use driver::DistributedEnd;
 pub use grid::Grid;
 use wire::{Bundle, GHOST_VALUES, Row};
@@ -359,19 +359,35 @@ impl<C: Comm> Partitioned<C> {
         }
         // Every rank takes part in the exchanges below; a particle that went past its partners is
         // reported after them, by all ranks.
-        let mut to = Vec::with_capacity(self.partners.len());
+        // The histories of all that leave, found in one pass over the contacts, then each sent where its
+        // particles go (a pair whose two particles go to different ranks, to both).
         let mut gone = vec![false; p.len()];
+        let mut dest: HashMap<u64, usize> = HashMap::new();
         for (k, out) in leaving.iter().enumerate() {
-            let mut chosen = vec![false; p.len()];
             for &i in out {
-                chosen[i] = true;
                 gone[i] = true;
+                dest.insert(p.id[i], k);
             }
-            let (pairs, walls) = contacts.histories_of(p, |i| chosen[i]);
-            let rows = out.iter().map(|&i| Row::of(p, work, i)).collect();
-            let bytes = Bundle { rows, pairs, walls }.encode();
+        }
+        let (pairs, walls) = contacts.histories_of(p, |i| gone[i]);
+        let mut bundles: Vec<Bundle> = leaving
+            .iter()
+            .map(|out| Bundle { rows: out.iter().map(|&i| Row::of(p, work, i)).collect(), ..Default::default() })
+            .collect();
+        for h in pairs {
+            let (a, b) = (dest.get(&h.ids[0]).copied(), dest.get(&h.ids[1]).copied());
+            for k in a.into_iter().chain(b.filter(|&k| Some(k) != a)) {
+                bundles[k].pairs.push(h);
+            }
+        }
+        for w in walls {
+            bundles[dest[&w.id]].walls.push(w);
+        }
+        let mut to = Vec::with_capacity(self.partners.len());
+        for (k, b) in bundles.iter().enumerate() {
+            let bytes = b.encode();
             self.traffic.migration_bytes += bytes.len() as u64;
-            self.traffic.handed_over += out.len() as u64;
+            self.traffic.handed_over += b.rows.len() as u64;
             to.push((self.partners[k], bytes));
         }
         let arrived: Vec<Bundle> = self
@@ -451,8 +467,13 @@ impl<C: Comm> Partitioned<C> {
         {
             let (p, ..) = sys.parts_mut();
             for i in 0..p.len() {
-                let (r, _) = wanted[&p.id[i]];
+                let (r, owned) = wanted[&p.id[i]];
                 (p.pos[i], p.vel[i], p.omega[i]) = (r.init.pos, r.init.vel, r.init.omega);
+                // The work done on an owned particle as its last owner counted it (one that arrived was
+                // this rank's ghost, with a ghost's account).
+                if owned {
+                    it.set_work(i, r.work);
+                }
             }
         }
         // Appended in a fixed order (owned as listed, then ghosts by partner), so that the run is the
@@ -467,12 +488,6 @@ impl<C: Comm> Partitioned<C> {
             new_rows.extend(b.rows.iter().filter(|r| !present.contains(&r.id)));
         }
         append(sys, it, &new_rows);
-        // The work done on the particles that arrived, as their last owner counted it.
-        for i in 0..sys.particles().len() {
-            if let Some((r, true)) = wanted.get(&sys.particles().id[i]) {
-                it.set_work(i, r.work);
-            }
-        }
         // The histories of the particles that arrived replace whatever this rank had of their pairs.
         let arrived_ids: Vec<u64> = arrived.iter().flat_map(|b| b.rows.iter().map(|r| r.id)).collect();
         let (p, _, _, contacts) = sys.parts_mut();
@@ -550,10 +565,7 @@ impl<C: Comm> Partitioned<C> {
         let rows = mine.iter().map(|&i| Row::of(p, self.sim.integrator.work(), i)).collect();
         let bytes = Bundle { rows, pairs, walls }.encode();
         let all = self.comm.gather(bytes)?;
-        let mut sim = self.sim.clone();
-        let n = sim.system.particles().len();
-        sim.system.hand_over(&mine);
-        sim.integrator.select(&mine, n);
+        let mut sim = self.owned_view();
         let mut rows = Vec::new();
         let (mut ids, mut pairs, mut walls) = (Vec::new(), Vec::new(), Vec::new());
         for (rank, b) in all.iter().enumerate().skip(1) {

@@ -142,25 +142,6 @@ impl Comm for ThreadComm {
     }
 }
 
-/// A single process as a communicator of one rank (every exchange is with itself).
-#[derive(Debug, Default, Clone, Copy)]
-pub struct Single;
-
-impl Comm for Single {
-    fn rank(&self) -> usize {
-        0
-    }
-
-    fn size(&self) -> usize {
-        1
-    }
-
-    fn exchange(&mut self, to: Vec<(usize, Vec<u8>)>, from: &[usize]) -> Vec<Vec<u8>> {
-        let mut to: VecDeque<Vec<u8>> = to.into_iter().map(|(_, b)| b).collect();
-        from.iter().map(|_| to.pop_front().unwrap_or_default()).collect()
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -113,11 +113,6 @@ impl Contacts {
         a.walls.extend(walls.iter().map(|w| ((w.id, w.wall, w.rank), *w)));
     }
 
-    /// Whether histories adopted by [`Contacts::adopt_histories`] wait for a list build.
-    pub fn has_adopted(&self) -> bool {
-        self.adopted.is_some()
-    }
-
     /// Makes the next evaluation rebuild the neighbour list (and the wall slots), whatever the particles'
     /// displacements.
     pub fn expire_list(&mut self) {
