@@ -515,6 +515,19 @@ impl Contacts {
         }
     }
 
+    /// Sets wall `w`'s translation velocity to `velocity` (m/s) from time `t` (s) on: the wall goes on from
+    /// where its motion had taken it (its shape and rotation centre at t = 0 moved by (v_old − v_new) t,
+    /// so that its pose at `t` is unchanged), and the next evaluation builds the neighbour list again (a
+    /// wall that starts or stops sweeping changes its candidates).
+    pub(crate) fn set_wall_velocity(&mut self, w: usize, velocity: DVec3, t: f64) {
+        let wall = &mut self.walls[w];
+        let d = (wall.motion.velocity - velocity) * t;
+        wall.shape = wall.shape.clone().displaced(d);
+        wall.motion.center += d;
+        wall.motion.velocity = velocity;
+        self.expire_list();
+    }
+
     /// Per wall, the servo's displacement along its axis (m) and velocity (m/s): zeros without a servo.
     pub fn servo_state(&self) -> &[[f64; 2]] {
         &self.servo

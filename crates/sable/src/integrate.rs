@@ -761,6 +761,16 @@ impl Integrator {
         self.acc_at_step = None;
     }
 
+    /// Follows a change of the forces between steps (gravity, a wall's velocity): the next step evaluates
+    /// the forces again instead of reusing the last step's end-of-step ones (leapfrog-kdk), and drifts
+    /// from the positions itself (leapfrog-dkd), so that its neighbour-list test is made afresh (a wall
+    /// that changed velocity asks for a build).
+    pub(crate) fn forces_changed(&mut self) {
+        self.acc_at_step = None;
+        self.ahead_at_step = None;
+        self.buf.ahead.clear();
+    }
+
     /// Follows an addition of particles: the next step evaluates every force and drifts from the
     /// current positions.
     pub(crate) fn particles_added(&mut self, n: usize) {

@@ -223,6 +223,38 @@ impl Simulation {
         add(&mut self.system, &mut self.integrator, new)
     }
 
+    /// Sets the uniform gravitational acceleration (m/s²) between steps, from the next step on.
+    pub fn set_gravity(&mut self, g: DVec3) -> Result<(), crate::ParamError> {
+        if !g.is_finite() {
+            return Err(crate::ParamError::new("gravity", format!("{g:?}"), "three finite numbers, in m/s²"));
+        }
+        self.system.set_gravity(g);
+        self.integrator.forces_changed();
+        Ok(())
+    }
+
+    /// Sets wall `wall`'s translation velocity (m/s, its index in the scenario's order) between steps: the
+    /// wall goes on from where it is at the current time, at the new velocity (its oscillation and
+    /// rotation, if any, continue as they were). Part of the walls' fingerprint: a checkpoint taken after
+    /// the change restores into a system with the changed wall.
+    pub fn set_wall_velocity(&mut self, wall: usize, velocity: DVec3) -> Result<(), crate::ParamError> {
+        if !velocity.is_finite() {
+            return Err(crate::ParamError::new("velocity", format!("{velocity:?}"), "three finite numbers, in m/s"));
+        }
+        let t = self.system.time;
+        let Some(c) = self.system.contacts_mut().filter(|c| wall < c.walls().len()) else {
+            let n = self.system.contacts().map_or(0, |c| c.walls().len());
+            return Err(crate::ParamError::new(
+                "wall",
+                wall.to_string(),
+                format!("an index below {n}, the number of walls"),
+            ));
+        };
+        c.set_wall_velocity(wall, velocity, t);
+        self.integrator.forces_changed();
+        Ok(())
+    }
+
     /// Steps between energy checks and saved last good states: the checkpoint interval, at most 100.
     pub fn good_every(&self) -> u64 {
         self.checkpoint_every.filter(|&k| k > 0).unwrap_or(100).min(100)

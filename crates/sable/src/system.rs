@@ -437,6 +437,19 @@ impl System {
         self.sources[k].mass += new.iter().map(|p| p.mass).sum::<f64>();
     }
 
+    /// Sets the uniform gravitational acceleration, m/s² (finite: checked by
+    /// [`crate::Simulation::set_gravity`], which also tells the integrator).
+    pub(crate) fn set_gravity(&mut self, g: glam::DVec3) {
+        self.field.gravity = g;
+        self.coef = Coefficients::new(&self.particles, &self.field);
+        self.checked = None;
+    }
+
+    /// The contact state, mutably (crate-internal: walls changed between steps).
+    pub(crate) fn contacts_mut(&mut self) -> Option<&mut Contacts> {
+        self.contacts.as_mut()
+    }
+
     /// The contact state, for a granular system.
     pub fn contacts(&self) -> Option<&Contacts> {
         self.contacts.as_ref()

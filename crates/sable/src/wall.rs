@@ -153,7 +153,7 @@ impl Shape {
     }
 
     /// The shape translated by `d` (m).
-    fn displaced(self, d: DVec3) -> Shape {
+    pub(crate) fn displaced(self, d: DVec3) -> Shape {
         match self {
             Shape::Plane { point, normal } => Shape::Plane { point: point + d, normal },
             Shape::Cylinder { point, axis, radius, length } => {

@@ -206,3 +206,69 @@ fn a_gate_is_taken_away_at_its_time() {
     assert!((v - free).abs() < 2e-3 * free.abs(), "falling at {v} m/s, free fall {free} m/s");
     assert_eq!(sys.contact_stats().wall_contacts, 0);
 }
+
+/// A floor whose velocity is set mid-run (`Simulation::set_wall_velocity`, as a Python callback does) goes
+/// on from where it is: its pose at that instant is unchanged, it then moves at the new velocity, and the
+/// sphere resting on it is carried at that velocity.
+#[test]
+fn a_wall_given_a_new_velocity_mid_run_goes_on_from_where_it_is_and_carries_the_sphere() {
+    let r = 1e-3;
+    let mat = Material::new("m", 1e8, 0.3, 2500.0, 0.5, 0.5);
+    // The floor first slides along x at 1 mm/s (a belt), so that re-anchoring has a displacement to keep;
+    // the sphere, dropped from touching it, settles on it.
+    let floor = Wall::plane(DVec3::ZERO, DVec3::Z, DVec3::new(1e-3, 0.0, 0.0), 0);
+    let sys = one_sphere(r, DVec3::new(0.0, 0.0, r), DVec3::ZERO, mat, vec![floor], G);
+    let dt = 2e-7;
+    let mut sim = sable::Simulation::new(sys, Integrator::new(Scheme::LeapfrogDkd, dt).unwrap());
+    sim.run(20_000, &mut [], None, None).unwrap();
+    let t0 = sim.system.time;
+    let pose = |sim: &sable::Simulation, t: f64| match sim.system.contacts().unwrap().walls()[0].at(t).shape {
+        Shape::Plane { point, .. } => point,
+        _ => unreachable!(),
+    };
+    let before = pose(&sim, t0);
+    assert!((before.x - 1e-3 * t0).abs() < 1e-15 && before.z == 0.0, "the floor at {before} at t = {t0}");
+    // The floor starts up at 1 cm/s: the sphere bounces off it (restitution 0.5) for about 6 ms, then
+    // rides on it, at the floor's velocity and at the overlap it rested at before.
+    let v = 0.01;
+    sim.set_wall_velocity(0, DVec3::new(0.0, 0.0, v)).unwrap();
+    assert!((pose(&sim, t0) - before).length() < 1e-18, "the floor jumped from {before} to {}", pose(&sim, t0));
+    let z0 = sim.system.particles().pos[0].z;
+    sim.run(170_000, &mut [], None, None).unwrap();
+    let t = sim.system.time;
+    let after = pose(&sim, t);
+    assert!((after.z - before.z - v * (t - t0)).abs() < 1e-15, "the floor at {after}, from {before} at {v} m/s");
+    let p = sim.system.particles();
+    eprintln!("sphere vz {} (floor {v}), rose {} over the floor's {}", p.vel[0].z, p.pos[0].z - z0, v * (t - t0));
+    assert!((p.vel[0].z - v).abs() < 1e-3 * v, "the sphere moves at {} m/s, the floor at {v}", p.vel[0].z);
+    let gap = |z: f64, floor: f64| z - floor;
+    let (rest_before, rest_after) = (gap(z0, before.z), gap(p.pos[0].z, after.z));
+    assert!((rest_after - rest_before).abs() < 1e-4 * r, "rides {rest_after} m above the floor, rested {rest_before}");
+    assert!(sim.set_wall_velocity(1, DVec3::ZERO).is_err() && sim.set_wall_velocity(0, DVec3::NAN).is_err());
+}
+
+/// Gravity changed between steps (`Simulation::set_gravity`) takes effect at the next step with every
+/// leapfrog, the kick-drift-kick one included (which otherwise reuses the end-of-step forces): the leapfrogs
+/// are exact for a constant acceleration, so the fall is the exact piecewise parabola to round-off.
+#[test]
+fn gravity_changed_between_steps_gives_the_exact_piecewise_fall() {
+    for scheme in [Scheme::LeapfrogDkd, Scheme::LeapfrogKdk] {
+        let mut p = Particles::new();
+        p.push(ParticleInit { pos: DVec3::new(0.0, 0.0, 10.0), mass: 1.0, radius: 0.1, ..Default::default() });
+        let sys = System::new(p, ForceField { gravity: G, ..Default::default() }).unwrap();
+        let dt = 1e-3;
+        let mut sim = sable::Simulation::new(sys, Integrator::new(scheme, dt).unwrap());
+        sim.run(400, &mut [], None, None).unwrap();
+        let g2 = DVec3::new(1.0, 0.0, -3.0);
+        sim.set_gravity(g2).unwrap();
+        assert_eq!(sim.system.field().gravity, g2);
+        sim.run(1000, &mut [], None, None).unwrap();
+        let (t1, t2) = (400.0 * dt, 600.0 * dt);
+        let x1 = DVec3::new(0.0, 0.0, 10.0) + 0.5 * G * t1 * t1;
+        let v1 = G * t1;
+        let exact = x1 + v1 * t2 + 0.5 * g2 * t2 * t2;
+        let x = sim.system.particles().pos[0];
+        assert!((x - exact).length() < 1e-12, "{scheme}: at {x}, exact {exact}");
+        assert!(sim.set_gravity(DVec3::new(f64::INFINITY, 0.0, 0.0)).is_err());
+    }
+}
