@@ -51,8 +51,7 @@ pub fn run(args: ConvergenceArgs) -> Result<(), CliError> {
         } else {
             to_json(&studies[0])?
         };
-        println!("{}", serde_json::to_string_pretty(&doc).map_err(|e| CliError::Output(e.to_string()))?);
-        return Ok(());
+        return output::print_json(&doc);
     }
     for s in &studies {
         println!("problem {}: T = {} s, error = {}", s.problem, s.t_end, s.error);

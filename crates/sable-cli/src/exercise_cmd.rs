@@ -623,9 +623,7 @@ fn to_values<'a, R: Serialize + 'a>(results: impl Iterator<Item = &'a R>) -> Res
     results.map(|r| serde_json::to_value(r).map_err(|e| CliError::Output(e.to_string()))).collect()
 }
 
-/// Prints a JSON document on stdout.
+/// Prints a JSON document on stdout ([`output::print_json`]).
 fn print_json(doc: Map<String, Value>) -> Result<(), CliError> {
-    let text = serde_json::to_string_pretty(&Value::Object(doc)).map_err(|e| CliError::Output(e.to_string()))?;
-    println!("{text}");
-    Ok(())
+    output::print_json(&Value::Object(doc))
 }

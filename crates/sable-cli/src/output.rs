@@ -1,5 +1,6 @@
 //! Files and tables: CSV trajectories, atomic writes, the readable table.
 
+use std::cell::RefCell;
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -9,6 +10,31 @@ use serde_json::Value;
 use sable::exercise::Trajectory;
 
 use crate::CliError;
+
+thread_local! {
+    /// Where [`print_json`] puts a document instead of stdout, while [`capture_json`] runs a command.
+    static CAPTURED: RefCell<Option<String>> = const { RefCell::new(None) };
+}
+
+/// Prints a command's JSON document on stdout (pretty, as `--json` promises), or keeps it for
+/// [`capture_json`]'s caller when one is running the command.
+pub fn print_json(doc: &Value) -> Result<(), CliError> {
+    let text = serde_json::to_string_pretty(doc).map_err(|e| CliError::Output(e.to_string()))?;
+    CAPTURED.with(|c| match c.borrow_mut().as_mut() {
+        Some(kept) => kept.push_str(&text),
+        None => println!("{text}"),
+    });
+    Ok(())
+}
+
+/// Runs `command` (on this thread) with [`print_json`] keeping the document instead of printing it, and
+/// returns the command's result with the document (empty if it printed none).
+pub(crate) fn capture_json(command: impl FnOnce() -> Result<(), CliError>) -> (Result<(), CliError>, String) {
+    CAPTURED.with(|c| *c.borrow_mut() = Some(String::new()));
+    let result = command();
+    let text = CAPTURED.with(|c| c.borrow_mut().take()).unwrap_or_default();
+    (result, text)
+}
 
 /// Creates `dir` (and its parents) if needed; refuses a path that exists and is not a directory.
 pub fn ensure_dir(dir: &Path) -> Result<(), CliError> {

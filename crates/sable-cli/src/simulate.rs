@@ -162,6 +162,60 @@ pub struct RunSummary {
     pub inserted_kg: f64,
 }
 
+/// The state of a system after a step, as the summary of `sable run --json` reports it (the same names
+/// and units; the Python package's `Simulation.summary()`).
+#[derive(Debug, Clone, Serialize)]
+pub struct StateSummary {
+    /// Simulated time, s.
+    pub time: f64,
+    /// Steps taken since the start.
+    pub steps: u64,
+    /// Number of particles.
+    pub n: usize,
+    /// Mean height of the particles, m (NaN without particles).
+    pub mean_z: f64,
+    /// Translational kinetic energy, J.
+    pub kinetic_energy: f64,
+    /// Rotational kinetic energy, J.
+    pub rotational_energy: f64,
+    /// Potential energy of the fields, J.
+    pub potential_energy: f64,
+    /// Elastic energy stored in the contacts, J.
+    pub elastic_energy: f64,
+    /// Energy the dashpots and friction dissipated since the first step, J.
+    pub dissipated_energy: f64,
+    /// Particle–particle contacts per particle (each contact counted for both particles).
+    pub contacts_per_particle: f64,
+    /// Particle–wall contacts.
+    pub wall_contacts: usize,
+    /// Largest overlap over the smaller radius.
+    pub max_overlap_ratio: f64,
+}
+
+impl StateSummary {
+    /// The summary of `sys` advanced by `it`.
+    pub fn of(sys: &System, it: &Integrator) -> Self {
+        let p = sys.particles();
+        let n = p.len();
+        let stats = sys.contact_stats();
+        let e = it.energy(sys);
+        StateSummary {
+            time: sys.time,
+            steps: sys.steps,
+            n,
+            mean_z: if n > 0 { p.pos.iter().map(|x| x.z).sum::<f64>() / n as f64 } else { f64::NAN },
+            kinetic_energy: e.kinetic,
+            rotational_energy: e.rotational,
+            potential_energy: e.potential,
+            elastic_energy: e.elastic,
+            dissipated_energy: e.dissipated,
+            contacts_per_particle: if n > 0 { 2.0 * stats.pair_contacts as f64 / n as f64 } else { 0.0 },
+            wall_contacts: stats.wall_contacts,
+            max_overlap_ratio: stats.max_overlap_ratio,
+        }
+    }
+}
+
 /// The force and torque on one wall at the end of a run (as the last row of `walls.csv`).
 #[derive(Debug, Clone, Serialize)]
 pub struct WallSummary {
@@ -268,7 +322,7 @@ fn wall_columns(names: &[String]) -> Vec<String> {
 
 /// One row of `walls.csv` (see [`wall_columns`]): what the contacts of the step's force evaluation did to
 /// each wall.
-fn wall_row(sys: &System, about: &[DVec3]) -> Vec<f64> {
+pub fn wall_row(sys: &System, about: &[DVec3]) -> Vec<f64> {
     let mut row = vec![sys.time];
     let loads = sys.contacts().map(|c| c.wall_loads(DVec3::ZERO)).unwrap_or_default();
     for (l, a) in loads.iter().zip(about) {
@@ -364,7 +418,7 @@ fn standard_measure_row(sys: &System, region: &sable::measure::Region) -> Vec<f6
 
 /// What a CSV table of the output directory is.
 #[derive(Debug, Clone, Copy, PartialEq)]
-enum TableKind {
+pub enum TableKind {
     /// `series.csv`.
     Series,
     /// `walls.csv`.
@@ -373,31 +427,91 @@ enum TableKind {
     Measure(usize),
 }
 
+/// Computes one row of a table from the state (and the table's previous row, if any).
+type RowFn = Box<dyn Fn(&System, &Integrator, Option<&[f64]>) -> Vec<f64> + Send + Sync>;
+
+/// One of the time series of a run: its file name in the output directory, its columns, its interval,
+/// and how a row is computed from the state (the rows of `sable run`'s CSV files and of the Python
+/// package's `Simulation.series()`).
+pub struct Table {
+    /// What the table is.
+    pub kind: TableKind,
+    /// Its file name (`series.csv`, `walls.csv`, `measure_<name>.csv`).
+    pub file: String,
+    /// Its columns, with their units in the names.
+    pub columns: Vec<String>,
+    /// Steps between rows (a row at every step that is a multiple of it, step 0 included).
+    pub every: u64,
+    row: RowFn,
+}
+
+impl std::fmt::Debug for Table {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Table").field("file", &self.file).field("every", &self.every).finish_non_exhaustive()
+    }
+}
+
+impl Table {
+    /// The table's header line (its columns, comma-separated).
+    pub fn header(&self) -> String {
+        self.columns.join(",")
+    }
+
+    /// The row of the state `sys` (after a step), `last` the table's previous row (for rates).
+    pub fn row(&self, sys: &System, it: &Integrator, last: Option<&[f64]>) -> Vec<f64> {
+        (self.row)(sys, it, last)
+    }
+}
+
 /// The CSV time series a run writes, with the header each must start with and its interval (steps):
 /// `series.csv` (energies, contacts; with outlets the flow, [`FLOW_COLUMNS`]; the named walls' forces,
 /// [`named_wall_columns`]) and, with walls, `walls.csv` (each wall's force and torque), every
 /// `series_every` steps (none without it); `measure_<name>.csv` for each `[[measure]]`, at its own interval.
-fn tables(scenario: &Scenario, series_every: Option<u64>) -> Vec<(TableKind, String, String, u64)> {
+pub fn tables(scenario: &Scenario, series_every: Option<u64>) -> Vec<Table> {
     let mut t = Vec::new();
     if let Some(every) = series_every {
-        let mut series: Vec<String> = SERIES_COLUMNS.iter().map(|c| c.to_string()).collect();
-        if has_flow(scenario) {
-            series.extend(FLOW_COLUMNS.iter().map(|c| c.to_string()));
+        let mut columns: Vec<String> = SERIES_COLUMNS.iter().map(|c| c.to_string()).collect();
+        let flow = has_flow(scenario);
+        if flow {
+            columns.extend(FLOW_COLUMNS.iter().map(|c| c.to_string()));
         }
-        series.extend(named_wall_columns(scenario));
-        t.push((TableKind::Series, "series.csv".to_string(), series.join(","), every));
+        columns.extend(named_wall_columns(scenario));
+        let named = scenario.granular.as_ref().map(|g| g.named_walls.clone()).unwrap_or_default();
+        let row: RowFn = Box::new(move |sys, it, last| {
+            let mut row = series_row(sys, it).to_vec();
+            if flow {
+                row.extend(flow_row(sys, last));
+            }
+            row.extend(named_wall_row(sys, &named));
+            row
+        });
+        t.push(Table { kind: TableKind::Series, file: "series.csv".to_string(), columns, every, row });
         if let Some(g) = scenario.granular.as_ref().filter(|g| !g.walls.is_empty()) {
-            t.push((TableKind::Walls, "walls.csv".to_string(), wall_columns(&g.wall_names).join(","), every));
+            let about = g.torque_about.clone();
+            t.push(Table {
+                kind: TableKind::Walls,
+                file: "walls.csv".to_string(),
+                columns: wall_columns(&g.wall_names),
+                every,
+                row: Box::new(move |sys, _, _| wall_row(sys, &about)),
+            });
         }
     }
     for (k, m) in scenario.measures.iter().enumerate() {
         if let Some(every) = m.every.or(series_every).filter(|&e| e > 0) {
-            let mut header: Vec<String> = MEASURE_COLUMNS.iter().map(|c| c.to_string()).collect();
-            header.extend(m.reductions.iter().map(|r| r.column()));
+            let mut columns: Vec<String> = MEASURE_COLUMNS.iter().map(|c| c.to_string()).collect();
+            columns.extend(m.reductions.iter().map(|r| r.column()));
             if m.surface_bin.is_some() {
-                header.push("surface_angle_deg".to_string());
+                columns.push("surface_angle_deg".to_string());
             }
-            t.push((TableKind::Measure(k), format!("measure_{}.csv", m.name), header.join(","), every));
+            let m = m.clone();
+            t.push(Table {
+                kind: TableKind::Measure(k),
+                file: format!("measure_{}.csv", m.name),
+                columns,
+                every,
+                row: Box::new(move |sys, _, _| measure_row(sys, &m)),
+            });
         }
     }
     t
@@ -414,8 +528,9 @@ fn truncate_outputs(dir: &Path, step: u64, scenario: &Scenario) -> Result<(PvdEn
     };
     let mut kept = Vec::new();
     {
-        for (_, file, header, k) in tables(scenario, scenario.output.series_every.filter(|&k| k > 0)) {
-            let path = dir.join(&file);
+        for table in tables(scenario, scenario.output.series_every.filter(|&k| k > 0)) {
+            let (file, header, k) = (&table.file, table.header(), table.every);
+            let path = dir.join(file);
             output::check_replaceable(&path)?;
             let text = std::fs::read_to_string(&path).map_err(|e| refuse(&path, format!("{e}")))?;
             let keep = (step / k + 1) as usize;
@@ -535,15 +650,15 @@ fn run_in_pool(
         }
         {
             let mut kept = kept.into_iter();
-            for (kind, file, header, every) in tables(scenario, series_every) {
-                let path = d.join(&file);
+            for table in tables(scenario, series_every) {
+                let path = d.join(&table.file);
                 let err = |e: std::io::Error| CliError::Output(format!("cannot write {}: {e}", path.display()));
                 output::check_replaceable(&path)?;
                 let mut out = if opts.resume {
                     BufWriter::new(std::fs::OpenOptions::new().append(true).open(&path).map_err(err)?)
                 } else {
                     let mut out = BufWriter::new(File::create(&path).map_err(err)?);
-                    writeln!(out, "{header}").map_err(err)?;
+                    writeln!(out, "{}", table.header()).map_err(err)?;
                     out
                 };
                 if !changes.is_empty() {
@@ -551,27 +666,7 @@ fn run_in_pool(
                         .map_err(err)?;
                 }
                 out.flush().map_err(err)?;
-                let flow = has_flow(scenario);
-                let named = scenario.granular.as_ref().map(|g| g.named_walls.clone()).unwrap_or_default();
-                let row: RowFn = match kind {
-                    TableKind::Series => Box::new(move |sys, it, last| {
-                        let mut row = series_row(sys, it).to_vec();
-                        if flow {
-                            row.extend(flow_row(sys, last));
-                        }
-                        row.extend(named_wall_row(sys, &named));
-                        row
-                    }),
-                    TableKind::Walls => {
-                        let about = scenario.granular.as_ref().map(|g| g.torque_about.clone()).unwrap_or_default();
-                        Box::new(move |sys, _, _| wall_row(sys, &about))
-                    }
-                    TableKind::Measure(k) => {
-                        let m = scenario.measures[k].clone();
-                        Box::new(move |sys, _, _| measure_row(sys, &m))
-                    }
-                };
-                tables_out.push(CsvOutput { kind, file, out, rows: kept.next().unwrap_or_default(), every, row });
+                tables_out.push(CsvOutput { table, out, rows: kept.next().unwrap_or_default() });
             }
         }
     } else if opts.resume && opts.out_dir.is_none() {
@@ -721,7 +816,7 @@ fn run_in_pool(
     let seconds = start.elapsed().as_secs_f64();
     if let (true, Some(d)) = (o.plot, &dir) {
         for t in &tables_out {
-            match t.kind {
+            match t.table.kind {
                 TableKind::Series => {
                     let k = SERIES_COLUMNS.len();
                     let rows: Vec<SeriesRow> =
@@ -756,10 +851,8 @@ fn run_in_pool(
             .unwrap_or_default();
         render::snapshot(&d.join("snapshot.png"), &sys, &names, 1000)?;
     }
-    let p = sys.particles();
-    let n = p.len();
-    let stats = sys.contact_stats();
-    let energy = it.energy(&sys);
+    let state = StateSummary::of(&sys, &it);
+    let n = state.n;
     let done = steps.saturating_sub(first_step - 1);
     let summary = RunSummary {
         scenario: scenario.name.clone(),
@@ -772,17 +865,17 @@ fn run_in_pool(
         seconds,
         // The particles of every step (they may come and go).
         particle_steps_per_s: if done > 0 { progress.particle_steps as f64 / seconds } else { 0.0 },
-        time: sys.time,
-        mean_z: if n > 0 { p.pos.iter().map(|x| x.z).sum::<f64>() / n as f64 } else { f64::NAN },
-        kinetic_energy: energy.kinetic,
-        rotational_energy: energy.rotational,
-        potential_energy: energy.potential,
-        elastic_energy: energy.elastic,
-        dissipated_energy: energy.dissipated,
-        energy_balance_drift: energy.total() - balance_start,
-        contacts_per_particle: if n > 0 { 2.0 * stats.pair_contacts as f64 / n as f64 } else { 0.0 },
-        wall_contacts: stats.wall_contacts,
-        max_overlap_ratio: stats.max_overlap_ratio,
+        time: state.time,
+        mean_z: state.mean_z,
+        kinetic_energy: state.kinetic_energy,
+        rotational_energy: state.rotational_energy,
+        potential_energy: state.potential_energy,
+        elastic_energy: state.elastic_energy,
+        dissipated_energy: state.dissipated_energy,
+        energy_balance_drift: it.energy(&sys).total() - balance_start,
+        contacts_per_particle: state.contacts_per_particle,
+        wall_contacts: state.wall_contacts,
+        max_overlap_ratio: state.max_overlap_ratio,
         neighbor_builds: sys.contacts().map_or(0, |c| c.neighbor_list().builds()),
         neighbors_per_particle: sys.contacts().map_or(0.0, |c| c.neighbor_list().len() as f64 / n.max(1) as f64),
         crossing_share: sys.contacts().map_or(0.0, |c| c.crossing_share()),
@@ -947,34 +1040,28 @@ impl Output for PieceOutput {
     }
 }
 
-/// Computes one row of a table from the state (and the table's previous row, if any).
-type RowFn = Box<dyn Fn(&System, &Integrator, Option<&[f64]>) -> Vec<f64>>;
-
-/// A CSV time series in the output directory (`series.csv`, `walls.csv`), a row every `every` steps
-/// (the rows kept for the plots).
+/// A CSV time series in the output directory (`series.csv`, `walls.csv`, `measure_<name>.csv`), a row
+/// every `table.every` steps (the rows kept for the plots).
 struct CsvOutput {
-    kind: TableKind,
-    file: String,
+    table: Table,
     out: BufWriter<File>,
     rows: Rows,
-    every: u64,
-    row: RowFn,
 }
 
 impl Output for CsvOutput {
     fn record(&mut self, step: u64, sys: &System, it: &Integrator) -> Result<(), OutputError> {
-        if step.is_multiple_of(self.every) {
-            let row = (self.row)(sys, it, self.rows.last().map(Vec::as_slice));
+        if step.is_multiple_of(self.table.every) {
+            let row = self.table.row(sys, it, self.rows.last().map(Vec::as_slice));
             let line: Vec<String> = row.iter().map(|x| format!("{x:e}")).collect();
             writeln!(self.out, "{}", line.join(","))
-                .map_err(|e| OutputError(format!("cannot write {}: {e}", self.file)))?;
+                .map_err(|e| OutputError(format!("cannot write {}: {e}", self.table.file)))?;
             self.rows.push(row);
         }
         Ok(())
     }
 
     fn needs_state(&self, step: u64) -> bool {
-        step.is_multiple_of(self.every)
+        step.is_multiple_of(self.table.every)
     }
 
     /// The table reaches the disk before every checkpoint, so that a power loss keeps everything up to
@@ -983,7 +1070,7 @@ impl Output for CsvOutput {
         let out = &mut self.out;
         out.flush()
             .and_then(|_| out.get_ref().sync_data())
-            .map_err(|e| OutputError(format!("cannot write {}: {e}", self.file)))
+            .map_err(|e| OutputError(format!("cannot write {}: {e}", self.table.file)))
     }
 }
 

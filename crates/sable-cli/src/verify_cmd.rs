@@ -94,7 +94,7 @@ pub fn run(a: VerifyArgs) -> Result<(), CliError> {
     }
     if a.json {
         let doc = json!({ "cases": cases, "passed": passed, "failed": failed });
-        println!("{}", serde_json::to_string_pretty(&doc).map_err(|e| CliError::Output(e.to_string()))?);
+        output::print_json(&doc)?;
     } else {
         for c in &cases {
             println!(
