@@ -47,3 +47,9 @@ def test_bad_arguments_raise_with_the_flag_named():
         sable.exercise("free-fall", dt=-1.0)
     with pytest.raises(sable.ScenarioError, match="free-falling"):
         sable.exercise("free-falling")
+
+
+def test_verify_returns_the_suite_s_report():
+    report = sable.verify()
+    assert report["failed"] == 0 and report["passed"] == len(report["cases"]) > 60
+    assert all(c["pass"] for c in report["cases"])

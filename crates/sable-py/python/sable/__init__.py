@@ -30,6 +30,7 @@ __all__ = [
     "__version__",
     "convergence",
     "exercise",
+    "verify",
 ]
 
 
@@ -89,3 +90,10 @@ def convergence(
     one study (a dict) for one problem, a list of them for `problem="all"`."""
     argv = ["convergence", "--json"] + _argv(dict(problem=problem, scheme=scheme, dt=dt, out=out))
     return _json.loads(_cli_json(argv))
+
+
+def verify(out: Optional[str] = None) -> Dict[str, Any]:
+    """Runs the verification suite and returns what `sable verify --json` prints: every case with its
+    value, reference and tolerance, and the counts `passed` and `failed` (a failed case does not raise:
+    read `failed`)."""
+    return _json.loads(_cli_json(["verify", "--json"] + _argv(dict(out=out))))
