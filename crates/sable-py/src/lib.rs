@@ -681,11 +681,8 @@ impl Simulation {
         };
         let allow: Vec<checkpoint::Change> =
             allow.iter().map(|a| a.parse().map_err(scenario_error)).collect::<PyResult<_>>()?;
-        // Decoded into a copy first: a checkpoint refused leaves the simulation as it was.
-        let mut sim = self.sim.clone();
-        checkpoint::decode_allowing(&bytes, &mut sim.system, &mut sim.integrator, &allow)
-            .map_err(|e| ScenarioError::new_err(format!("cannot restore: {e}")))?;
-        self.sim = sim;
+        // A checkpoint refused leaves the simulation as it was.
+        self.sim.restore(&bytes, &allow).map_err(|e| ScenarioError::new_err(format!("cannot restore: {e}")))?;
         self.recorder.cut_after(self.sim.system.time);
         Ok(())
     }

@@ -184,6 +184,11 @@ pub struct Simulation {
     /// Where particles come from during the run: after each step (and its outlets), each source may add
     /// particles; what each added so far is counted in the system ([`System::source_tally`]).
     pub sources: Vec<Arc<dyn Source>>,
+    /// The energy watch of the last `run`, with the state it ended in (step, time, particle count,
+    /// kinetic energy): a `run` that starts from that state goes on with it, so that a run in many short
+    /// calls (a Python `step(1)` loop) is watched against its start, as one call is, without building the
+    /// watch again at every call (which costs a neighbour-list build). Any other state gets a new one.
+    watch: Option<(EnergyWatch, (u64, f64, usize, f64))>,
 }
 
 /// A source of particles added during a run (insertion), asked after every step. What it adds must be
@@ -199,13 +204,14 @@ pub trait Source: std::fmt::Debug + Send + Sync {
 impl Simulation {
     /// A simulation of `system` advanced by `integrator`, without checkpoints.
     pub fn new(system: System, integrator: Integrator) -> Self {
-        Simulation { system, integrator, checkpoint_every: None, outlets: Vec::new(), sources: Vec::new() }
+        Simulation { system, integrator, checkpoint_every: None, outlets: Vec::new(), sources: Vec::new(), watch: None }
     }
 
     /// Removes the particles with these ids between steps (an unknown id is an error, and nothing is
     /// removed); every other contact keeps its tangential history, and with leapfrog-dkd the others move
     /// on exactly as if the removed ones had never been there. Returns the number removed.
     pub fn remove_particles(&mut self, ids: &[u64]) -> Result<usize, crate::ParamError> {
+        self.watch = None;
         remove(&mut self.system, &mut self.integrator, ids)
     }
 
@@ -220,7 +226,22 @@ impl Simulation {
     /// Adds particles between steps, checked as a new system's (finite state, mass > 0; with contacts,
     /// radius > 0 and a known, non-rigid material); returns their ids (never used before).
     pub fn add_particles(&mut self, new: &[crate::ParticleInit]) -> Result<Vec<u64>, crate::ParamError> {
+        self.watch = None;
         add(&mut self.system, &mut self.integrator, new)
+    }
+
+    /// Restores a checkpoint ([`checkpoint::decode_allowing`], the differences `allow` names accepted)
+    /// into this simulation and returns the accepted differences; a checkpoint refused leaves the
+    /// simulation as it was.
+    pub fn restore(
+        &mut self,
+        bytes: &[u8],
+        allow: &[checkpoint::Change],
+    ) -> Result<Vec<(checkpoint::Change, String)>, checkpoint::CheckpointError> {
+        let (mut sys, mut it) = (self.system.clone(), self.integrator.clone());
+        let accepted = checkpoint::decode_allowing(bytes, &mut sys, &mut it, allow)?;
+        (self.system, self.integrator, self.watch) = (sys, it, None);
+        Ok(accepted)
     }
 
     /// Sets the uniform gravitational acceleration (m/s²) between steps, from the next step on.
@@ -228,6 +249,7 @@ impl Simulation {
         if !g.is_finite() {
             return Err(crate::ParamError::new("gravity", format!("{g:?}"), "three finite numbers, in m/s²"));
         }
+        self.watch = None;
         self.system.set_gravity(g);
         self.integrator.forces_changed();
         Ok(())
@@ -251,6 +273,7 @@ impl Simulation {
             ));
         };
         c.set_wall_velocity(wall, velocity, t);
+        self.watch = None;
         self.integrator.forces_changed();
         Ok(())
     }
@@ -284,8 +307,13 @@ impl Simulation {
         // The last state known to be healthy, kept in memory to be stored if the run blows up.
         let mut last_good = store.as_ref().map(|_| (sys.steps, checkpoint::encode(sys, it)));
         // The energy watch compares with the energy at the start: particles that come and go change it
-        // by what they carry, so it is off then (the other checks stay).
-        let energy = (self.outlets.is_empty() && self.sources.is_empty()).then(|| EnergyWatch::new(sys));
+        // by what they carry, so it is off then (the other checks stay). The last call's, if this one
+        // continues it.
+        let end_state = |sys: &System| (sys.steps, sys.time, sys.particles().len(), sys.particles().kinetic_energy());
+        let energy = (self.outlets.is_empty() && self.sources.is_empty()).then(|| match self.watch.take() {
+            Some((w, at)) if at == end_state(sys) => w,
+            _ => EnergyWatch::new(sys),
+        });
         let builds = |sys: &System| sys.contacts().map_or(0, |c| c.neighbor_list().builds());
         for step in sys.steps + 1..=last_step {
             let before = builds(sys);
@@ -342,6 +370,7 @@ impl Simulation {
             }
         }
         flush(outputs)?;
+        self.watch = energy.map(|w| (w, end_state(sys)));
         Ok(RunEnd::Done)
     }
 }

@@ -299,3 +299,40 @@ fn a_checkpoint_after_particles_came_and_went_resumes_bit_for_bit() {
         sable::checkpoint::encode(&sim.system, &sim.integrator)
     );
 }
+
+/// A run made of many short calls of `Simulation::run` (a Python `step(1)` loop) is watched against the
+/// energy at its start, as one call is: Euler's energy growth on a harmonic trap is caught at the same
+/// step either way (a watch made afresh at each call would compare each step with the one before, and
+/// never fire).
+#[test]
+fn a_run_in_one_step_calls_catches_an_energy_explosion_at_the_step_one_call_does() {
+    let trap = || {
+        let mut p = sable::Particles::new();
+        p.push(sable::ParticleInit { pos: DVec3::new(1.0, 0.0, 0.0), mass: 1.0, radius: 0.1, ..Default::default() });
+        let field = sable::ForceField { trap_stiffness: 1.0, ..Default::default() };
+        // ω h = 0.05: Euler multiplies the energy by 1 + ω² h² each step.
+        Simulation::new(
+            sable::System::new(p, field).unwrap(),
+            sable::Integrator::new(sable::Scheme::Euler, 0.05).unwrap(),
+        )
+    };
+    let at = |end: sable::RunEnd| match end {
+        sable::RunEnd::BlowUp { step, failure: sable::Failure::EnergyGrowth { .. }, .. } => Some(step),
+        _ => None,
+    };
+    let one = at(trap().run(100_000, &mut [], None, None).unwrap()).expect("one call catches it");
+    let mut sim = trap();
+    let mut many = None;
+    for k in 1..=100_000 {
+        if let Some(step) = at(sim.run(k, &mut [], None, None).unwrap()) {
+            many = Some(step);
+            break;
+        }
+    }
+    eprintln!("caught at step {one} in one call, {many:?} in one-step calls");
+    assert_eq!(many, Some(one));
+    // The energy E0 (1 + 0.0025)^n: near a turning point the kinetic energy exceeds twice the energy
+    // available (E0 less the trap's, negative once the trap holds more than E0) as soon as it has grown;
+    // checked every 100 steps.
+    assert!(one % 100 == 0 && (100..=1000).contains(&one), "caught at {one}");
+}
