@@ -13,7 +13,7 @@ mod render;
 mod run_cmd;
 pub mod simulate;
 mod verify_cmd;
-mod vtk;
+pub mod vtk;
 
 use std::path::PathBuf;
 use std::process::ExitCode;

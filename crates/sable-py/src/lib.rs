@@ -506,6 +506,36 @@ impl Simulation {
         self.sim.set_gravity(DVec3::from_array(g)).map_err(scenario_error)
     }
 
+    /// Uniform electric field, V/m (settable between steps).
+    #[getter]
+    fn electric_field(&self) -> [f64; 3] {
+        self.sim.system.field().electric.to_array()
+    }
+
+    #[setter]
+    fn set_electric_field(&mut self, e: [f64; 3]) -> PyResult<()> {
+        self.sim.set_electric_field(DVec3::from_array(e)).map_err(scenario_error)
+    }
+
+    /// Uniform magnetic field, T (settable between steps).
+    #[getter]
+    fn magnetic_field(&self) -> [f64; 3] {
+        self.sim.system.field().magnetic.to_array()
+    }
+
+    #[setter]
+    fn set_magnetic_field(&mut self, b: [f64; 3]) -> PyResult<()> {
+        self.sim.set_magnetic_field(DVec3::from_array(b)).map_err(scenario_error)
+    }
+
+    /// Writes the particles now as a VTK PolyData file (`.vtp`, as `sable run` writes its snapshots:
+    /// positions, radius, velocity, angular velocity, contact force, material, id), for ParaView.
+    fn write_vtp(&self, path: PathBuf) -> PyResult<()> {
+        let force = self.sim.integrator.contact_forces();
+        sable_cli::vtk::write_vtp(&path, &self.sim.system, &force)
+            .map_err(|e| PyRuntimeError::new_err(e.message().to_string()))
+    }
+
     /// The walls' names, in the scenario's order.
     #[getter]
     fn wall_names(&self) -> Vec<String> {
@@ -660,7 +690,7 @@ impl Simulation {
     /// can read it as `checkpoint.bin` in its output directory.
     fn save_checkpoint(&self, path: PathBuf) -> PyResult<()> {
         let bytes = checkpoint::encode(&self.sim.system, &self.sim.integrator);
-        sable_cli::output::write_atomic(&path, &bytes).map_err(|e| PyRuntimeError::new_err(format!("{e:?}")))
+        sable_cli::output::write_atomic(&path, &bytes).map_err(|e| PyRuntimeError::new_err(e.message().to_string()))
     }
 
     /// Restores a checkpoint (bytes from `checkpoint()`, or the path of a checkpoint file) into this

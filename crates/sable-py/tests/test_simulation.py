@@ -223,3 +223,51 @@ def test_ctrl_c_stops_a_run_between_steps_with_the_gil_released():
     n = sim.steps
     sim.step(10)
     assert sim.steps == n + 10
+
+
+def test_a_run_in_many_calls_is_the_run_in_one_call_bit_for_bit():
+    one = sable.Simulation.from_dict(column(t_end=0.05, top=0.006), threads=1)
+    one.step(16000)  # the beads land on the floor: contacts form
+    many = sable.Simulation.from_dict(column(t_end=0.05, top=0.006), threads=2)
+    for _ in range(4000):
+        many.step(4)
+    assert one.summary()["contacts_per_particle"] > 0.5
+    assert many.checkpoint() == one.checkpoint()
+
+
+def test_fields_set_from_a_callback_act_from_the_next_step():
+    d = {
+        "simulation": {"dt": 1e-3, "t_end": 1.0},
+        "particles": [{"kind": "list", "positions": [[0.0, 0.0, 0.0]], "velocities": [[1.0, 0.0, 0.0]],
+                       "radius": 0.01, "masses": [2e-3], "charges": [1e-3]}],
+    }
+    sim = sable.Simulation.from_dict(d)
+    assert sim.electric_field == [0.0, 0.0, 0.0]
+
+    def switch(s):
+        if s.steps == 100:
+            s.electric_field = [0.0, 2.0, 0.0]
+
+    sim.run(steps=300, callback=switch, every=100)
+    # q E / m = 1 m/s² along y for the last 200 steps (exact for the leapfrog).
+    assert np.allclose(sim.velocities[0], [1.0, 0.2, 0.0], rtol=0, atol=1e-12)
+    sim.electric_field = [0.0, 0.0, 0.0]
+    sim.magnetic_field = [0.0, 0.0, 2.0]
+    speed = np.linalg.norm(sim.velocities[0])
+    sim.step(1571)  # a quarter of the cyclotron period 2π m / (q B) = 2π s
+    v = sim.velocities[0]
+    assert abs(np.linalg.norm(v) - speed) < 1e-12 * speed
+    assert np.allclose(v, [0.2, -1.0, 0.0], atol=2e-3)
+    with pytest.raises(sable.ScenarioError, match="magnetic"):
+        sim.magnetic_field = [0.0, math.inf, 0.0]
+
+
+def test_a_snapshot_written_from_python_holds_every_particle(tmp_path):
+    sim = sable.Simulation.from_dict(column(count=50), threads=1)
+    sim.step(10)
+    path = tmp_path / "state.vtp"
+    sim.write_vtp(path)
+    text = path.read_text()
+    assert 'NumberOfPoints="50"' in text
+    for name in ("radius", "velocity", "force", "id", "material"):
+        assert f'Name="{name}"' in text, name

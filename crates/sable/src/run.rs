@@ -246,11 +246,26 @@ impl Simulation {
 
     /// Sets the uniform gravitational acceleration (m/s²) between steps, from the next step on.
     pub fn set_gravity(&mut self, g: DVec3) -> Result<(), crate::ParamError> {
-        if !g.is_finite() {
-            return Err(crate::ParamError::new("gravity", format!("{g:?}"), "three finite numbers, in m/s²"));
+        self.set_uniform(crate::system::Uniform::Gravity, g)
+    }
+
+    /// Sets the uniform electric field (V/m) between steps, from the next step on.
+    pub fn set_electric_field(&mut self, e: DVec3) -> Result<(), crate::ParamError> {
+        self.set_uniform(crate::system::Uniform::Electric, e)
+    }
+
+    /// Sets the uniform magnetic field (T) between steps, from the next step on (the implicit kick's
+    /// coefficients follow).
+    pub fn set_magnetic_field(&mut self, b: DVec3) -> Result<(), crate::ParamError> {
+        self.set_uniform(crate::system::Uniform::Magnetic, b)
+    }
+
+    fn set_uniform(&mut self, which: crate::system::Uniform, value: DVec3) -> Result<(), crate::ParamError> {
+        if !value.is_finite() {
+            return Err(crate::ParamError::new(which.key(), format!("{value:?}"), "three finite numbers"));
         }
         self.watch = None;
-        self.system.set_gravity(g);
+        self.system.set_uniform(which, value);
         self.integrator.forces_changed();
         Ok(())
     }

@@ -437,10 +437,14 @@ impl System {
         self.sources[k].mass += new.iter().map(|p| p.mass).sum::<f64>();
     }
 
-    /// Sets the uniform gravitational acceleration, m/s² (finite: checked by
-    /// [`crate::Simulation::set_gravity`], which also tells the integrator).
-    pub(crate) fn set_gravity(&mut self, g: glam::DVec3) {
-        self.field.gravity = g;
+    /// Sets one of the uniform fields (finite: checked by [`crate::Simulation::set_gravity`] and its
+    /// siblings, which also tell the integrator).
+    pub(crate) fn set_uniform(&mut self, which: Uniform, value: glam::DVec3) {
+        match which {
+            Uniform::Gravity => self.field.gravity = value,
+            Uniform::Electric => self.field.electric = value,
+            Uniform::Magnetic => self.field.magnetic = value,
+        }
         self.coef = Coefficients::new(&self.particles, &self.field);
         self.checked = None;
     }
@@ -553,6 +557,28 @@ pub struct EnergyWatch {
     budget: f64,
     floor: f64,
     active: bool,
+}
+
+/// The uniform fields a run may change between steps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Uniform {
+    /// Gravity, m/s².
+    Gravity,
+    /// The electric field, V/m.
+    Electric,
+    /// The magnetic field, T.
+    Magnetic,
+}
+
+impl Uniform {
+    /// The scenario key of the field (`[fields]`), for messages.
+    pub(crate) fn key(self) -> &'static str {
+        match self {
+            Uniform::Gravity => "gravity",
+            Uniform::Electric => "electric",
+            Uniform::Magnetic => "magnetic",
+        }
+    }
 }
 
 impl EnergyWatch {

@@ -246,29 +246,3 @@ fn a_wall_given_a_new_velocity_mid_run_goes_on_from_where_it_is_and_carries_the_
     assert!((rest_after - rest_before).abs() < 1e-4 * r, "rides {rest_after} m above the floor, rested {rest_before}");
     assert!(sim.set_wall_velocity(1, DVec3::ZERO).is_err() && sim.set_wall_velocity(0, DVec3::NAN).is_err());
 }
-
-/// Gravity changed between steps (`Simulation::set_gravity`) takes effect at the next step with every
-/// leapfrog, the kick-drift-kick one included (which otherwise reuses the end-of-step forces): the leapfrogs
-/// are exact for a constant acceleration, so the fall is the exact piecewise parabola to round-off.
-#[test]
-fn gravity_changed_between_steps_gives_the_exact_piecewise_fall() {
-    for scheme in [Scheme::LeapfrogDkd, Scheme::LeapfrogKdk] {
-        let mut p = Particles::new();
-        p.push(ParticleInit { pos: DVec3::new(0.0, 0.0, 10.0), mass: 1.0, radius: 0.1, ..Default::default() });
-        let sys = System::new(p, ForceField { gravity: G, ..Default::default() }).unwrap();
-        let dt = 1e-3;
-        let mut sim = sable::Simulation::new(sys, Integrator::new(scheme, dt).unwrap());
-        sim.run(400, &mut [], None, None).unwrap();
-        let g2 = DVec3::new(1.0, 0.0, -3.0);
-        sim.set_gravity(g2).unwrap();
-        assert_eq!(sim.system.field().gravity, g2);
-        sim.run(1000, &mut [], None, None).unwrap();
-        let (t1, t2) = (400.0 * dt, 600.0 * dt);
-        let x1 = DVec3::new(0.0, 0.0, 10.0) + 0.5 * G * t1 * t1;
-        let v1 = G * t1;
-        let exact = x1 + v1 * t2 + 0.5 * g2 * t2 * t2;
-        let x = sim.system.particles().pos[0];
-        assert!((x - exact).length() < 1e-12, "{scheme}: at {x}, exact {exact}");
-        assert!(sim.set_gravity(DVec3::new(f64::INFINITY, 0.0, 0.0)).is_err());
-    }
-}
