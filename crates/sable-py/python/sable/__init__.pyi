@@ -8,6 +8,8 @@ from ._sable import Simulation as Simulation
 from ._sable import StateView as StateView
 from ._sable import __version__ as __version__
 
+__all__ = ["BlowUpError", "ScenarioError", "Simulation", "StateView", "__version__", "convergence", "exercise", "verify"]
+
 def exercise(
     name: str,
     scheme: Optional[str] = None,

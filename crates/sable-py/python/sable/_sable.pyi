@@ -1,12 +1,13 @@
 """Type stubs of sable's extension module (crates/sable-py/src/lib.rs). SI units throughout."""
 
 import os
-from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union, final
 
 import numpy as np
 import numpy.typing as npt
 
 __version__: str
+__all__ = ["BlowUpError", "ScenarioError", "Simulation", "StateView", "__version__", "_cli_json"]
 
 class ScenarioError(ValueError):
     """A scenario, a parameter or a checkpoint that sable refuses; the message names the key or flag."""
@@ -17,6 +18,7 @@ class BlowUpError(RuntimeError):
 _Path = Union[str, os.PathLike]
 _Vec3 = Sequence[float]
 
+@final
 class StateView:
     """Read-only numpy arrays over the engine's particle arrays, without copies. While the view or any
     array from it is alive, stepping, adding, removing and restoring raise BufferError."""
@@ -36,6 +38,7 @@ class StateView:
     @property
     def materials(self) -> npt.NDArray[np.uint32]: ...
 
+@final
 class Simulation:
     """A simulation built from a scenario, stepped from Python."""
 
