@@ -135,7 +135,7 @@ impl Simulation {
         let py = slf.py();
         let mut chunk: u64 = 1;
         loop {
-            let mut this = slf.borrow_mut();
+            let mut this = write(slf)?;
             this.check_no_views("step")?;
             let now = this.sim.system.steps;
             if now >= last {
@@ -190,6 +190,18 @@ impl Simulation {
         })
     }
 }
+
+/// The simulation, for reading: an error, not a panic, while another thread steps it.
+fn read<'py>(slf: &Bound<'py, Simulation>) -> PyResult<PyRef<'py, Simulation>> {
+    slf.try_borrow().map_err(|_| PyRuntimeError::new_err(BUSY))
+}
+
+/// The simulation, for changing: an error, not a panic, while another thread steps or reads it.
+fn write<'py>(slf: &Bound<'py, Simulation>) -> PyResult<PyRefMut<'py, Simulation>> {
+    slf.try_borrow_mut().map_err(|_| PyRuntimeError::new_err(BUSY))
+}
+
+const BUSY: &str = "the simulation is in use by another thread (stepping): wait for its run to return";
 
 /// Converts a Python value (a dict of the scenario's keys) into TOML, naming the key of what cannot be.
 fn to_toml(v: &Bound<'_, PyAny>, key: &str) -> PyResult<toml::Value> {
@@ -318,7 +330,7 @@ impl Simulation {
         every: u64,
     ) -> PyResult<u64> {
         let (start, last) = {
-            let this = slf.borrow();
+            let this = read(slf)?;
             let sys = &this.sim.system;
             let last = match (until, steps) {
                 (Some(_), Some(_)) => return Err(PyValueError::new_err("run: give until or steps, not both")),
@@ -340,13 +352,13 @@ impl Simulation {
         if callback.is_some() && every == 0 {
             return Err(PyValueError::new_err("every = 0: must be at least 1 step"));
         }
-        slf.borrow().stop.store(false, Ordering::SeqCst);
+        read(slf)?.stop.store(false, Ordering::SeqCst);
         let Some(cb) = callback else {
             Self::advance(slf, last)?;
-            return Ok(slf.borrow().sim.system.steps - start);
+            return Ok(read(slf)?.sim.system.steps - start);
         };
         loop {
-            let now = slf.borrow().sim.system.steps;
+            let now = read(slf)?.sim.system.steps;
             if now >= last {
                 break;
             }
@@ -355,17 +367,17 @@ impl Simulation {
             if next.is_multiple_of(every) {
                 cb.call1((slf,))?;
             }
-            if slf.borrow().stop.load(Ordering::SeqCst) {
+            if read(slf)?.stop.load(Ordering::SeqCst) {
                 break;
             }
         }
-        Ok(slf.borrow().sim.system.steps - start)
+        Ok(read(slf)?.sim.system.steps - start)
     }
 
     /// Takes `n` steps (as `run(steps=n)`).
     #[pyo3(signature = (n=1))]
     fn step(slf: &Bound<'_, Self>, n: u64) -> PyResult<()> {
-        let last = slf.borrow().sim.system.steps.saturating_add(n);
+        let last = read(slf)?.sim.system.steps.saturating_add(n);
         Self::advance(slf, last)
     }
 
@@ -489,10 +501,10 @@ impl Simulation {
     }
 
     /// Read-only numpy arrays over the engine's own memory, without copies: see `StateView`.
-    fn view(slf: &Bound<'_, Self>) -> StateView {
-        let this = slf.borrow();
+    fn view(slf: &Bound<'_, Self>) -> PyResult<StateView> {
+        let this = read(slf)?;
         this.views.fetch_add(1, Ordering::SeqCst);
-        StateView { sim: slf.clone().unbind(), views: Arc::clone(&this.views) }
+        Ok(StateView { sim: slf.clone().unbind(), views: Arc::clone(&this.views) })
     }
 
     /// Uniform gravitational acceleration, m/s² (settable between steps).
@@ -754,7 +766,7 @@ impl StateView {
         pick: impl Fn(&sable::Particles) -> &[DVec3],
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let this = slf.borrow();
-        let sim = this.sim.borrow(slf.py());
+        let sim = read(this.sim.bind(slf.py()))?;
         let v = pick(sim.sim.system.particles());
         // SAFETY: DVec3 is three f64 without padding (`repr(C)`), so the slice is 3 n f64. The memory stays
         // where it is while this view lives: the simulation refuses anything that moves its particle
@@ -770,7 +782,7 @@ impl StateView {
         pick: impl Fn(&sable::Particles) -> &[T],
     ) -> PyResult<Bound<'py, PyArray1<T>>> {
         let this = slf.borrow();
-        let sim = this.sim.borrow(slf.py());
+        let sim = read(this.sim.bind(slf.py()))?;
         let v = pick(sim.sim.system.particles());
         let view = unsafe { ArrayView1::from_shape_ptr(v.len(), v.as_ptr()) };
         // SAFETY: as for `vec3`.

@@ -204,11 +204,18 @@ def test_ctrl_c_stops_a_run_between_steps_with_the_gil_released():
     sim = sable.Simulation.from_dict(column(count=300, t_end=10.0), threads=1)
     ticks = []
 
+    busy = []
+
     def beside():
-        # Python runs beside the steps (the GIL is released), then sends Ctrl-C to the process.
+        # Python runs beside the steps (the GIL is released), then sends Ctrl-C to the process. Reaching
+        # into the simulation while it steps is refused with an error, not a crash.
         start = time.monotonic()
         while time.monotonic() - start < 0.4:
             ticks.append(time.monotonic())
+            try:
+                sim.view()
+            except RuntimeError as e:
+                busy.append(str(e))
             time.sleep(0.01)
         os.kill(os.getpid(), signal.SIGINT)
 
@@ -218,6 +225,7 @@ def test_ctrl_c_stops_a_run_between_steps_with_the_gil_released():
         sim.run()
     t.join()
     assert len(ticks) > 10, "the other thread ran while the simulation stepped"
+    assert busy and "another thread" in busy[0]
     assert 0 < sim.steps < 4_000_000
     assert np.isfinite(sim.positions).all()
     n = sim.steps
