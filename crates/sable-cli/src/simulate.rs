@@ -407,7 +407,7 @@ fn measure_row(sys: &System, m: &sable_scenario::Measure) -> Vec<f64> {
 }
 
 /// The [`MEASURE_COLUMNS`] of a row.
-fn standard_measure_row(sys: &System, region: &sable::measure::Region) -> Vec<f64> {
+pub fn standard_measure_row(sys: &System, region: &sable::measure::Region) -> Vec<f64> {
     let m = sable::measure::sample(sys, region);
     let v = m.mean_velocity;
     let mut row = vec![sys.time, m.particles as f64, m.packing_fraction, m.coordination, v.x, v.y, v.z, m.max_speed];

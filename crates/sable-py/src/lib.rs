@@ -684,6 +684,25 @@ impl Simulation {
         Ok(out)
     }
 
+    /// Measures the box `[min, max]` (m) now, as a `[[measure]]` region is: `{column: value}` with the
+    /// columns of `measure_<name>.csv` (particles whose centre is inside, packing fraction with the spheres
+    /// cut exactly at the faces, coordination, mean velocity, Love–Weber stress in Pa, compressive-positive).
+    fn measure<'py>(&self, py: Python<'py>, min: [f64; 3], max: [f64; 3]) -> PyResult<Bound<'py, PyDict>> {
+        let (lo, hi) = (DVec3::from_array(min), DVec3::from_array(max));
+        if !(lo.is_finite() && hi.is_finite() && lo.cmplt(hi).all()) {
+            return Err(PyValueError::new_err(format!(
+                "measure: min {min:?} and max {max:?} must be finite, min below max on every axis (m)"
+            )));
+        }
+        let region = sable::measure::Region { min: lo, max: hi };
+        let row = sable_cli::simulate::standard_measure_row(&self.sim.system, &region);
+        let out = PyDict::new(py);
+        for (name, x) in sable_cli::simulate::MEASURE_COLUMNS.iter().zip(row) {
+            out.set_item(*name, x)?;
+        }
+        Ok(out)
+    }
+
     /// The state now, in the units and names of `sable run --json`: time, steps, n, mean_z and the
     /// energies (J), contacts per particle, wall contacts, the largest overlap over the smaller radius.
     fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {

@@ -279,3 +279,27 @@ def test_a_snapshot_written_from_python_holds_every_particle(tmp_path):
     assert 'NumberOfPoints="50"' in text
     for name in ("radius", "velocity", "force", "id", "material"):
         assert f'Name="{name}"' in text, name
+
+
+def test_a_region_measured_from_python_is_the_scenario_s_measure():
+    # A simple cubic lattice, spacing 2 r: a box whose faces pass through the centres holds π/6 of
+    # spheres (each cell between eight centres holds eight eighths), cut exactly at the faces.
+    r = 5e-4
+    d = {
+        "simulation": {"dt": 1e-6, "t_end": 1e-4},
+        "contact": {"law": "hertz-mindlin"},
+        "material": [{"name": "g", "young": 1e7, "poisson": 0.25, "density": 2500.0, "restitution": 0.5,
+                      "friction": 0.4}],
+        "particles": [{"kind": "lattice", "material": "g", "origin": [r, r, r], "spacing": 2 * r,
+                       "count": [5, 5, 5], "radius": r}],
+        "measure": [{"name": "core", "min": [r, r, r], "max": [7 * r, 7 * r, 7 * r], "every": 10}],
+    }
+    sim = sable.Simulation.from_dict(d, threads=1)
+    sim.step(10)
+    m = sim.measure([r, r, r], [7 * r, 7 * r, 7 * r])
+    assert abs(m["packing_fraction"] - math.pi / 6) < 1e-12
+    assert m["particles"] == 64
+    row = {k: v[-1] for k, v in sim.measurements()["core"].items()}
+    assert all(row[k] == m[k] for k in m), "the same numbers as the scenario's [[measure]]"
+    with pytest.raises(ValueError, match="min below max"):
+        sim.measure([0.0, 0.0, 0.0], [0.0, 1.0, 1.0])
