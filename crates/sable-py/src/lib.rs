@@ -95,7 +95,9 @@ impl Simulation {
         let sim = scenario.simulation().map_err(scenario_error)?;
         let threads = threads.or(scenario.threads);
         let pool = match threads {
-            Some(0) => return Err(ScenarioError::new_err("threads = 0: must be at least 1")),
+            Some(n) if !(1..=1024).contains(&n) => {
+                return Err(ScenarioError::new_err(format!("threads = {n}: must be a whole number from 1 to 1024")));
+            }
             Some(n) => Some(
                 rayon::ThreadPoolBuilder::new()
                     .num_threads(n)
@@ -129,8 +131,8 @@ impl Simulation {
         Ok(())
     }
 
-    /// Steps up to step `last` (s), in chunks of about 50 ms with the GIL released, checking for Ctrl-C
-    /// between chunks. Returns the run's end.
+    /// Steps up to step number `last`, in chunks of about 50 ms with the GIL released, checking for
+    /// Ctrl-C (KeyboardInterrupt) between chunks; a blow-up raises BlowUpError.
     fn advance(slf: &Bound<'_, Self>, last: u64) -> PyResult<()> {
         let py = slf.py();
         let mut chunk: u64 = 1;
