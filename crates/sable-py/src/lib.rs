@@ -98,6 +98,8 @@ impl Simulation {
             Some(n) if !(1..=1024).contains(&n) => {
                 return Err(ScenarioError::new_err(format!("threads = {n}: must be a whole number from 1 to 1024")));
             }
+            // As many threads as the global pool has: that pool, which a call reaches without a hand-over.
+            Some(n) if n == rayon::current_num_threads() => None,
             Some(n) => Some(
                 rayon::ThreadPoolBuilder::new()
                     .num_threads(n)
