@@ -17,7 +17,7 @@ thread_local! {
 }
 
 /// Prints a command's JSON document on stdout (pretty, as `--json` promises), or keeps it for
-/// [`capture_json`]'s caller when one is running the command.
+/// `capture_json`'s caller when one is running the command.
 pub fn print_json(doc: &Value) -> Result<(), CliError> {
     let text = serde_json::to_string_pretty(doc).map_err(|e| CliError::Output(e.to_string()))?;
     CAPTURED.with(|c| match c.borrow_mut().as_mut() {

@@ -320,7 +320,7 @@ fn wall_columns(names: &[String]) -> Vec<String> {
     columns
 }
 
-/// One row of `walls.csv` (see [`wall_columns`]): what the contacts of the step's force evaluation did to
+/// One row of `walls.csv` (see `wall_columns`): what the contacts of the step's force evaluation did to
 /// each wall.
 pub fn wall_row(sys: &System, about: &[DVec3]) -> Vec<f64> {
     let mut row = vec![sys.time];
@@ -465,7 +465,7 @@ impl Table {
 
 /// The CSV time series a run writes, with the header each must start with and its interval (steps):
 /// `series.csv` (energies, contacts; with outlets the flow, [`FLOW_COLUMNS`]; the named walls' forces,
-/// [`named_wall_columns`]) and, with walls, `walls.csv` (each wall's force and torque), every
+/// `named_wall_columns`) and, with walls, `walls.csv` (each wall's force and torque), every
 /// `series_every` steps (none without it); `measure_<name>.csv` for each `[[measure]]`, at its own interval.
 pub fn tables(scenario: &Scenario, series_every: Option<u64>) -> Vec<Table> {
     let mut t = Vec::new();

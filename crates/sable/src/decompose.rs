@@ -5,7 +5,7 @@
 //! ranks' particles within reach of its sub-domain (ghosts), and steps it with the usual integrator, so
 //! that the physics is the single-process engine's. What the decomposition adds, in [`Partitioned::step`]:
 //! - after each step, the owners send their ghosts' new state (position, velocity, angular velocity and
-//!   the next evaluation's position, [`wire::GHOST_VALUES`] values), which the holders write over their
+//!   the next evaluation's position, `wire::GHOST_VALUES` values), which the holders write over their
 //!   copies: a ghost's own forces are incomplete (it misses its neighbours beyond the reach), so only
 //!   its owner's values count;
 //! - the neighbour-list rebuild test is agreed by all ranks (any rank's particle beyond half the skin
