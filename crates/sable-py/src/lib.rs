@@ -688,6 +688,49 @@ impl Simulation {
         Ok(out)
     }
 
+    /// Every contact now, as arrays (one row per contact: pairs in neighbour-list order, then walls):
+    /// `id` (uint64, the particle), `other_id` (int64, the particle it touches, −1 for a wall), `wall`
+    /// (int64, the wall's index in `wall_names`, −1 for a particle), `normal` (k, 3: unit, from the other
+    /// towards the particle), `branch` (k, 3, m: from the particle's centre to the other's, or to the
+    /// wall's surface), `overlap` (m), `force` (k, 3, N: on the particle; the opposite acts on the other).
+    /// The force is the contact law's at the last evaluation's history (what `[[measure]]` and the contact
+    /// network see; cohesion and rolling resistance not included).
+    fn contacts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let sys = &self.sim.system;
+        let p = sys.particles();
+        let records = sys.contacts().map(|c| c.records(p, sys.time)).unwrap_or_default();
+        let k = records.len();
+        let (mut id, mut other_id, mut wall) = (Vec::with_capacity(k), Vec::with_capacity(k), Vec::with_capacity(k));
+        let (mut normal, mut branch, mut force) = (Vec::with_capacity(k), Vec::with_capacity(k), Vec::with_capacity(k));
+        let mut overlap = Vec::with_capacity(k);
+        for r in &records {
+            id.push(p.id[r.i]);
+            match r.other {
+                sable::granular::Other::Particle(j) => {
+                    other_id.push(p.id[j] as i64);
+                    wall.push(-1i64);
+                }
+                sable::granular::Other::Wall(w) => {
+                    other_id.push(-1i64);
+                    wall.push(w as i64);
+                }
+            }
+            normal.push(r.normal);
+            branch.push(r.branch);
+            force.push(r.force);
+            overlap.push(r.overlap);
+        }
+        let out = PyDict::new(py);
+        out.set_item("id", id.into_pyarray(py))?;
+        out.set_item("other_id", other_id.into_pyarray(py))?;
+        out.set_item("wall", wall.into_pyarray(py))?;
+        out.set_item("normal", Self::vec3_array(py, &normal))?;
+        out.set_item("branch", Self::vec3_array(py, &branch))?;
+        out.set_item("overlap", overlap.into_pyarray(py))?;
+        out.set_item("force", Self::vec3_array(py, &force))?;
+        Ok(out)
+    }
+
     /// Measures the box `[min, max]` (m) now, as a `[[measure]]` region is: `{column: value}` with the
     /// columns of `measure_<name>.csv` (particles whose centre is inside, packing fraction with the spheres
     /// cut exactly at the faces, coordination, mean velocity, Love–Weber stress in Pa, compressive-positive).

@@ -303,3 +303,26 @@ def test_a_region_measured_from_python_is_the_scenario_s_measure():
     assert all(row[k] == m[k] for k in m), "the same numbers as the scenario's [[measure]]"
     with pytest.raises(ValueError, match="min below max"):
         sim.measure([0.0, 0.0, 0.0], [0.0, 1.0, 1.0])
+
+
+def test_the_contacts_of_a_settled_bed_carry_its_weight_to_the_floor():
+    sim = sable.Simulation.from_dict(column(count=300, t_end=0.12, top=0.008), threads=1)
+    sim.run()
+    c = sim.contacts()
+    k = len(c["id"])
+    assert all(len(c[key]) == k for key in c) and k > 300
+    pairs = c["wall"] < 0
+    # Each particle contact once, with the particle the pair names; 2 pairs / n is the contacts per particle.
+    assert np.all(c["other_id"][pairs] >= 0) and np.all(c["other_id"][~pairs] == -1)
+    assert 2 * pairs.sum() / len(sim) == sim.summary()["contacts_per_particle"]
+    assert np.allclose(np.linalg.norm(c["normal"], axis=1), 1.0)
+    assert np.all(c["overlap"] > 0)
+    # At rest the floor carries the bed's weight: its contacts push the beads up by m g in all (the side
+    # walls' friction carries little of so shallow a bed).
+    floor = c["wall"] == sim.wall_names.index("zmin")
+    weight = sim.masses.sum() * 9.81
+    up = c["force"][floor][:, 2].sum()
+    assert sim.summary()["kinetic_energy"] < 1e-3 * weight * 1e-3, "settled: under 0.1% of lifting it by 1 mm"
+    assert abs(up - weight) < 0.02 * weight, (up, weight)
+    # The same as the floor's load from the last step, within the step between the two evaluations.
+    assert abs(-sim.wall_loads()["zmin"][0][2] - up) < 1e-3 * weight
