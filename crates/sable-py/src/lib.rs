@@ -914,12 +914,20 @@ fn _cli_json(py: Python<'_>, argv: Vec<String>) -> PyResult<String> {
     })
 }
 
+/// Writes a ParaView collection (`.pvd`) listing `entries`, (time in s, file name relative to the
+/// collection), as `sable run` writes `particles.pvd`.
+#[pyfunction]
+fn write_pvd(path: PathBuf, entries: Vec<(f64, String)>) -> PyResult<()> {
+    sable_cli::vtk::write_pvd(&path, &entries).map_err(|e| PyRuntimeError::new_err(e.message().to_string()))
+}
+
 /// The extension module.
 #[pymodule]
 fn _sable(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Simulation>()?;
     m.add_class::<StateView>()?;
     m.add_function(wrap_pyfunction!(_cli_json, m)?)?;
+    m.add_function(wrap_pyfunction!(write_pvd, m)?)?;
     m.add("ScenarioError", m.py().get_type::<ScenarioError>())?;
     m.add("BlowUpError", m.py().get_type::<BlowUpError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

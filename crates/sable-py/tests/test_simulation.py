@@ -3,6 +3,7 @@
 import json
 import math
 import os
+import re
 import signal
 import threading
 import time
@@ -326,3 +327,17 @@ def test_the_contacts_of_a_settled_bed_carry_its_weight_to_the_floor():
     assert abs(up - weight) < 0.02 * weight, (up, weight)
     # The same as the floor's load from the last step, within the step between the two evaluations.
     assert abs(-sim.wall_loads()["zmin"][0][2] - up) < 1e-3 * weight
+
+
+def test_a_vtk_series_written_from_a_callback_lists_every_snapshot(tmp_path):
+    sim = sable.Simulation.from_dict(column(count=40, t_end=0.01), threads=1)
+    series = sable.VtkSeries(tmp_path / "out")
+    sim.run(steps=300, callback=series, every=100)
+    names = [f"particles_{k:09d}.vtp" for k in (100, 200, 300)]
+    assert [f for _, f in series.files] == names
+    assert all('NumberOfPoints="40"' in (tmp_path / "out" / f).read_text() for f in names)
+    pvd = (tmp_path / "out" / "particles.pvd").read_text()
+    listed = re.findall(r'timestep="([^"]+)" part="0" file="([^"]+)"', pvd)
+    assert [f for _, f in listed] == names
+    assert all(abs(float(t) - s) < 1e-12 * s for (t, _), (s, _) in zip(listed, series.files))
+    assert abs(series.files[-1][0] - 300 * 2.5e-6) < 1e-15

@@ -18,20 +18,44 @@ SI units throughout (m, s, kg, N, J). See docs/PYTHON.md.
 from __future__ import annotations
 
 import json as _json
-from typing import Any, Dict, Optional, Sequence, Union
+import os as _os
+from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 
-from ._sable import BlowUpError, ScenarioError, Simulation, StateView, __version__, _cli_json
+from ._sable import BlowUpError, ScenarioError, Simulation, StateView, __version__, _cli_json, write_pvd
 
 __all__ = [
     "BlowUpError",
     "ScenarioError",
     "Simulation",
     "StateView",
+    "VtkSeries",
     "__version__",
     "convergence",
     "exercise",
     "verify",
+    "write_pvd",
 ]
+
+
+class VtkSeries:
+    """A ParaView time series written as a run goes: a callback that writes the particles at each call
+    as `particles_<step>.vtp` in `directory` (created if needed) and rewrites `particles.pvd`, the
+    collection ParaView opens, as `sable run` does::
+
+        sim.run(callback=sable.VtkSeries("out/column"), every=4000)
+
+    `files` lists the (time, file name) written so far."""
+
+    def __init__(self, directory: Union[str, "_os.PathLike[str]"]):
+        self.directory = _os.fspath(directory)
+        _os.makedirs(self.directory, exist_ok=True)
+        self.files: List[Tuple[float, str]] = []
+
+    def __call__(self, sim: Simulation) -> None:
+        name = f"particles_{sim.steps:09d}.vtp"
+        sim.write_vtp(_os.path.join(self.directory, name))
+        self.files.append((sim.time, name))
+        write_pvd(_os.path.join(self.directory, "particles.pvd"), self.files)
 
 
 def _argv(options: Dict[str, Any]) -> list:

@@ -7,7 +7,7 @@ import numpy as np
 import numpy.typing as npt
 
 __version__: str
-__all__ = ["BlowUpError", "ScenarioError", "Simulation", "StateView", "__version__", "_cli_json"]
+__all__ = ["BlowUpError", "ScenarioError", "Simulation", "StateView", "__version__", "_cli_json", "write_pvd"]
 
 class ScenarioError(ValueError):
     """A scenario, a parameter or a checkpoint that sable refuses; the message names the key or flag."""
@@ -141,3 +141,4 @@ class Simulation:
     def restore(self, checkpoint: Union[bytes, _Path], allow: Sequence[str] = ...) -> None: ...
 
 def _cli_json(argv: List[str]) -> str: ...
+def write_pvd(path: _Path, entries: Sequence[Tuple[float, str]]) -> None: ...
