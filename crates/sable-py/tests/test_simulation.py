@@ -341,3 +341,19 @@ def test_a_vtk_series_written_from_a_callback_lists_every_snapshot(tmp_path):
     assert [f for _, f in listed] == names
     assert all(abs(float(t) - s) < 1e-12 * s for (t, _), (s, _) in zip(listed, series.files))
     assert abs(series.files[-1][0] - 300 * 2.5e-6) < 1e-15
+
+
+def test_numpy_values_in_a_dict_are_the_lists_they_hold():
+    rng = np.random.default_rng(5)
+    xyz = np.column_stack([rng.uniform(0.001, 0.011, 30), rng.uniform(0.001, 0.011, 30), 0.002 + 0.0015 * np.arange(30)])
+    def scenario(positions, radius, count):
+        d = one_sphere_on_a_floor()
+        d["particles"] = [{"kind": "list", "positions": positions, "radius": radius, "material": "m"}]
+        d["simulation"]["t_end"] = 1e-4 * count
+        return d
+    a = sable.Simulation.from_dict(scenario(xyz, np.float64(4e-4), np.int64(1)), threads=1)
+    b = sable.Simulation.from_dict(scenario(xyz.tolist(), 4e-4, 1), threads=1)
+    assert np.array_equal(a.positions, xyz) and a.checkpoint() == b.checkpoint()
+    a.run()
+    b.run()
+    assert a.steps == b.steps == 500 and a.checkpoint() == b.checkpoint()
