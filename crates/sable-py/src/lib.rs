@@ -20,7 +20,7 @@ use pyo3::types::{PyBool, PyBytes, PyDict, PyFloat, PyInt, PyList, PyString, PyT
 
 use sable::run::{Output, OutputError};
 use sable::{Integrator, ParticleInit, RunEnd, System, checkpoint};
-use sable_cli::simulate::{Table, tables};
+use sable_cli::simulate::{Table, TableKind, tables};
 use sable_scenario::Scenario;
 
 pyo3::create_exception!(
@@ -58,10 +58,6 @@ impl Output for Recorder {
         }
         Ok(())
     }
-
-    fn needs_state(&self, step: u64) -> bool {
-        self.tables.iter().any(|(t, _)| step.is_multiple_of(t.every))
-    }
 }
 
 impl Recorder {
@@ -87,7 +83,7 @@ pub struct Simulation {
     /// Zero-copy views ([`StateView`]) alive: while there are any, nothing may move the particle arrays.
     views: Arc<AtomicUsize>,
     /// Raised by `stop()`: the run returns after the callback that raised it.
-    stop: Arc<AtomicBool>,
+    stop: AtomicBool,
 }
 
 impl Simulation {
@@ -116,7 +112,7 @@ impl Simulation {
             pool,
             recorder,
             views: Arc::new(AtomicUsize::new(0)),
-            stop: Arc::new(AtomicBool::new(false)),
+            stop: AtomicBool::new(false),
         })
     }
 
@@ -662,7 +658,7 @@ impl Simulation {
     /// The time series recorded so far, as `series.csv` has them: `{column: array}`, one row every
     /// `series_every` steps (empty arrays without it).
     fn series<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        match self.recorder.tables.iter().find(|(t, _)| t.file == "series.csv") {
+        match self.recorder.tables.iter().find(|(t, _)| t.kind == TableKind::Series) {
             Some((t, rows)) => columns(py, &t.columns, rows),
             None => columns(py, &sable_cli::simulate::SERIES_COLUMNS.map(String::from), &[]),
         }
@@ -670,7 +666,7 @@ impl Simulation {
 
     /// The walls' forces and torques recorded so far, as `walls.csv` has them (`{column: array}`).
     fn wall_series<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        match self.recorder.tables.iter().find(|(t, _)| t.file == "walls.csv") {
+        match self.recorder.tables.iter().find(|(t, _)| t.kind == TableKind::Walls) {
             Some((t, rows)) => columns(py, &t.columns, rows),
             None => Ok(PyDict::new(py)),
         }
@@ -681,8 +677,8 @@ impl Simulation {
     fn measurements<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let out = PyDict::new(py);
         for (t, rows) in &self.recorder.tables {
-            if let Some(name) = t.file.strip_prefix("measure_").and_then(|f| f.strip_suffix(".csv")) {
-                out.set_item(name, columns(py, &t.columns, rows)?)?;
+            if let TableKind::Measure(k) = t.kind {
+                out.set_item(&self.scenario.measures[k].name, columns(py, &t.columns, rows)?)?;
             }
         }
         Ok(out)
@@ -850,8 +846,8 @@ impl StateView {
         let this = slf.borrow();
         let sim = read(this.sim.bind(slf.py()))?;
         let v = pick(sim.sim.system.particles());
+        // SAFETY: as for `vec3` (a slice of `v.len()` values).
         let view = unsafe { ArrayView1::from_shape_ptr(v.len(), v.as_ptr()) };
-        // SAFETY: as for `vec3`.
         let arr = unsafe { PyArray1::borrow_from_array(&view, slf.clone().into_any()) };
         arr.readwrite().make_nonwriteable();
         Ok(arr)

@@ -232,15 +232,15 @@ impl Simulation {
 
     /// Restores a checkpoint ([`checkpoint::decode_allowing`], the differences `allow` names accepted)
     /// into this simulation and returns the accepted differences; a checkpoint refused leaves the
-    /// simulation as it was.
+    /// simulation as it was (the decoder changes nothing then). The energy watch starts again from the
+    /// restored state.
     pub fn restore(
         &mut self,
         bytes: &[u8],
         allow: &[checkpoint::Change],
     ) -> Result<Vec<(checkpoint::Change, String)>, checkpoint::CheckpointError> {
-        let (mut sys, mut it) = (self.system.clone(), self.integrator.clone());
-        let accepted = checkpoint::decode_allowing(bytes, &mut sys, &mut it, allow)?;
-        (self.system, self.integrator, self.watch) = (sys, it, None);
+        let accepted = checkpoint::decode_allowing(bytes, &mut self.system, &mut self.integrator, allow)?;
+        self.watch = None;
         Ok(accepted)
     }
 
