@@ -298,8 +298,7 @@ fn resume_from(
     allow: &[checkpoint::Change],
 ) -> Result<Vec<(checkpoint::Change, String)>, CliError> {
     let path = checkpoint_path(dir);
-    let bytes = std::fs::read(&path)
-        .map_err(|e| CliError::Input(format!("cannot resume: cannot read {}: {e}", path.display())))?;
+    let bytes = sable_scenario::input::read_bytes(&path).map_err(|e| CliError::Input(format!("cannot resume: {e}")))?;
     checkpoint::decode_allowing(&bytes, sys, it, allow)
         .map_err(|e| CliError::Input(format!("cannot resume from {}: {e}", path.display())))
 }
@@ -776,12 +775,6 @@ fn run_in_pool(
         RunEnd::BlowUp { step, cause, failure, last_good } => {
             let mut msg = format!("blow-up at step {step} (t = {:.6e} s): {cause}", sys.time);
             let left = matches!(failure, Failure::OutOfDomain { .. });
-            if left {
-                msg.push_str(
-                    "; if particles are meant to leave there, declare the face open ([domain] open = [\"<face>\"]) \
-                     or add an [[outlet]] region",
-                );
-            }
             if let (
                 Failure::Contact(Violation::WallOverlap { wall, .. } | Violation::MeshContacts { wall, .. }),
                 Some(g),
@@ -790,8 +783,21 @@ fn run_in_pool(
             {
                 msg.push_str(&format!(" (wall {wall} is '{name}')"));
             }
-            if let Some(hint) = advise(scenario).filter(|_| !left).map(|a| blow_up_hint(scenario, &a, &failure)) {
-                msg.push_str(&format!("; hint: {hint}"));
+            // A time step beyond the advice is the likeliest cause of anything: said first, also when a
+            // particle left the domain (it was thrown out by the explosion, not poured out).
+            let advice = advise(scenario);
+            let dt_exceeded = advice.as_ref().is_some_and(|a| scenario.dt > a.recommended_dt);
+            if let Some(a) = advice.as_ref().filter(|_| dt_exceeded || !left) {
+                msg.push_str(&format!("; hint: {}", blow_up_hint(scenario, a, &failure)));
+            }
+            if left {
+                msg.push_str(if dt_exceeded {
+                    "; if the step is not the cause and particles are meant to leave there, declare the face open \
+                     ([domain] open = [\"<face>\"]) or add an [[outlet]] region"
+                } else {
+                    "; if particles are meant to leave there, declare the face open ([domain] open = [\"<face>\"]) \
+                     or add an [[outlet]] region"
+                });
             }
             if let (Some(d), Some(good_step)) = (&dir, last_good) {
                 msg.push_str(&format!(

@@ -203,8 +203,49 @@ fn write<'py>(slf: &Bound<'py, Simulation>) -> PyResult<PyRefMut<'py, Simulation
 
 const BUSY: &str = "the simulation is in use by another thread (stepping): wait for its run to return";
 
-/// Converts a Python value (a dict of the scenario's keys) into TOML, naming the key of what cannot be.
-fn to_toml(v: &Bound<'_, PyAny>, key: &str) -> PyResult<toml::Value> {
+/// A JSON value as the Python value `json.loads` would give (dicts keep their order), built with the
+/// C API alone: no Python code runs.
+fn json_to_py<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<'py, PyAny>> {
+    use serde_json::Value;
+    Ok(match v {
+        Value::Null => py.None().into_bound(py),
+        Value::Bool(b) => PyBool::new(py, *b).to_owned().into_any(),
+        Value::Number(n) => match (n.as_i64(), n.as_u64()) {
+            (Some(i), _) => i.into_pyobject(py)?.into_any(),
+            (None, Some(u)) => u.into_pyobject(py)?.into_any(),
+            _ => PyFloat::new(py, n.as_f64().unwrap_or(f64::NAN)).into_any(),
+        },
+        Value::String(t) => PyString::new(py, t).into_any(),
+        Value::Array(items) => {
+            let list = PyList::empty(py);
+            for item in items {
+                list.append(json_to_py(py, item)?)?;
+            }
+            list.into_any()
+        }
+        Value::Object(map) => {
+            let dict = PyDict::new(py);
+            for (k, item) in map {
+                dict.set_item(k, json_to_py(py, item)?)?;
+            }
+            dict.into_any()
+        }
+    })
+}
+
+/// Deepest nesting of dicts and lists a scenario dict may have (a scenario nests four deep at most: a
+/// section, its entries, a list of vectors): a dict or list that contains itself, or one nested 100 000
+/// deep, is refused instead of recursing until the interpreter's stack overflows (SIGSEGV).
+const MAX_DEPTH: usize = 32;
+
+/// Converts a Python value (a dict of the scenario's keys) into TOML, naming the key of what cannot be;
+/// `depth` is how many dicts and lists hold it.
+fn to_toml(v: &Bound<'_, PyAny>, key: &str, depth: usize) -> PyResult<toml::Value> {
+    if depth > MAX_DEPTH {
+        return Err(ScenarioError::new_err(format!(
+            "{key}: nested more than {MAX_DEPTH} deep (a dict or list that contains itself?)"
+        )));
+    }
     if v.is_instance_of::<PyBool>() {
         return Ok(toml::Value::Boolean(v.extract()?));
     }
@@ -233,7 +274,7 @@ fn to_toml(v: &Bound<'_, PyAny>, key: &str) -> PyResult<toml::Value> {
                 continue;
             }
             let sub = if key.is_empty() { name.clone() } else { format!("{key}.{name}") };
-            table.insert(name, to_toml(&item, &sub)?);
+            table.insert(name, to_toml(&item, &sub, depth + 1)?);
         }
         return Ok(toml::Value::Table(table));
     }
@@ -242,7 +283,7 @@ fn to_toml(v: &Bound<'_, PyAny>, key: &str) -> PyResult<toml::Value> {
         return items
             .iter()
             .enumerate()
-            .map(|(k, item)| to_toml(item, &format!("{key}[{k}]")))
+            .map(|(k, item)| to_toml(item, &format!("{key}[{k}]"), depth + 1))
             .collect::<PyResult<Vec<_>>>()
             .map(toml::Value::Array);
     }
@@ -250,7 +291,7 @@ fn to_toml(v: &Bound<'_, PyAny>, key: &str) -> PyResult<toml::Value> {
     if v.hasattr("tolist")? {
         let list = v.call_method0("tolist")?;
         if !list.is(v) {
-            return to_toml(&list, key);
+            return to_toml(&list, key, depth + 1);
         }
     }
     if let Ok(p) = v.extract::<PathBuf>() {
@@ -309,7 +350,7 @@ impl Simulation {
     /// The TOML text of a scenario dict (what `from_dict` parses).
     #[staticmethod]
     fn dict_to_toml(scenario: &Bound<'_, PyDict>) -> PyResult<String> {
-        let value = to_toml(scenario.as_any(), "")?;
+        let value = to_toml(scenario.as_any(), "", 0)?;
         toml::to_string(&value).map_err(|e| ScenarioError::new_err(format!("cannot write the scenario as TOML: {e}")))
     }
 
@@ -588,6 +629,8 @@ impl Simulation {
     ///
     /// `positions` (n, 3) m; `radii` (n,) or one radius, m; `velocities` (n, 3) m/s (default 0);
     /// `material`: a name or index (default the first); `density` kg/m³ (default the material's).
+    /// Checked as a scenario's particles: inside the domain, overlapping no particle or wall by more
+    /// than 1% of a radius (unless the scenario sets `allow_overlap`); nothing is added otherwise.
     #[pyo3(signature = (positions, radii, velocities=None, material=None, density=None))]
     fn add_particles<'py>(
         &mut self,
@@ -644,7 +687,9 @@ impl Simulation {
                 ..ParticleInit::default()
             })
             .collect();
-        let ids = self.sim.add_particles(&new).map_err(scenario_error)?;
+        // Checked as a scenario's particles are: inside the domain, clear of the others and the walls.
+        let allowance = if self.scenario.allow_overlap { f64::INFINITY } else { sable::placement::START_OVERLAP };
+        let ids = self.sim.add_particles_checked(&new, allowance).map_err(scenario_error)?;
         Ok(ids.into_pyarray(py))
     }
 
@@ -750,9 +795,11 @@ impl Simulation {
     /// energies (J), contacts per particle, wall contacts, the largest overlap over the smaller radius.
     fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let s = sable_cli::simulate::StateSummary::of(&self.sim.system, &self.sim.integrator);
-        let text = serde_json::to_string(&s).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
-        let json = py.import("json")?;
-        Ok(json.call_method1("loads", (text,))?.cast_into::<PyDict>()?)
+        let value = serde_json::to_value(&s).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        // Built here, not by `json.loads`: Python code run from inside the extension by a daemon thread
+        // while the interpreter shuts down ends that thread by a forced unwind across these Rust frames,
+        // which aborts the process.
+        Ok(json_to_py(py, &value)?.cast_into::<PyDict>()?)
     }
 
     /// The run's complete dynamic state as bytes (the format of `checkpoint.bin`), for `restore`.
@@ -778,9 +825,8 @@ impl Simulation {
             Ok(b) => b.as_bytes().to_vec(),
             Err(_) => {
                 let path: PathBuf = checkpoint.extract()?;
-                std::fs::read(&path).map_err(|e| {
-                    ScenarioError::new_err(format!("cannot restore: cannot read {}: {e}", path.display()))
-                })?
+                sable_scenario::input::read_bytes(&path)
+                    .map_err(|e| ScenarioError::new_err(format!("cannot restore: {e}")))?
             }
         };
         let allow: Vec<checkpoint::Change> =

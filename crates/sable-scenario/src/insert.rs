@@ -1,8 +1,8 @@
 //! `[[insert]]`: particles poured in during the run. Each entry is a [`sable::Source`]: every `every` steps
 //! between `start` and `stop` it places, at random in its region (a box or a cylinder), the particles its
 //! rate owes by then (particles per second, kilograms per second, or a number per event), each clear of
-//! every particle already there (those of other sources included: the sources are asked in turn) and
-//! inside the region. Radii follow a distribution (a fixed radius; uniform; normal or log-normal truncated
+//! every particle already there (those of other sources included: the sources are asked in turn) and of
+//! every wall and mesh, and inside the region. Radii follow a distribution (a fixed radius; uniform; normal or log-normal truncated
 //! to [radius_min, radius_max]), by number or by mass. The random numbers of an event are drawn from the
 //! entry's seed and the step, so what is inserted depends only on the step and on what was there: a
 //! resumed run inserts what the uninterrupted one did. A region too full to take what is owed takes what
@@ -61,6 +61,16 @@ impl Region {
                 Some(point + s * axis + rho * (phi.cos() * u + phi.sin() * v))
             }
         }
+    }
+
+    /// The most spheres of radius `r` (m) the region can hold: its volume at a packing fraction of 0.74
+    /// over a sphere's.
+    pub fn capacity(&self, r: f64) -> f64 {
+        let volume = match *self {
+            Region::Box { min, max } => (max - min).max(DVec3::ZERO).element_product(),
+            Region::Cylinder { radius, length, .. } => std::f64::consts::PI * radius * radius * length,
+        };
+        (0.74 * volume / (4.0 / 3.0 * std::f64::consts::PI * r.powi(3))).floor()
     }
 
     /// The corners of a box holding the region, m.
@@ -127,10 +137,33 @@ pub struct Sizes {
     pub by_mass: bool,
 }
 
+/// Most draws of the distribution for one radius before an event gives up (the checks refuse a
+/// distribution that keeps fewer than [`MIN_ACCEPTANCE`] of its draws, so this is never reached by
+/// chance: the odds are below e^-100).
+const MAX_DRAWS: usize = 1_000_000;
+
+/// Smallest share of a distribution's draws that must fall within [radius_min, radius_max] (and pass the
+/// by-mass selection) for the entry to be accepted: below it each radius costs more than 10 000 draws.
+pub const MIN_ACCEPTANCE: f64 = 1e-4;
+
 impl Sizes {
-    /// One radius, m.
-    fn sample(&self, rng: &mut ChaCha8Rng) -> f64 {
-        loop {
+    /// One radius, m; `None` after [`MAX_DRAWS`] draws outside the bounds.
+    fn sample(&self, rng: &mut ChaCha8Rng) -> Option<f64> {
+        (0..MAX_DRAWS).find_map(|_| self.draw(rng))
+    }
+
+    /// The share of draws that give a radius (estimated from 100 000 draws of a fixed seed; 0 when none
+    /// of them does).
+    pub fn acceptance(&self) -> f64 {
+        const DRAWS: usize = 100_000;
+        let mut rng = ChaCha8Rng::seed_from_u64(0x5eed);
+        (0..DRAWS).filter(|_| self.draw(&mut rng).is_some()).count() as f64 / DRAWS as f64
+    }
+
+    /// One draw: a radius, or `None` when the draw falls outside the bounds or the by-mass selection
+    /// rejects it.
+    fn draw(&self, rng: &mut ChaCha8Rng) -> Option<f64> {
+        {
             let r = match self.distribution {
                 Distribution::Uniform if self.max > self.min => rng.random_range(self.min..self.max),
                 Distribution::Uniform => self.min,
@@ -138,13 +171,13 @@ impl Sizes {
                 Distribution::LogNormal { median, sigma } => median * (sigma * gaussian(rng)).exp(),
             };
             if !(self.min..=self.max).contains(&r) {
-                continue;
+                return None;
             }
             // By mass: keep r with probability (min / r)³, which turns a mass fraction into a number one.
             if self.by_mass && rng.random_range(0.0..1.0f64) > (self.min / r).powi(3) {
-                continue;
+                return None;
             }
-            return r;
+            Some(r)
         }
     }
 }
@@ -181,25 +214,56 @@ pub struct Insertion {
     pub density: f64,
     /// Seed of the random numbers.
     pub seed: u64,
+    /// The first step of the window (the first whose time, step × dt, is at or after `start`): events
+    /// come every `every` steps from it.
+    pub first_step: u64,
 }
 
 /// Attempts at a random place per particle before the region counts as full for this event.
 const ATTEMPTS: usize = 200;
 
+/// Most particles one event places (about a second of work): what is owed beyond stays owed for the next
+/// events, as when the region is full, so that a rate of 1e12 particles/s cannot hold the run in one
+/// event for minutes, deaf to a stop.
+pub const MAX_PER_EVENT: u64 = 1_000_000;
+
+impl Insertion {
+    /// The most particles this entry can have inserted by `t_end` (s) with steps of `dt` (s): its rate
+    /// over its window (a mass rate in spheres of the smallest radius), its events times `per_event`,
+    /// bounded by its `count`, by [`MAX_PER_EVENT`] per event, and by what its region can hold at each
+    /// event (spheres of the smallest radius at a packing fraction of 0.74).
+    pub fn most_inserted(&self, t_end: f64, dt: f64) -> f64 {
+        let window = (self.stop.min(t_end) - self.start).max(0.0);
+        let events = (window / (self.every as f64 * dt)).floor() + 1.0;
+        let smallest = sable::state::sphere_mass(self.density, self.sizes.min);
+        let owed = match self.rate {
+            Rate::Number(q) => q * window + 1.0,
+            Rate::Mass(q) => q * window / smallest + 1.0,
+            Rate::PerEvent(n) => n as f64 * events,
+        };
+        let per_event = (MAX_PER_EVENT as f64).min(self.region.capacity(self.sizes.min));
+        owed.min(self.limit.map_or(f64::INFINITY, |l| l as f64)).min(per_event * events)
+    }
+}
+
 impl sable::Source for Insertion {
     fn emit(&self, step: u64, sys: &System, done: Tally) -> Vec<ParticleInit> {
         let t = sys.time;
-        if !step.is_multiple_of(self.every) || t < self.start || t > self.stop + 1e-12 * self.stop.abs() {
+        let on_event = step >= self.first_step && (step - self.first_step).is_multiple_of(self.every);
+        // (The window's start is `first_step`, by the step count: a time added up step by step may fall
+        // a few ulps short of `start` there.)
+        if !on_event || t > self.stop + 1e-12 * self.stop.abs() {
             return Vec::new();
         }
-        let elapsed = t - self.start;
+        let elapsed = (t - self.start).max(0.0);
         let room = self.limit.map_or(u64::MAX, |l| l.saturating_sub(done.count));
         let (count, mass) = match self.rate {
             Rate::Number(q) => (((q * elapsed + 1e-9).floor() as u64).saturating_sub(done.count), f64::INFINITY),
             Rate::Mass(q) => (u64::MAX, q * elapsed - done.mass),
             Rate::PerEvent(n) => (n, f64::INFINITY),
         };
-        let count = count.min(room);
+        let fits = self.region.capacity(self.sizes.min).min(MAX_PER_EVENT as f64) as u64;
+        let count = count.min(room).min(fits);
         if count == 0 || mass <= 0.0 {
             return Vec::new();
         }
@@ -220,10 +284,14 @@ impl sable::Source for Insertion {
                 grid.entry(key(p.pos[i])).or_default().push((p.pos[i], p.radius[i]));
             }
         }
+        // The walls and meshes where they are now: a new particle keeps clear of them as of the particles.
+        let walls: Vec<sable::wall::Posed> =
+            sys.contacts().map_or_else(Vec::new, |c| c.walls().iter().map(|w| w.at(t)).collect());
+        let mut scratch = Vec::new();
         let mut out = Vec::new();
         let mut added_mass = 0.0;
         while (out.len() as u64) < count && added_mass < mass {
-            let r = self.sizes.sample(&mut rng);
+            let Some(r) = self.sizes.sample(&mut rng) else { break };
             let placed = (0..ATTEMPTS).find_map(|_| {
                 let x = self.region.sample(r, &mut rng)?;
                 let (cx, cy, cz) = key(x);
@@ -236,6 +304,12 @@ impl sable::Source for Insertion {
                         })
                     })
                 });
+                let clear = clear
+                    && walls.iter().all(|w| {
+                        let mut apart = true;
+                        w.each_contact(x, r, &mut scratch, |c| apart &= c.distance >= r);
+                        apart
+                    });
                 clear.then_some(x)
             });
             let Some(x) = placed else { break };
@@ -262,6 +336,7 @@ pub fn build(
     k: usize,
     material: u32,
     density: f64,
+    dt: f64,
 ) -> Result<Insertion, Vec<(String, String)>> {
     let key = |name: &str| format!("insert.{k}.{name}");
     let mut errors: Vec<(String, String)> = Vec::new();
@@ -316,7 +391,8 @@ pub fn build(
             Rate::Mass(q)
         }
         (None, None, Some(n)) => {
-            check(n > 0, "per_event", "must be at least 1".into());
+            let most = crate::validate::MAX_PARTICLES as u64;
+            check((1..=most).contains(&n), "per_event", format!("{n} is not allowed: from 1 to {most}"));
             Rate::PerEvent(n)
         }
         _ => {
@@ -379,7 +455,46 @@ pub fn build(
         return Err(errors);
     }
     let sizes = Sizes { distribution, min, max, by_mass };
-    Ok(Insertion { region, rate, every, start, stop, limit: s.count, sizes, velocity, material, density, seed: s.seed })
+    let kept = sizes.acceptance();
+    if kept < MIN_ACCEPTANCE {
+        let name = match distribution {
+            Distribution::Uniform => "uniform".to_string(),
+            Distribution::Normal { mean, std } => format!("normal (mean {mean} m, std {std} m)"),
+            Distribution::LogNormal { median, sigma } => format!("log-normal (median {median} m, sigma {sigma})"),
+        };
+        let by = if by_mass { " by mass" } else { "" };
+        return Err(vec![(
+            key("distribution"),
+            format!(
+                "the {name} distribution{by} gives a radius within radius_min {min} m to radius_max {max} m for {kept:e} \
+                 of its draws (at least {MIN_ACCEPTANCE:e} needed): nothing could be inserted (check the units, or \
+                 move the mean or median between the bounds)"
+            ),
+        )]);
+    }
+    // The first step at or after `start` (to round-off), from which events come every `every` steps.
+    let first = (start / dt).ceil();
+    let first_step = if first.is_finite() && first > 0.0 {
+        let f = first as u64;
+        if f > 0 && ((f - 1) as f64 * dt) >= start * (1.0 - 1e-12) { f - 1 } else { f }
+    } else {
+        0
+    };
+    let seed = s.seed;
+    Ok(Insertion {
+        region,
+        rate,
+        every,
+        start,
+        stop,
+        limit: s.count,
+        sizes,
+        velocity,
+        material,
+        density,
+        seed,
+        first_step,
+    })
 }
 
 #[cfg(test)]
@@ -390,7 +505,7 @@ mod tests {
     fn sizes(distribution: Distribution, min: f64, max: f64, by_mass: bool) -> Vec<f64> {
         let s = Sizes { distribution, min, max, by_mass };
         let mut rng = ChaCha8Rng::seed_from_u64(1);
-        (0..40_000).map(|_| s.sample(&mut rng)).collect()
+        (0..40_000).map(|_| s.sample(&mut rng).unwrap()).collect()
     }
 
     fn mean(x: &[f64]) -> f64 {
@@ -450,6 +565,7 @@ mod tests {
             material: 0,
             density: 2500.0,
             seed: 9,
+            first_step: 0,
         };
         let new = ins.emit(7, &sys, Tally::default());
         assert!(new.len() > 100, "placed {}", new.len());

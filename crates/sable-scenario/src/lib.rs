@@ -8,6 +8,7 @@
 
 pub mod advice;
 pub mod file;
+pub mod input;
 pub mod insert;
 pub mod packing;
 pub mod particles;
@@ -99,6 +100,9 @@ pub struct Scenario {
     pub max_overlap: f64,
     /// The largest initial overlap: (overlap over the smaller radius, i, j).
     pub initial_overlap: Option<(f64, usize, usize)>,
+    /// `simulation.allow_overlap`: initial overlaps beyond 1% of a radius are accepted (and so are the
+    /// overlaps of particles added between steps from Python).
+    pub allow_overlap: bool,
     /// The periodic box, when `[domain]` has periodic axes.
     pub periodic: Option<sable::domain::Periodic>,
     /// Where particles leave the run: `[[outlet]]` regions, then `[domain] open` faces.
@@ -249,8 +253,8 @@ fn vec3(v: [f64; 3]) -> DVec3 {
 impl Scenario {
     /// Reads and checks the scenario file at `path`.
     pub fn from_file(path: &Path) -> Result<Self, ScenarioError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| ScenarioError::Io(format!("cannot read scenario {}: {e}", path.display())))?;
+        let text = input::read_text(path)
+            .map_err(|e| ScenarioError::Io(e.replacen("cannot read ", "cannot read scenario ", 1)))?;
         let name = path.file_stem().map_or("scenario".into(), |s| s.to_string_lossy().into_owned());
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         Self::from_toml(&text, &dir, &name)
@@ -423,8 +427,7 @@ impl Scenario {
                 }
                 ParticleSection::Csv { material, file, walls_from_box, .. } => {
                     let path: PathBuf = base_dir.join(file);
-                    let text = std::fs::read_to_string(&path)
-                        .map_err(|e| at_line(&key("file"), format!("cannot read {}: {e}", path.display())))?;
+                    let text = input::read_text(&path).map_err(|e| at_line(&key("file"), e))?;
                     let csv = particles::parse_csv(&text)
                         .map_err(|e| at_line(&key("file"), format!("{}: {e}", path.display())))?;
                     if *walls_from_box {
@@ -888,7 +891,7 @@ impl Scenario {
             }
             let m = material_index(&sec.material, &what)?;
             let density = materials[m as usize].density;
-            let built = insert::build(sec, k, m, density).map_err(|list| {
+            let built = insert::build(sec, k, m, density, sim.dt).map_err(|list| {
                 ScenarioError::Invalid(
                     list.into_iter().map(|(key, m)| format!("{key}: {m}")).collect::<Vec<_>>().join("; "),
                 )
@@ -925,6 +928,7 @@ impl Scenario {
             domain,
             max_overlap,
             initial_overlap,
+            allow_overlap: sim.allow_overlap,
             periodic,
             outlets,
             sources,

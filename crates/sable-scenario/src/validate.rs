@@ -100,9 +100,18 @@ impl<'a> Errors<'a> {
         Errors { loc, list: Vec::new() }
     }
 
-    /// Records an error at `path`.
+    /// Records an error at `path`, with its line; a key that is not in the file (a required one missing,
+    /// one of a choice none of which is given) takes the line of the section that lacks it.
     pub fn add(&mut self, path: &str, msg: impl std::fmt::Display) {
-        match self.loc.line(path) {
+        let mut line = self.loc.line(path);
+        let mut within = path;
+        while line.is_none()
+            && let Some((parent, _)) = within.rsplit_once('.')
+        {
+            within = parent;
+            line = self.loc.line(within);
+        }
+        match line {
             Some(l) => self.list.push(format!("line {l}: {path}: {msg}")),
             None => self.list.push(format!("{path}: {msg}")),
         }
@@ -448,7 +457,7 @@ pub fn check_file(f: &ScenarioFile, errors: &mut Errors<'_>) {
     }
     check_wall_names(f, errors);
     for (k, sec) in f.inserts.iter().enumerate() {
-        if let Err(list) = crate::insert::build(sec, k, 0, 1.0) {
+        if let Err(list) = crate::insert::build(sec, k, 0, 1.0, 1.0) {
             for (key, msg) in list {
                 errors.add(&key, msg);
             }
@@ -747,21 +756,71 @@ pub fn check_file(f: &ScenarioFile, errors: &mut Errors<'_>) {
             }
         }
     }
-    if total > MAX_PARTICLES {
-        errors.add("particles", format!("{total} particles requested: at most {MAX_PARTICLES} are allowed"));
-    } else if let Some(free) = available_memory() {
-        let need = (total as u64).saturating_mul(BYTES_PER_PARTICLE);
-        if need > free {
-            errors.add(
-                "particles",
-                format!(
-                    "{total} particles need about {:.1} GB ({BYTES_PER_PARTICLE} bytes each), more than the {:.1} GB \
-                     this machine has available (SABLE_MEMORY_LIMIT overrides the figure)",
-                    need as f64 / 1e9,
-                    free as f64 / 1e9
-                ),
-            );
+    check_memory(f, total, errors);
+}
+
+/// Memory a point of a `[[coarse_grain]]` grid needs while its fields are computed and written, in
+/// bytes (measured: 170 MB for a grid of 10⁶ points), rounded up.
+pub const BYTES_PER_GRID_POINT: u64 = 200;
+
+/// Refuses a scenario whose particles (the `total` placed at the start and what the insertions can add
+/// by `t_end`) or coarse-grained grids need more memory than the machine has, before anything is
+/// allocated.
+fn check_memory(f: &ScenarioFile, total: usize, errors: &mut Errors<'_>) {
+    let sim = &f.simulation;
+    let mut inserted = 0.0f64;
+    for (k, sec) in f.inserts.iter().enumerate() {
+        let density =
+            f.materials.iter().find(|m| Some(&m.name) == sec.material.as_ref()).and_then(|m| m.density).unwrap_or(1.0);
+        if let Ok(ins) = crate::insert::build(sec, k, 0, density, sim.dt) {
+            inserted += ins.most_inserted(sim.t_end, sim.dt);
         }
+    }
+    // Outlets take particles away: then the domain's capacity bounds what is present at once.
+    let outlets = !f.outlets.is_empty() || f.domain.as_ref().is_some_and(|d| !d.open.is_empty());
+    if outlets && inserted > 0.0 {
+        let domain = f.domain.as_ref().map(|d| (d.min, d.max)).or(sim.domain_min.zip(sim.domain_max));
+        let r_min = f.inserts.iter().filter_map(|s| s.radius.or(s.radius_min)).fold(f64::INFINITY, f64::min);
+        if let Some((lo, hi)) = domain {
+            let volume: f64 = (0..3).map(|a| (hi[a] - lo[a]).max(0.0)).product();
+            inserted = inserted.min((0.74 * volume / (4.0 / 3.0 * std::f64::consts::PI * r_min.powi(3))).floor());
+        }
+    }
+    let particles = total as f64 + inserted;
+    let from_inserts =
+        if inserted > 0.0 { format!("; {inserted:.0} of them from [[insert]] by t_end") } else { String::new() };
+    if particles > MAX_PARTICLES as f64 {
+        let at = if inserted > 0.0 { "insert" } else { "particles" };
+        let why =
+            if inserted > 0.0 { format!(" ({inserted:.0} of them from [[insert]] by t_end)") } else { String::new() };
+        errors.add(at, format!("{particles:.0} particles requested{why}: at most {MAX_PARTICLES} are allowed"));
+        return;
+    }
+    let points: f64 = f.coarse_grains.iter().map(|c| c.points.iter().map(|&n| n as f64).product::<f64>()).sum();
+    let Some(free) = available_memory() else { return };
+    let need = particles * BYTES_PER_PARTICLE as f64 + points * BYTES_PER_GRID_POINT as f64;
+    if need > free as f64 {
+        let grids = if points > 0.0 {
+            format!("; and {points:.0} coarse-grained grid points, {BYTES_PER_GRID_POINT} bytes each")
+        } else {
+            String::new()
+        };
+        let at = if points * BYTES_PER_GRID_POINT as f64 > particles * BYTES_PER_PARTICLE as f64 {
+            "coarse_grain"
+        } else if inserted > total as f64 {
+            "insert"
+        } else {
+            "particles"
+        };
+        errors.add(
+            at,
+            format!(
+                "{particles:.0} particles need about {:.1} GB ({BYTES_PER_PARTICLE} bytes each{from_inserts}{grids}), \
+                 more than the {:.1} GB this machine has available (SABLE_MEMORY_LIMIT overrides the figure)",
+                need / 1e9,
+                free as f64 / 1e9
+            ),
+        );
     }
 }
 

@@ -245,7 +245,7 @@ pub fn check_mesh(m: &MeshSection, k: usize) -> Result<(Motion, f64), Vec<(Strin
 /// The triangles of the STL file at `path` (ASCII or binary, [`crate::stl`]), as welded vertices and
 /// vertex indices, the coordinates multiplied by `scale` then moved by `offset`.
 pub fn read_stl(path: &Path, scale: f64, offset: DVec3) -> Result<(Vec<DVec3>, Vec<[u32; 3]>), String> {
-    let bytes = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let bytes = crate::input::read_bytes(path)?;
     let stl = crate::stl::parse(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
     Ok((stl.vertices.iter().map(|&v| v * scale + offset).collect(), stl.triangles))
 }

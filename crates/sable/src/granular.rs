@@ -210,6 +210,9 @@ pub struct Contacts {
     dash_reach: f64,
     /// Histories handed over from another process, put into the slots at the next list build.
     adopted: Option<Box<handover::Adopted>>,
+    /// Whether `other` and `wall_load` hold the forces of the last evaluation for the current slots
+    /// (false from a new contact state until the next evaluation): what [`Contacts::records`] reports.
+    applied: bool,
 }
 
 impl Contacts {
@@ -276,6 +279,7 @@ impl Contacts {
             dash_omega: Vec::new(),
             dash_reach: 0.0,
             adopted: None,
+            applied: false,
         })
     }
 
@@ -791,12 +795,76 @@ impl Contacts {
         });
     }
 
-    /// Every contact of the last evaluation with the particles at `p` and the walls at `t` (s), and the
-    /// force the contact law gives it there with the history the evaluation left (not advanced: the
-    /// force a measurement sees, within a step of the one the step applied; cohesion and rolling
-    /// resistance not included). Pairs in neighbour-list order, then walls in slot order: the same for
-    /// any thread count. Before the first evaluation, every overlap, without tangential history.
+    /// Every contact of the last evaluation, with the force the step applied to it: its geometry
+    /// (normal, branch, overlap) from the particles at `p` and the walls at `t` (s), its force on particle
+    /// i exactly the one the last evaluation added (cohesion included; rolling torques are not forces),
+    /// so that the network, the measurements and the coarse-grained stresses sum to the particles' contact
+    /// forces and to the walls' loads bit for bit. A contact of that evaluation that has separated since
+    /// (a leapfrog's second half drift) is kept while its force was not zero, with its overlap ≤ 0 now.
+    /// Pairs in neighbour-list order, then walls in slot order: the same for any thread count. Before
+    /// the first evaluation of a contact state (a new run, a restored checkpoint, particles added or
+    /// removed since), every overlap, with the force the contact law gives it there with the history
+    /// the state holds (not advanced; a sliding contact's spring at the Coulomb limit then reads as
+    /// sticking, its tangential dashpot added).
     pub fn records(&self, p: &Particles, t: f64) -> Vec<ContactRecord> {
+        let current = self.applied
+            && self.list.row_start.len() == p.len() + 1
+            && self.contact_of.len() == self.list.cols.len()
+            && self.wall_start.len() == p.len() + 1
+            && self.wall_load.len() == self.wall_touching.len();
+        if !current {
+            return self.records_resolved(p, t);
+        }
+        let mut out = Vec::new();
+        for (s, i, j) in self.list.pairs() {
+            let c = self.contact_of[s];
+            if c == NO_CONTACT {
+                continue;
+            }
+            let o = &self.other[c as usize];
+            // `other` holds the force on j, the opposite of i's: negating back is exact.
+            let force = -DVec3::new(o[0], o[1], o[2]);
+            let d = self.separation(p.pos[i], p.pos[j]);
+            let dist = d.length();
+            let overlap = p.radius[i] + p.radius[j] - dist;
+            // A pair the second-order scan tested (it might touch within the step) that never did.
+            if force == DVec3::ZERO && !(overlap > 0.0) {
+                continue;
+            }
+            let normal = if dist > 0.0 { d / dist } else { DVec3::Z };
+            out.push(ContactRecord { i, other: Other::Particle(j), normal, branch: -d, overlap, force });
+        }
+        let mut seen = vec![false; self.wall_touching.len()];
+        let mut walls = Vec::new();
+        self.each_wall_contact(p, t, |s, i, (k, _), wc| {
+            let Some(s) = s else { return };
+            seen[s] = true;
+            walls.push((s, i, k, wc));
+        });
+        // A mesh contact that no longer matches a contact of the mesh now: the normal it had.
+        for (s, i, w) in self.wall_slots() {
+            if self.wall_touching[s] && !seen[s] && i < p.len() {
+                let wc = WallContact { normal: self.wall_normal[s], distance: p.radius[i], velocity: DVec3::ZERO };
+                walls.push((s, i, w, wc));
+            }
+        }
+        walls.sort_by_key(|&(s, ..)| s);
+        for (s, i, k, wc) in walls {
+            // The wall's load is the opposite of the force on the particle: negating back is exact.
+            let force = -self.wall_load[s][0];
+            let overlap = p.radius[i] - wc.distance;
+            if force == DVec3::ZERO && !(overlap > 0.0) {
+                continue;
+            }
+            let branch = -wc.normal * wc.distance;
+            out.push(ContactRecord { i, other: Other::Wall(k), normal: wc.normal, branch, overlap, force });
+        }
+        out
+    }
+
+    /// [`Contacts::records`] before the first evaluation of a contact state: the contact law resolved
+    /// at `p` and `t` with the histories held, not advanced.
+    fn records_resolved(&self, p: &Particles, t: f64) -> Vec<ContactRecord> {
         with_law!(self.model, law => {
             let mut out = Vec::new();
             self.each_contact(p, t, 0.0, |pair, c, mut hist, who| {
@@ -989,6 +1057,7 @@ impl Contacts {
             wall_normal: walls.normal,
             // The slots changed: the loads are the next evaluation's.
             wall_load: Vec::new(),
+            applied: false,
             ..self.clone()
         };
         contacts.index_crossing();
@@ -1066,6 +1135,7 @@ impl Contacts {
         self.wall_touching = Vec::new();
         (self.wall_history, self.wall_rolling, self.wall_normal) = (Vec::new(), Vec::new(), Vec::new());
         self.wall_load = Vec::new();
+        self.applied = false;
     }
 
     /// Drops the rebuild test made for the next evaluation (the particles changed since).
@@ -1143,6 +1213,8 @@ impl Contacts {
         self.index_crossing();
         self.build_wall_slots(p, t);
         self.apply_adopted(p);
+        // Until the next evaluation, the slots' forces are not those of the current slots.
+        self.applied = false;
     }
 
     /// Builds the neighbour list now, between steps, for the particles `p` at time `t` (s), wrapping
@@ -1604,6 +1676,7 @@ impl Contacts {
         self.bad_slot = bad_slot;
         self.bad_wall = bad_wall;
         self.bad_mesh = bad_mesh;
+        self.applied = true;
     }
 
     /// What the touching pairs of the last evaluation left for their second particles.
@@ -1880,15 +1953,16 @@ impl Batch {
                 fk += f;
                 qk += ti;
                 *out.history.get_unchecked_mut(c) = lane(&lanes.hist, l).to_array();
-                // The second particle's share goes straight to it when it is in this chunk.
+                // The second particle's share goes straight to it when it is in this chunk; it is kept in
+                // the contact either way, for the kick when the chunks differ and as the force the step
+                // applied for the outputs (`Contacts::records`).
                 let (f, j) = (-f, self.j[l] as usize);
+                *out.other.get_unchecked_mut(c) = [f.x, f.y, f.z, tj.x, tj.y, tj.z];
                 if j < self.i1 {
                     let kj = j - self.i0;
                     out.start_unchecked(kj);
                     *out.f.get_unchecked_mut(kj) += f;
                     *out.q.get_unchecked_mut(kj) += tj;
-                } else {
-                    *out.other.get_unchecked_mut(c) = [f.x, f.y, f.z, tj.x, tj.y, tj.z];
                 }
             }
         }

@@ -48,6 +48,7 @@ pub mod neighbor;
 pub mod order;
 pub mod outlet;
 pub mod par;
+pub mod placement;
 pub mod rolling;
 pub mod run;
 pub mod state;

@@ -230,6 +230,18 @@ impl Simulation {
         add(&mut self.system, &mut self.integrator, new)
     }
 
+    /// [`Simulation::add_particles`], after checking that the new particles fit as a scenario's must
+    /// ([`crate::placement::check_new`]): inside the domain, overlapping no particle or wall by more than
+    /// `allowance` of their radius. Nothing is added when one does not fit.
+    pub fn add_particles_checked(
+        &mut self,
+        new: &[crate::ParticleInit],
+        allowance: f64,
+    ) -> Result<Vec<u64>, crate::ParamError> {
+        crate::placement::check_new(&self.system, self.integrator.domain(), new, allowance)?;
+        self.add_particles(new)
+    }
+
     /// Restores a checkpoint ([`checkpoint::decode_allowing`], the differences `allow` names accepted)
     /// into this simulation and returns the accepted differences; a checkpoint refused leaves the
     /// simulation as it was (the decoder changes nothing then). The energy watch starts again from the
@@ -300,7 +312,7 @@ impl Simulation {
 
     /// Steps the system up to step `last_step` (nothing when it is already there), handing the state to
     /// `outputs` after every step (and the initial state first, when the system is at step 0). With a
-    /// `store`, checkpoints are written every `checkpoint_every` steps, the last good state is kept and
+    /// `store`, checkpoints are written every `checkpoint_every` steps and after the last step, the last good state is kept and
     /// stored on a blow-up, and a checkpoint is stored when `stop` is raised. Fails only when an output
     /// or the store fails.
     pub fn run(
@@ -330,6 +342,7 @@ impl Simulation {
             _ => EnergyWatch::new(sys),
         });
         let builds = |sys: &System| sys.contacts().map_or(0, |c| c.neighbor_list().builds());
+        let first = sys.steps;
         for step in sys.steps + 1..=last_step {
             let before = builds(sys);
             it.step(sys);
@@ -385,6 +398,14 @@ impl Simulation {
             }
         }
         flush(outputs)?;
+        // The end of a run is checkpointed too, so that a run interrupted and resumed ends in the same
+        // checkpoint as the uninterrupted one (and can be extended with a later t_end).
+        if let (Some(k), Some(s)) = (checkpoint_every, store.as_mut())
+            && sys.steps > first
+            && !sys.steps.is_multiple_of(k)
+        {
+            s.store(&checkpoint::encode(sys, it))?;
+        }
         self.watch = energy.map(|w| (w, end_state(sys)));
         Ok(RunEnd::Done)
     }

@@ -202,13 +202,31 @@ impl Shape {
     /// Whether translating the shape by `d` leaves it in place (`d` along an infinite plane or an
     /// infinite cylinder's axis; zero for the others).
     fn slides_along(&self, d: DVec3) -> bool {
-        let tiny = 1e-12 * d.length();
         match *self {
-            Shape::Plane { normal, .. } => d.dot(normal).abs() <= tiny,
-            Shape::Cylinder { axis, length, .. } if length.is_infinite() => d.cross(axis).length() <= tiny,
+            Shape::Plane { normal, .. } => d == DVec3::ZERO || across(d, normal),
+            Shape::Cylinder { axis, length, .. } if length.is_infinite() => d == DVec3::ZERO || along(d, axis),
             _ => d == DVec3::ZERO,
         }
     }
+}
+
+/// `v` scaled so that its largest component is ±1 (a vector of any finite size, 1e300 included, then
+/// has a length that does not overflow), or `None` for a zero or non-finite vector.
+fn scaled(v: DVec3) -> Option<DVec3> {
+    let m = v.abs().max_element();
+    (m > 0.0 && m.is_finite()).then(|| v / m)
+}
+
+/// Whether `v` is parallel to the unit vector `a` within 1e-12 of its length (never for a zero or
+/// non-finite `v`: the test `|v × a| <= 1e-12 |v|` itself overflows to `inf <= inf` for a 1e155).
+fn along(v: DVec3, a: DVec3) -> bool {
+    scaled(v).is_some_and(|u| u.cross(a).length() <= 1e-12 * u.length())
+}
+
+/// Whether `v` is perpendicular to the unit vector `a` within 1e-12 of its length (never for a zero or
+/// non-finite `v`).
+fn across(v: DVec3, a: DVec3) -> bool {
+    scaled(v).is_some_and(|u| u.dot(a).abs() <= 1e-12 * u.length())
 }
 
 /// A wall's prescribed motion: the shape is translated by `velocity · t + amplitude (sin(2π f t + φ) −
@@ -509,10 +527,12 @@ impl Wall {
                 let on_axis = match self.shape {
                     Shape::Plane { .. } => true,
                     _ => {
-                        (self.motion.center - p).cross(a).length() <= 1e-12 * (1.0 + (self.motion.center - p).length())
+                        let off = self.motion.center - p;
+                        // Within 1e-12 of the axis, relative to 1 m or to the offset's own size.
+                        off.length() <= 1e-12 || along(off, a)
                     }
                 };
-                w.cross(a).length() <= 1e-12 * w.length() && on_axis
+                along(w, a) && on_axis
             }
             None => false,
         }
@@ -907,6 +927,31 @@ mod tests {
             assert_eq!(c.distance.to_bits(), (x - (p + v * t)).dot(n).to_bits());
             assert_eq!(c.velocity, v);
             assert_eq!(wall.at(t).flat().unwrap().contact(x), c);
+        }
+    }
+
+    /// The symmetry tests hold for any finite size: a wall turning at 1e155 rad/s about an axis across
+    /// its own (|ω × a| and 1e-12 |ω| both overflow to inf, and inf <= inf passed) turns, sweeps and
+    /// crosses a periodic axis; a plane moving along its normal at 1e300 m/s sweeps.
+    #[test]
+    fn symmetry_tests_do_not_overflow() {
+        for w in [1e155, 1e300, f64::MAX] {
+            let plane = Wall::plane(DVec3::ZERO, DVec3::Z, DVec3::ZERO, 0)
+                .moving(Motion { angular_velocity: DVec3::new(w, 0.0, 0.0), ..Motion::default() });
+            assert!(!plane.spin_is_symmetry() && plane.sweeps() && plane.crosses([true, false, false]), "{w}");
+            let spinning = Wall::plane(DVec3::ZERO, DVec3::Z, DVec3::ZERO, 0)
+                .moving(Motion { angular_velocity: DVec3::new(0.0, 0.0, w), ..Motion::default() });
+            assert!(spinning.spin_is_symmetry() && !spinning.sweeps(), "{w}");
+            let piston = Wall::plane(DVec3::ZERO, DVec3::Z, DVec3::new(0.0, 0.0, w), 0);
+            assert!(piston.sweeps(), "{w}");
+            let belt = Wall::plane(DVec3::ZERO, DVec3::Z, DVec3::new(w, w, 0.0), 0);
+            assert!(!belt.sweeps(), "{w}");
+            let drum = Wall::new(SHAPES[1].clone(), 0).moving(Motion {
+                angular_velocity: DVec3::new(w, 0.0, 0.0),
+                center: DVec3::new(0.0, w, 0.0),
+                ..Motion::default()
+            });
+            assert!(drum.sweeps(), "{w}");
         }
     }
 }

@@ -469,3 +469,51 @@ fn second_order_dashpots_resume_bit_for_bit() {
         assert!(bits(&lagged.particles().vel) != bits(&full.particles().vel));
     }
 }
+
+/// The checkpoints a store receives.
+struct Memory(Vec<Vec<u8>>);
+
+impl sable::run::CheckpointStore for Memory {
+    fn store(&mut self, bytes: &[u8]) -> Result<(), sable::run::OutputError> {
+        self.0.push(bytes.to_vec());
+        Ok(())
+    }
+}
+
+/// A run ends with a checkpoint of its last step, also when that step is not a multiple of the interval,
+/// so that a run stopped after its last periodic checkpoint and resumed ends in the same checkpoint bytes
+/// as the uninterrupted run (before, the interrupted one's stop checkpoint stayed the last).
+#[test]
+fn a_run_ends_with_a_checkpoint_of_its_last_step() {
+    use sable::run::{RunEnd, Simulation};
+    use std::sync::atomic::AtomicBool;
+    let (dt, every, last) = (5e-6, 500, 1234);
+    let mut full = Simulation::new(pile(), Integrator::new(Scheme::LeapfrogDkd, dt).unwrap());
+    full.checkpoint_every = Some(every);
+    let mut store = Memory(Vec::new());
+    assert_eq!(full.run(last, &mut [], Some(&mut store), None).unwrap(), RunEnd::Done);
+    assert_eq!(store.0.len(), 3, "steps 500, 1000 and the last, 1234");
+    let end = checkpoint::encode(&full.system, &full.integrator);
+    assert_eq!(store.0.last().unwrap(), &end);
+    // Stopped at step 1100 (after the last periodic checkpoint), then resumed from its stop checkpoint.
+    let mut cut = Simulation::new(pile(), Integrator::new(Scheme::LeapfrogDkd, dt).unwrap());
+    cut.checkpoint_every = Some(every);
+    let mut cut_store = Memory(Vec::new());
+    assert_eq!(cut.run(1099, &mut [], Some(&mut cut_store), None).unwrap(), RunEnd::Done);
+    let raised = AtomicBool::new(true);
+    assert_eq!(
+        cut.run(1100, &mut [], Some(&mut cut_store), Some(&raised)).unwrap(),
+        RunEnd::Interrupted { step: 1100 }
+    );
+    let mut resumed = Simulation::new(pile(), Integrator::new(Scheme::LeapfrogDkd, dt).unwrap());
+    resumed.checkpoint_every = Some(every);
+    let stop_bytes = cut_store.0.last().unwrap().clone();
+    checkpoint::decode_into(&stop_bytes, &mut resumed.system, &mut resumed.integrator).unwrap();
+    let mut resumed_store = Memory(Vec::new());
+    resumed.run(last, &mut [], Some(&mut resumed_store), None).unwrap();
+    assert_eq!(resumed_store.0.last().unwrap(), &end, "the resumed run's last checkpoint is the full run's");
+    // A run with nothing left to do stores nothing.
+    let before = resumed_store.0.len();
+    resumed.run(last, &mut [], Some(&mut resumed_store), None).unwrap();
+    assert_eq!(resumed_store.0.len(), before);
+}

@@ -32,8 +32,8 @@ pub enum DistributedEnd {
 impl<C: Comm> Partitioned<C> {
     /// Steps every rank up to step `last_step`. Rank 0 hands the whole state to `outputs` after each
     /// step (gathered only at the steps some output [`Output::needs_state`]; the others get the last
-    /// gathered state) and stores a checkpoint of the whole run every `checkpoint_every` steps and when
-    /// a stop is agreed; the other ranks pass no outputs and no store, and the same `checkpoint_every`.
+    /// gathered state) and stores a checkpoint of the whole run every `checkpoint_every` steps, after the
+    /// last step and when a stop is agreed; the other ranks pass no outputs and no store, and the same `checkpoint_every`.
     /// Every rank hands its own particles ([`Partitioned::owned_view`]) to its `pieces` (its share of a
     /// snapshot written in pieces), at the steps they need the state.
     /// `stop` is this rank's stop flag; a raised flag on any rank stops every rank at the same step.
@@ -87,7 +87,8 @@ impl<C: Comm> Partitioned<C> {
                 for o in outputs.iter_mut() {
                     o.record(step, &g.system, &g.integrator)?;
                 }
-                if checkpoint_due || agreed.stop {
+                // The end of the run is checkpointed too (as `Simulation::run` does).
+                if checkpoint_due || agreed.stop || (step == last_step && checkpoint_every.is_some()) {
                     flush(outputs)?;
                     if let Some(s) = store.as_mut() {
                         s.store(&checkpoint::encode(&g.system, &g.integrator))?;

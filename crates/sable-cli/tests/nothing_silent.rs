@@ -1,0 +1,205 @@
+//! The reproducers of the third adversarial review (issue 31), at the command line: inputs that hung or
+//! ran out of memory end within seconds with a message; errors carry their line; the advice names the
+//! likeliest cause first; insertion windows count from their start.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::time::{Duration, Instant};
+
+fn sable(args: &[&str]) -> Output {
+    sable_env(args, &[])
+}
+
+fn sable_env(args: &[&str], env: &[(&str, &str)]) -> Output {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_sable"));
+    c.args(args);
+    for (k, v) in env {
+        c.env(k, v);
+    }
+    c.output().expect("run sable")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("silent_{name}"));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// A box 2 cm wide and 10 cm high poured into from its top, with the `[[insert]]` keys `insert`.
+fn pour(dt: &str, t_end: &str, insert: &str) -> String {
+    format!(
+        r#"[simulation]
+dt = {dt}
+t_end = {t_end}
+threads = 1
+
+[fields]
+gravity = [0.0, 0.0, -9.81]
+
+[[material]]
+name = "glass"
+young = 2e6
+poisson = 0.25
+density = 2500.0
+restitution = 0.5
+friction = 0.5
+
+[box]
+min = [0.0, 0.0, 0.0]
+max = [0.02, 0.02, 0.1]
+
+[[insert]]
+region_min = [0.0, 0.0, 0.08]
+region_max = [0.02, 0.02, 0.1]
+{insert}
+"#
+    )
+}
+
+/// Item 1: a distribution that cannot give a radius within its bounds (a mean in metres for bounds in
+/// millimetres; a log-normal median of 1 m; a standard deviation of 1e300) is refused by `check`, with
+/// its line, where `run` looped for ever at the first event.
+#[test]
+fn a_radius_distribution_outside_its_bounds_is_refused() {
+    let dir = tmp("distribution");
+    for keys in [
+        "distribution = \"normal\"\nmean = 1.0\nstd = 0.1",
+        "distribution = \"lognormal\"\nmedian = 1.0\nsigma = 0.1",
+        "distribution = \"normal\"\nmean = 0.0012\nstd = 1e300",
+    ] {
+        let text = pour("1e-5", "0.01", &format!("rate = 1000.0\nradius_min = 0.001\nradius_max = 0.0015\n{keys}"));
+        let file = write(&dir, "pour.toml", &text);
+        let start = Instant::now();
+        let o = sable(&["check", file.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2), "{keys}: {}", stderr(&o));
+        let err = stderr(&o);
+        assert!(err.contains("insert.0.distribution") && err.contains("nothing could be inserted"), "{err}");
+        assert!(err.contains("line 21:"), "the [[insert]] header's line: {err}");
+        assert!(start.elapsed() < Duration::from_secs(10));
+    }
+    // A truncated distribution that keeps a fair share of its draws is fine.
+    let text = pour(
+        "1e-5",
+        "0.01",
+        "rate = 1000.0\nradius_min = 0.001\nradius_max = 0.0015\ndistribution = \"normal\"\nmean = 0.0011\nstd = 0.001",
+    );
+    let o = sable(&["check", write(&dir, "ok.toml", &text).to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+/// Item 2: a rate of 1e12 particles/s, an event every 10 steps for a second, is more particles than a
+/// scenario may have (the region takes 11 000 at each of 10 001 events; refused with the [[insert]]'s
+/// line), and what the insertions can add counts in the memory check.
+#[test]
+fn insertions_count_in_the_particle_and_memory_limits() {
+    let dir = tmp("insert_memory");
+    let file = write(&dir, "flood.toml", &pour("1e-5", "1.0", "rate = 1e12\nevery = 10\nradius = 0.0005"));
+    let o = sable(&["check", file.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(err.contains("line 21: insert:") && err.contains("from [[insert]] by t_end"), "{err}");
+    // 10 000 particles a second for a second: 10 000 particles, 12 MB, refused under a 5 MB limit.
+    let file = write(&dir, "pour.toml", &pour("1e-5", "1.0", "rate = 1e4\nradius = 0.0005"));
+    let o = sable_env(&["check", file.to_str().unwrap()], &[("SABLE_MEMORY_LIMIT", "5000000")]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("10001 particles need about"), "{}", stderr(&o));
+    assert!(sable(&["check", file.to_str().unwrap()]).status.success());
+}
+
+/// Item 3: a coarse-grained grid of 2·10⁶ points counts in the memory check (the run died of a failed
+/// allocation, SIGABRT, under a memory limit).
+#[test]
+fn coarse_grained_grids_count_in_the_memory_check() {
+    let dir = tmp("grid_memory");
+    let grid = "\n[[coarse_grain]]\nname = \"big\"\nmin = [0.0, 0.0, 0.0]\nmax = [0.02, 0.02, 0.1]\n\
+                points = [100, 100, 200]\nwidth = 0.001\nevery = 100\n";
+    let text = pour("1e-5", "0.01", "rate = 1000.0\nradius = 0.0005") + grid;
+    let file = write(&dir, "grid.toml", &text);
+    let o = sable_env(&["check", file.to_str().unwrap()], &[("SABLE_MEMORY_LIMIT", "200000000")]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(err.contains("coarse_grain") && err.contains("2000000 coarse-grained grid points"), "{err}");
+}
+
+/// Item 4: a mesh or a CSV particle file that names a FIFO or a device is refused at once (a FIFO
+/// blocked `check` for ever at its `open`; /dev/zero read until memory ran out).
+#[test]
+fn files_that_are_not_regular_files_are_refused_at_once() {
+    let dir = tmp("fifo");
+    let fifo = dir.join("floor.stl");
+    assert!(Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+    let mesh = format!(
+        "{}\n[[mesh]]\nfile = \"{}\"\nmaterial = \"glass\"\n",
+        pour("1e-5", "0.01", "rate = 1000.0\nradius = 0.0005"),
+        fifo.display()
+    );
+    let csv = "[simulation]\ndt = 1e-5\nt_end = 0.01\n\n[[material]]\nname = \"glass\"\nyoung = 2e6\npoisson = 0.25\n\
+               density = 2500.0\nrestitution = 0.5\nfriction = 0.5\n\n[[particles]]\nkind = \"csv\"\nmaterial = \"glass\"\n";
+    for (name, text) in [
+        ("mesh.toml", mesh),
+        ("csv.toml", format!("{csv}file = \"{}\"\n", fifo.display())),
+        ("zero.toml", format!("{csv}file = \"/dev/zero\"\n")),
+    ] {
+        let start = Instant::now();
+        let o = sable(&["check", write(&dir, name, &text).to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2), "{name}: {}", stderr(&o));
+        assert!(stderr(&o).contains("not a regular file"), "{name}: {}", stderr(&o));
+        assert!(start.elapsed() < Duration::from_secs(10), "{name}");
+    }
+}
+
+/// Item 8: an `[[insert]]` without a rate key, or without a radius key, is reported at its header's line.
+#[test]
+fn missing_insert_keys_carry_the_section_line() {
+    let dir = tmp("insert_lines");
+    for (keys, key) in [("radius = 0.0005", "insert.0.rate"), ("rate = 1000.0", "insert.0.radius")] {
+        let o = sable(&["check", write(&dir, "pour.toml", &pour("1e-5", "0.01", keys)).to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains(&format!("line 21: {key}:")), "{}", stderr(&o));
+    }
+}
+
+/// Item 10: a particle thrown out of the domain by a time step beyond the advice (1.3 Rayleigh times)
+/// is reported with the time step first, not with "declare the face open" alone.
+#[test]
+fn a_step_beyond_the_advice_is_named_before_the_open_face() {
+    let dir = tmp("dt_first");
+    // The Rayleigh time of 1 mm glass beads at E = 2 MPa: π r √(ρ/G) / (0.1631 ν + 0.8766) = 1.452e-4 s.
+    let text = "[simulation]\ndt = 1.9e-4\nt_end = 0.1\ndomain_min = [-0.01, -0.01, 0.0]\ndomain_max = [0.01, 0.01, 0.1]\n\
+                \n[[material]]\nname = \"glass\"\nyoung = 2e6\npoisson = 0.25\ndensity = 2500.0\nrestitution = 0.5\n\
+                friction = 0.5\n\n[[particles]]\nkind = \"list\"\nmaterial = \"glass\"\nradius = 0.001\n\
+                positions = [[0.0, 0.0, 0.05]]\nvelocities = [[0.0, 0.0, -10.0]]\n";
+    let o =
+        sable(&["run", write(&dir, "out.toml", text).to_str().unwrap(), "--out", dir.join("out").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let err = stderr(&o);
+    let (hint, face) =
+        (err.find("hint: dt = 1.9e-4 s is 130.8%").unwrap_or(usize::MAX), err.find("declare the face open"));
+    assert!(face.is_some_and(|f| hint < f), "{err}");
+    assert!(err.contains("if the step is not the cause"), "{err}");
+}
+
+/// Item 21: `every` counts steps from `start`: dt 1.5e-5 s, every 13333 steps, a window from 0.2 s to
+/// 0.3 s has one event (at the first step after 0.2 s), where multiples of 13333 from step 0 (0.199995 s
+/// and 0.39999 s) fell outside it and nothing was inserted.
+#[test]
+fn insertion_events_count_from_the_window_start() {
+    let dir = tmp("every_from_start");
+    let keys = "per_event = 5\nevery = 13333\nstart = 0.2\nstop = 0.3\nradius = 0.0005";
+    let file = write(&dir, "late.toml", &pour("1.5e-5", "0.21", keys));
+    let o = sable(&["run", file.to_str().unwrap(), "--out", dir.join("out").to_str().unwrap(), "--json", "--quiet"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(json["particles"], 5, "{json}");
+}
