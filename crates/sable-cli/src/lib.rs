@@ -148,6 +148,15 @@ fn one_line_of(err: &clap::Error, args: &[String]) -> String {
     {
         line.push_str(&format!(" (allowed: {})", valid.join(", ")));
     }
+    // clap's suggestion (`--thread`: "a similar argument exists: '--threads'") is on a later line.
+    if let Some(ContextValue::String(s) | ContextValue::Strings([s, ..])) = err.get(ContextKind::SuggestedArg) {
+        line.push_str(&format!(" (did you mean {s}?)"));
+    }
+    if let Some(ContextValue::Strings(s)) = err.get(ContextKind::SuggestedSubcommand)
+        && let Some(s) = s.first()
+    {
+        line.push_str(&format!(" (did you mean {s}?)"));
+    }
     let missing = err.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand;
     if missing {
         line = "error: a subcommand is required".to_string();

@@ -119,6 +119,11 @@ fn parse_threads(s: &str) -> Result<usize, String> {
 
 /// Parses `AxBxC`, three whole numbers of at least 1.
 fn parse_grid(s: &str) -> Result<[usize; 3], String> {
+    if !cfg!(feature = "mpi") {
+        return Err("this sable was built without MPI, so there are no sub-domains to lay out: build it with \
+                    `--features mpi` (docs/DISTRIBUTED.md) and run it under mpirun"
+            .into());
+    }
     let parts: Vec<Option<usize>> = s.split('x').map(|p| p.trim().parse().ok().filter(|&n| n >= 1)).collect();
     match parts[..] {
         [Some(a), Some(b), Some(c)] => Ok([a, b, c]),

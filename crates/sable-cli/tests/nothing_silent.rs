@@ -84,8 +84,8 @@ fn a_radius_distribution_outside_its_bounds_is_refused() {
         let o = sable(&["check", file.to_str().unwrap()]);
         assert_eq!(o.status.code(), Some(2), "{keys}: {}", stderr(&o));
         let err = stderr(&o);
-        assert!(err.contains("insert.0.distribution") && err.contains("nothing could be inserted"), "{err}");
-        assert!(err.contains("line 21:"), "the [[insert]] header's line: {err}");
+        assert!(err.contains("nothing could be inserted"), "{err}");
+        assert!(err.contains("line 27: insert.0.distribution:"), "{err}");
         assert!(start.elapsed() < Duration::from_secs(10));
     }
     // A truncated distribution that keeps a fair share of its draws is fine.
@@ -175,8 +175,8 @@ fn missing_insert_keys_carry_the_section_line() {
 #[test]
 fn a_step_beyond_the_advice_is_named_before_the_open_face() {
     let dir = tmp("dt_first");
-    // The Rayleigh time of 1 mm glass beads at E = 2 MPa: π r √(ρ/G) / (0.1631 ν + 0.8766) = 1.452e-4 s.
-    let text = "[simulation]\ndt = 1.9e-4\nt_end = 0.1\ndomain_min = [-0.01, -0.01, 0.0]\ndomain_max = [0.01, 0.01, 0.1]\n\
+    // The Rayleigh time of 1 mm glass beads at E = 2 MPa: π r √(ρ/G) / (0.1631 ν + 0.8766) = 1.914e-4 s.
+    let text = "[simulation]\ndt = 2.5e-4\nt_end = 0.1\ndomain_min = [-0.01, -0.01, 0.0]\ndomain_max = [0.01, 0.01, 0.1]\n\
                 \n[[material]]\nname = \"glass\"\nyoung = 2e6\npoisson = 0.25\ndensity = 2500.0\nrestitution = 0.5\n\
                 friction = 0.5\n\n[[particles]]\nkind = \"list\"\nmaterial = \"glass\"\nradius = 0.001\n\
                 positions = [[0.0, 0.0, 0.05]]\nvelocities = [[0.0, 0.0, -10.0]]\n";
@@ -184,8 +184,10 @@ fn a_step_beyond_the_advice_is_named_before_the_open_face() {
         sable(&["run", write(&dir, "out.toml", text).to_str().unwrap(), "--out", dir.join("out").to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
     let err = stderr(&o);
-    let (hint, face) =
-        (err.find("hint: dt = 1.9e-4 s is 130.8%").unwrap_or(usize::MAX), err.find("declare the face open"));
+    let (hint, face) = (
+        err.find("hint: dt = 2.5e-4 s is 130.6% of the Rayleigh time").unwrap_or(usize::MAX),
+        err.find("declare the face open"),
+    );
     assert!(face.is_some_and(|f| hint < f), "{err}");
     assert!(err.contains("if the step is not the cause"), "{err}");
 }
@@ -201,5 +203,54 @@ fn insertion_events_count_from_the_window_start() {
     let o = sable(&["run", file.to_str().unwrap(), "--out", dir.join("out").to_str().unwrap(), "--json", "--quiet"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    assert_eq!(json["particles"], 5, "{json}");
+    assert_eq!((&json["n"], &json["inserted"]), (&5.into(), &5.into()), "{json}");
+}
+
+/// Two 2 g beads on a 5 N/m spring, stretched by 1 cm and let go, with `scheme` and `dt`.
+fn oscillator(scheme: &str, dt: &str, t_end: &str) -> String {
+    // A bead of radius 7.8 mm and density 1000 kg/m³ weighs 2.0 g.
+    format!(
+        "[simulation]\nintegrator = \"{scheme}\"\ndt = {dt}\nt_end = {t_end}\n\n[[particles]]\nkind = \"list\"\n\
+         positions = [[-0.03, 0.0, 0.0], [0.03, 0.0, 0.0]]\nradius = 0.0078\ndensity = 1000.0\n\n[[spring]]\n\
+         particles = [0, 1]\nstiffness = 5.0\nrest_length = 0.05\n"
+    )
+}
+
+/// Item 11: the energy watch lets every scheme run an undriven oscillator through its turning points
+/// (Euler's and the trapezoid's gain of a few percent is their known drift, not a blow-up: before, Euler
+/// stopped at its first turning point, step 900 at dt = 1e-4 s, step 4400 at 1e-5 s), and still stops
+/// a true explosion (Euler at ω dt = 0.7: the energy grows by half at every step).
+#[test]
+fn the_energy_watch_lets_first_order_schemes_oscillate() {
+    let dir = tmp("oscillator");
+    for scheme in ["euler", "trapezoid", "leapfrog-kdk", "leapfrog-dkd", "yoshida4"] {
+        for (dt, t_end) in [("1e-4", "0.5"), ("1e-5", "0.1")] {
+            let file = write(&dir, "spring.toml", &oscillator(scheme, dt, t_end));
+            let o = sable(&["run", file.to_str().unwrap(), "--out", dir.join("out").to_str().unwrap(), "--quiet"]);
+            assert!(o.status.success(), "{scheme} dt {dt}: {}", stderr(&o));
+        }
+    }
+    let file = write(&dir, "boom.toml", &oscillator("euler", "1e-2", "10.0"));
+    let o = sable(&["run", file.to_str().unwrap(), "--out", dir.join("boom").to_str().unwrap(), "--quiet"]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert!(stderr(&o).contains("numerical explosion"), "{}", stderr(&o));
+}
+
+/// The small ones: `[insert]` with single brackets says to write `[[insert]]`; `--thread` suggests
+/// `--threads`; `--grid` in a build without MPI is refused, not ignored.
+#[test]
+fn small_mistakes_get_a_way_out() {
+    let dir = tmp("small");
+    let file = write(&dir, "s.toml", "[simulation]\ndt = 1e-5\nt_end = 0.01\n\n[insert]\nrate = 1.0\n");
+    let o = sable(&["check", file.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("line 5: `[insert]` is a list of sections: write `[[insert]]`"), "{}", stderr(&o));
+    let o = sable(&["run", file.to_str().unwrap(), "--thread", "2"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("did you mean --threads?"), "{}", stderr(&o));
+    if !cfg!(feature = "mpi") {
+        let o = sable(&["run", file.to_str().unwrap(), "--grid", "2x1x1"]);
+        assert_eq!(o.status.code(), Some(2));
+        assert!(stderr(&o).contains("built without MPI"), "{}", stderr(&o));
+    }
 }

@@ -13,13 +13,24 @@ const MEMORY_SHARE: u64 = 4;
 /// symbolic links) no larger than a quarter of the available memory; the message says why and names
 /// the file.
 pub fn read_bytes(path: &Path) -> Result<Vec<u8>, String> {
+    read(path, true)
+}
+
+/// [`read_text`] of a file that may also be a pipe (a scenario given as `/dev/stdin` or `<(...)`): read
+/// up to the same limit, a directory refused.
+pub fn read_text_or_pipe(path: &Path) -> Result<String, String> {
+    text(path, read(path, false)?)
+}
+
+fn read(path: &Path, regular: bool) -> Result<Vec<u8>, String> {
     let meta = std::fs::metadata(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    if !meta.is_file() {
+    if meta.is_dir() || (regular && !meta.is_file()) {
         let kind = if meta.is_dir() { "a directory" } else { "not a regular file (a pipe, device or socket)" };
         return Err(format!("cannot read {}: it is {kind}", path.display()));
     }
     let limit = crate::validate::available_memory().map(|m| m / MEMORY_SHARE);
     if let Some(limit) = limit
+        && meta.is_file()
         && meta.len() > limit
     {
         return Err(format!(
@@ -31,19 +42,28 @@ pub fn read_bytes(path: &Path) -> Result<Vec<u8>, String> {
     }
     let file = std::fs::File::open(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
     // A file that grows while it is read stops at the limit too.
-    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    let mut bytes = Vec::with_capacity(if meta.is_file() { meta.len() as usize } else { 0 });
     file.take(limit.unwrap_or(u64::MAX).saturating_add(1))
         .read_to_end(&mut bytes)
         .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
     if limit.is_some_and(|l| bytes.len() as u64 > l) {
-        return Err(format!("cannot read {}: it grew past the memory available while being read", path.display()));
+        return Err(format!(
+            "cannot read {}: it is larger than a quarter of the memory available ({} bytes), or grew past it while \
+             being read",
+            path.display(),
+            limit.unwrap_or(0) * MEMORY_SHARE
+        ));
     }
     Ok(bytes)
 }
 
 /// The text of the file at `path`, as [`read_bytes`], which must be UTF-8.
 pub fn read_text(path: &Path) -> Result<String, String> {
-    String::from_utf8(read_bytes(path)?)
+    text(path, read_bytes(path)?)
+}
+
+fn text(path: &Path, bytes: Vec<u8>) -> Result<String, String> {
+    String::from_utf8(bytes)
         .map_err(|e| format!("cannot read {}: not UTF-8 text (byte {})", path.display(), e.utf8_error().valid_up_to()))
 }
 

@@ -160,6 +160,16 @@ fn locate_unknown_field(text: &str, msg: &str) -> String {
             }
         }
     }
+    // A section written `[insert]` where the file format has a list of them, `[[insert]]`.
+    if msg.contains("invalid type: map, expected a sequence")
+        && let Some(from) = from
+        && let Some(line) = text.lines().nth(from.saturating_sub(1))
+        && let Some(name) = line.trim().strip_prefix('[').and_then(|r| r.strip_suffix(']'))
+        && !name.starts_with('[')
+    {
+        let name = name.trim();
+        return format!("line {from}: `[{name}]` is a list of sections: write `[[{name}]]`, one per entry\n{msg}");
+    }
     msg.to_string()
 }
 
@@ -253,7 +263,7 @@ fn vec3(v: [f64; 3]) -> DVec3 {
 impl Scenario {
     /// Reads and checks the scenario file at `path`.
     pub fn from_file(path: &Path) -> Result<Self, ScenarioError> {
-        let text = input::read_text(path)
+        let text = input::read_text_or_pipe(path)
             .map_err(|e| ScenarioError::Io(e.replacen("cannot read ", "cannot read scenario ", 1)))?;
         let name = path.file_stem().map_or("scenario".into(), |s| s.to_string_lossy().into_owned());
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();

@@ -1,4 +1,4 @@
-//! Physical constants (SI, CODATA 2018).
+//! Physical constants (SI, CODATA 2022).
 
 /// Vacuum permittivity ε0, in F/m.
 pub const EPSILON_0: f64 = 8.8541878188e-12;
@@ -9,11 +9,11 @@ pub const COULOMB_K: f64 = 1.0 / (4.0 * std::f64::consts::PI * EPSILON_0);
 /// Elementary charge e, in C (exact since the 2019 SI redefinition).
 pub const ELEMENTARY_CHARGE: f64 = 1.602_176_634e-19;
 
-/// Electron mass m_e, in kg (CODATA 2018).
-pub const ELECTRON_MASS: f64 = 9.109_383_701_5e-31;
+/// Electron mass m_e, in kg (CODATA 2022).
+pub const ELECTRON_MASS: f64 = 9.109_383_713_9e-31;
 
 /// Standard acceleration of gravity used by default, in m/s².
 pub const STANDARD_GRAVITY: f64 = 9.81;
 
-/// Vacuum permeability μ0, in N/A² (CODATA 2018: 1.25663706212e-6, within 1e-10 of 4π·1e-7).
-pub const MU0: f64 = 1.256_637_062_12e-6;
+/// Vacuum permeability μ0, in N/A² (CODATA 2022: 1.25663706127e-6, within 2e-10 of 4π·1e-7 relatively).
+pub const MU0: f64 = 1.256_637_061_27e-6;

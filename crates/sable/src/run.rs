@@ -337,7 +337,7 @@ impl Simulation {
         // by what they carry, so it is off then (the other checks stay). The last call's, if this one
         // continues it.
         let end_state = |sys: &System| (sys.steps, sys.time, sys.particles().len(), sys.particles().kinetic_energy());
-        let energy = (self.outlets.is_empty() && self.sources.is_empty()).then(|| match self.watch.take() {
+        let mut energy = (self.outlets.is_empty() && self.sources.is_empty()).then(|| match self.watch.take() {
             Some((w, at)) if at == end_state(sys) => w,
             _ => EnergyWatch::new(sys),
         });
@@ -365,7 +365,7 @@ impl Simulation {
                 }
             }
             let failure = sys.health(it.domain()).or_else(|| {
-                if step.is_multiple_of(good_every) { energy.as_ref().and_then(|e| e.check(sys)) } else { None }
+                if step.is_multiple_of(good_every) { energy.as_mut().and_then(|e| e.check(sys)) } else { None }
             });
             if let Some(failure) = failure {
                 flush(outputs)?;

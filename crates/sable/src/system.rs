@@ -548,7 +548,11 @@ fn all_healthy(p: &Particles, domain: Option<(glam::DVec3, glam::DVec3)>) -> boo
 /// rotational), E_el(0) a bound on the elastic energy of the initial overlaps
 /// ([`Contacts::elastic_energy_bound`]) and U the potential energy of the fields, buoyancy included.
 /// Contacts, drag and the magnetic force only take energy away or move it around, so K(t) ≤ A(t) up to the
-/// scheme's error; [`EnergyWatch::check`] reports K(t) > 2 A(t). A moving wall does work that is not
+/// scheme's error; [`EnergyWatch::check`] reports K(t) > 2 A(t) + A_peak, with A_peak the largest A seen
+/// at the checks so far: the run's own energy scale (gauge-free, unlike U), so that a first-order scheme's
+/// known drift is not a blow-up where A itself is near zero — at an undriven oscillator's turning point,
+/// where Euler's gain of a few percent made K exceed 2 A ≈ 0. The energy must then grow by half the run's
+/// scale (an oscillator's energy by 50%) to trip it; an explosion grows it by orders of magnitude. A moving wall does work that is not
 /// measured, cohesion releases surface energy that is not counted, a body force without a potential
 /// (a driven spring, the capillary attraction) and the flow of hydrodynamic interactions do work that is
 /// not counted either: with any of these the watch is off.
@@ -556,6 +560,8 @@ fn all_healthy(p: &Particles, domain: Option<(glam::DVec3, glam::DVec3)>) -> boo
 pub struct EnergyWatch {
     budget: f64,
     floor: f64,
+    /// The largest energy available to become kinetic at a check so far, J.
+    peak: f64,
     active: bool,
 }
 
@@ -599,18 +605,23 @@ impl EnergyWatch {
             sys.field.fluid.as_ref().map_or(0.0, |f| 2.0 * f.velocity.length_squared() * p.mass.iter().sum::<f64>());
         let budget = k0 + el0 + u0 + carried;
         let floor = 1e-9 * (k0 + el0 + carried + u0.abs());
-        EnergyWatch { budget, floor, active: active && budget.is_finite() }
+        let peak = (budget - u0).max(0.0);
+        EnergyWatch { budget, floor, peak, active: active && budget.is_finite() }
     }
 
-    /// `Some` when the kinetic energy of `sys` exceeds twice the energy available to it.
-    pub fn check(&self, sys: &System) -> Option<Failure> {
+    /// `Some` when the kinetic energy of `sys` exceeds twice the energy available to it by more than the
+    /// largest energy that was available at a check (see [`EnergyWatch`]).
+    pub fn check(&mut self, sys: &System) -> Option<Failure> {
         if !self.active {
             return None;
         }
         let p = &sys.particles;
         let kinetic = p.kinetic_energy() + p.rotational_energy();
         let available = self.budget - field_energy(sys);
-        (kinetic > 2.0 * available + self.floor).then_some(Failure::EnergyGrowth { kinetic, available })
+        if available.is_finite() {
+            self.peak = self.peak.max(available);
+        }
+        (kinetic > 2.0 * available + self.peak + self.floor).then_some(Failure::EnergyGrowth { kinetic, available })
     }
 }
 

@@ -6,8 +6,8 @@
 //!
 //! **Reference** (Golestanian & Ajdari, Phys. Rev. E 77, 036308, 2008, for prescribed arm lengths, equal
 //! spheres of radius a and mean arms L, to leading order in a/L and u/L): the mean swimming velocity is
-//! `V0 = (7/24) a u1 u2 ω sin(φ1 − φ2) / L²` (here u1 = u2 = u, ω = 2π f), towards the sphere at the end of
-//! the leading arm. The springs are stiff enough that the arms follow their rest lengths (relaxation time
+//! `V0 = (7/24) a u1 u2 ω sin(φ1 − φ2) / L²` (here u1 = u2 = u, ω = 2π f), away from the sphere at the end of
+//! the leading arm (towards the end of the lagging one: along +x here, where arm 1, spheres 0–1, leads). The springs are stiff enough that the arms follow their rest lengths (relaxation time
 //! 6πμa/(2k) ≪ 1/ω), and the spheres light enough that their inertia is negligible (m/(6πμa) ≪ 1/ω): then
 //! sable's inertial, elastic swimmer is the prescribed-stroke swimmer up to corrections of relative order
 //! a/L, (u/L)² and ω times those times.
