@@ -149,7 +149,12 @@ fn one_line_of(err: &clap::Error, args: &[String]) -> String {
         line.push_str(&format!(" (allowed: {})", valid.join(", ")));
     }
     // clap's suggestion (`--thread`: "a similar argument exists: '--threads'") is on a later line.
-    if let Some(ContextValue::String(s) | ContextValue::Strings([s, ..])) = err.get(ContextKind::SuggestedArg) {
+    let suggested = match err.get(ContextKind::SuggestedArg) {
+        Some(ContextValue::String(s)) => Some(s.clone()),
+        Some(ContextValue::Strings(v)) => v.first().cloned(),
+        _ => None,
+    };
+    if let Some(s) = suggested {
         line.push_str(&format!(" (did you mean {s}?)"));
     }
     if let Some(ContextValue::Strings(s)) = err.get(ContextKind::SuggestedSubcommand)

@@ -734,8 +734,9 @@ impl Simulation {
     /// (int64, the wall's index in `wall_names`, −1 for a particle), `normal` (k, 3: unit, from the other
     /// towards the particle), `branch` (k, 3, m: from the particle's centre to the other's, or to the
     /// wall's surface), `overlap` (m), `force` (k, 3, N: on the particle; the opposite acts on the other).
-    /// The force is the contact law's at the last evaluation's history (what `[[measure]]` and the contact
-    /// network see; cohesion and rolling resistance not included).
+    /// The force is the one the last step applied, bit for bit (cohesion included; what `[[measure]]` and
+    /// the contact network see); right after a restore, before any step, the contact law's at the restored
+    /// history.
     fn contacts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let sys = &self.sim.system;
         let p = sys.particles();

@@ -588,4 +588,36 @@ mod tests {
         sys.time = 0.0105;
         assert_eq!(rated.emit(1, &sys, Tally { count: 4, mass: 0.0 }).len(), 6);
     }
+
+    /// A shelf (a plane across the region) and a mesh-free wall: inserted spheres keep clear of it as of
+    /// the particles (they started inside it before, and the run blew up with "overlaps wall 0").
+    #[test]
+    fn inserted_spheres_keep_clear_of_walls() {
+        use sable::contact::{ContactModel, Wall};
+        use sable::granular::Contacts;
+        use sable::material::{Material, MaterialTable};
+        let table = MaterialTable::new(vec![Material::new("m", 5e6, 0.45, 2500.0, 0.3, 0.5)], &[]).unwrap();
+        let shelf = Wall::plane(DVec3::new(0.0, 0.0, 0.005), DVec3::new(0.0, 0.6, 0.8), DVec3::ZERO, 0);
+        let contacts = Contacts::new(ContactModel::default(), table, vec![shelf.clone()], 1e-4).unwrap();
+        let sys = System::with_contacts(Particles::new(), ForceField::default(), contacts).unwrap();
+        let ins = Insertion {
+            region: Region::Box { min: DVec3::ZERO, max: DVec3::splat(0.01) },
+            rate: Rate::PerEvent(300),
+            every: 1,
+            start: 0.0,
+            stop: f64::INFINITY,
+            limit: None,
+            sizes: Sizes { distribution: Distribution::Uniform, min: 3e-4, max: 6e-4, by_mass: false },
+            velocity: DVec3::ZERO,
+            material: 0,
+            density: 2500.0,
+            seed: 4,
+            first_step: 0,
+        };
+        let new = ins.emit(1, &sys, Tally::default());
+        assert_eq!(new.len(), 300);
+        for a in &new {
+            assert!(shelf.contact(a.pos, 0.0).distance >= a.radius, "{} inside the shelf", a.pos);
+        }
+    }
 }

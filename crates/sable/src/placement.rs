@@ -26,7 +26,11 @@ pub fn check_new(
         if let Some((lo, hi)) = domain
             && !(a.pos.cmpge(lo).all() && a.pos.cmple(hi).all())
         {
-            return Err(ParamError::new(key(k), format!("at {}", a.pos), format!("inside the domain [{lo}, {hi}]")));
+            return Err(ParamError::new(
+                key(k),
+                format!("at {}", a.pos),
+                format!("must be inside the domain [{lo}, {hi}]"),
+            ));
         }
     }
     let Some(contacts) = sys.contacts() else { return Ok(()) };
@@ -58,7 +62,7 @@ pub fn check_new(
             return Err(ParamError::new(
                 key(k),
                 format!("overlapping {with} by {:.1}% of the smaller radius", 100.0 * ratio),
-                format!("an overlap of at most {:.1}%", 100.0 * allowance),
+                format!("may overlap by at most {:.1}%", 100.0 * allowance),
             ));
         }
     }
@@ -73,7 +77,7 @@ pub fn check_new(
                 return Err(ParamError::new(
                     key(k),
                     format!("overlapping wall {w} by {:.1}% of its radius", 100.0 * worst),
-                    format!("an overlap of at most {:.1}%", 100.0 * allowance),
+                    format!("may overlap by at most {:.1}%", 100.0 * allowance),
                 ));
             }
         }
