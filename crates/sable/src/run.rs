@@ -12,7 +12,7 @@
 //!    failure the outputs are flushed, the last good state is stored, and the run ends in
 //!    [`RunEnd::BlowUp`];
 //! 3. every output records the state ([`Output::record`]);
-//! 4. at the checkpoint interval: outputs flushed, then the checkpoint stored;
+//! 4. at the checkpoint interval (and after the last step): outputs flushed, then the checkpoint stored;
 //! 5. every `good_every` steps the last good state is kept (in memory);
 //! 6. when the stop flag is up: outputs flushed, checkpoint stored, [`RunEnd::Interrupted`].
 
