@@ -786,7 +786,9 @@ fn run_in_pool(
             // A time step beyond the advice is the likeliest cause of anything: said first, also when a
             // particle left the domain (it was thrown out by the explosion, not poured out).
             let advice = advise(scenario);
-            let dt_exceeded = advice.as_ref().is_some_and(|a| scenario.dt > a.recommended_dt);
+            // (Beyond the start's warning, 20% of the Rayleigh time: the recommended dt, a fiftieth of a
+            // Hertz contact, is often smaller than a step that is not the cause.)
+            let dt_exceeded = advice.as_ref().is_some_and(|a| scenario.dt > 0.2 * a.rayleigh_time);
             if let Some(a) = advice.as_ref().filter(|_| dt_exceeded || !left) {
                 msg.push_str(&format!("; hint: {}", blow_up_hint(scenario, a, &failure)));
             }

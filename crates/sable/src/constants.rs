@@ -1,4 +1,4 @@
-//! Physical constants (SI, CODATA 2022).
+//! Physical constants (SI, CODATA 2022 unless marked).
 
 /// Vacuum permittivity ε0, in F/m.
 pub const EPSILON_0: f64 = 8.8541878188e-12;
@@ -9,8 +9,9 @@ pub const COULOMB_K: f64 = 1.0 / (4.0 * std::f64::consts::PI * EPSILON_0);
 /// Elementary charge e, in C (exact since the 2019 SI redefinition).
 pub const ELEMENTARY_CHARGE: f64 = 1.602_176_634e-19;
 
-/// Electron mass m_e, in kg (CODATA 2022).
-pub const ELECTRON_MASS: f64 = 9.109_383_713_9e-31;
+/// Electron mass m_e, in kg (CODATA 2018, which `examples/thomson.toml`'s charge-to-mass ratio is written
+/// with; 2022's is 9.1093837139e-31).
+pub const ELECTRON_MASS: f64 = 9.109_383_701_5e-31;
 
 /// Standard acceleration of gravity used by default, in m/s².
 pub const STANDARD_GRAVITY: f64 = 9.81;

@@ -363,8 +363,8 @@ fn the_distributed_loop_records_on_rank_0_and_a_stop_on_one_rank_stops_all_at_on
                 assert_eq!((a.0, a.2), (b.0, b.2));
                 assert!((a.1 - b.1).abs() < 1e-15, "{a:?} against {b:?}");
             }
-            // Checkpoints at steps 150 and 300 of the first run.
-            assert_eq!(stored, 2);
+            // Checkpoints at steps 150 and 300 of the first run, and at its end, step 400.
+            assert_eq!(stored, 3);
         }
     }
     // Each rank's piece holds its own particles: together, every particle once, at steps 0, 200, 400.

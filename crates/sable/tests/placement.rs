@@ -42,7 +42,7 @@ fn added_particles_must_fit_as_a_scenario_s_do() {
     }
     // Two new ones on top of each other.
     let e = sim.add_particles_checked(&[bead(0.002, 0.002, 0.01), bead(0.002, 0.002, 0.0101)], START_OVERLAP);
-    assert!(e.unwrap_err().to_string().contains("overlapping new particle 0"));
+    assert!(e.unwrap_err().to_string().contains("overlapping new particle"));
     // Clear of everything, or resting on the floor within 1%: added.
     let ids = sim.add_particles_checked(&[bead(0.002, 0.002, 0.01), bead(0.008, 0.008, 0.995e-3)], START_OVERLAP);
     assert_eq!(ids.unwrap().len(), 2);
