@@ -828,7 +828,7 @@ impl Contacts {
             let dist = d.length();
             let overlap = p.radius[i] + p.radius[j] - dist;
             // A pair the second-order scan tested (it might touch within the step) that never did.
-            if force == DVec3::ZERO && !(overlap > 0.0) {
+            if force == DVec3::ZERO && (overlap.is_nan() || overlap <= 0.0) {
                 continue;
             }
             let normal = if dist > 0.0 { d / dist } else { DVec3::Z };
@@ -853,7 +853,7 @@ impl Contacts {
             // The wall's load is the opposite of the force on the particle: negating back is exact.
             let force = -self.wall_load[s][0];
             let overlap = p.radius[i] - wc.distance;
-            if force == DVec3::ZERO && !(overlap > 0.0) {
+            if force == DVec3::ZERO && (overlap.is_nan() || overlap <= 0.0) {
                 continue;
             }
             let branch = -wc.normal * wc.distance;
