@@ -316,11 +316,12 @@ contact_network = true
         tangential_forces(&d.join("one/contacts_000002500.vtp")),
         tangential_forces(&d.join("two/contacts_000002500.vtp")),
     );
-    // The pair (ids 0 and 1) and sphere 0 on the floor (wall 0: id_j = -1).
+    // The pair (ids 0 and 1) and sphere 0 on the floor (wall 0: id_j = -1): the forces the step applied,
+    // gathered from the rank that computed them, the same bits as in one process.
     for key in [(0, 1), (0, -1)] {
         let (fa, fb) = (a[&key], b[&key]);
         assert!(fa > 1e-7, "{key:?}: a loaded tangential spring ({fa:e} N)");
-        assert!((fa - fb).abs() <= 1e-9 * fa, "{key:?}: tangential force {fb:e} N on 2 ranks against {fa:e} N");
+        assert_eq!(fa.to_bits(), fb.to_bits(), "{key:?}: tangential force {fb:e} N on 2 ranks against {fa:e} N");
     }
     assert_eq!(a.len(), b.len());
 }

@@ -554,8 +554,9 @@ impl<C: Comm> Partitioned<C> {
     }
 
     /// The whole run on rank 0 (`None` on the others): every rank's owned particles, in id order, with
-    /// their histories in a list just built, ready to be written or checkpointed (its checkpoint resumes
-    /// with any number of ranks, one process included). A collective call.
+    /// their histories in a list just built and the forces each rank's last evaluation applied to them
+    /// (what the outputs report), ready to be written or checkpointed (its checkpoint resumes with any
+    /// number of ranks, one process included). A collective call.
     pub fn gather(&mut self) -> Option<Simulation> {
         let p = self.sim.system.particles();
         let contacts = self.sim.system.contacts().expect("a granular system");
@@ -563,23 +564,27 @@ impl<C: Comm> Partitioned<C> {
         let owned = &self.owned;
         let (pairs, walls) = contacts.histories_of(p, |i| owned[i]);
         let rows = mine.iter().map(|&i| Row::of(p, self.sim.integrator.work(), i)).collect();
-        let bytes = Bundle { rows, pairs, walls }.encode();
+        let applied = contacts.holds_applied_forces(p);
+        let bytes = Bundle { rows, pairs, walls, applied }.encode();
         let all = self.comm.gather(bytes)?;
         let mut sim = self.owned_view();
         let mut rows = Vec::new();
-        let (mut ids, mut pairs, mut walls) = (Vec::new(), Vec::new(), Vec::new());
-        for (rank, b) in all.iter().enumerate().skip(1) {
+        let (mut pairs, mut walls, mut applied) = (Vec::new(), Vec::new(), true);
+        // Rank 0's contacts too: the whole state's, with the forces every rank's evaluation applied.
+        for (rank, b) in all.iter().enumerate() {
             let b = Bundle::decode(b).unwrap_or_else(|e| panic!("rank {rank}'s particles: {e}"));
-            ids.extend(b.rows.iter().map(|r| r.id));
-            rows.extend(b.rows);
+            if rank > 0 {
+                rows.extend(b.rows);
+            }
             pairs.extend(b.pairs);
             walls.extend(b.walls);
+            applied &= b.applied;
         }
         append(&mut sim.system, &mut sim.integrator, &rows);
         let t = sim.system.time;
         let (p, _, _, c) = sim.system.parts_mut();
         let c = c.expect("a granular system");
-        c.adopt_histories(&ids, &pairs, &walls);
+        c.adopt_whole_state(&pairs, &walls, applied);
         c.build_now(p, t);
         let mut order: Vec<usize> = (0..p.len()).collect();
         order.sort_unstable_by_key(|&i| p.id[i]);

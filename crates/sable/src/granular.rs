@@ -211,7 +211,8 @@ pub struct Contacts {
     /// Histories handed over from another process, put into the slots at the next list build.
     adopted: Option<Box<handover::Adopted>>,
     /// Whether `other` and `wall_load` hold the forces of the last evaluation for the current slots
-    /// (false from a new contact state until the next evaluation): what [`Contacts::records`] reports.
+    /// (false from a new contact state until the next evaluation; kept through a renumbering and a
+    /// gather, which carry the forces, not `other`'s torques): what [`Contacts::records`] reports.
     applied: bool,
 }
 
@@ -807,12 +808,7 @@ impl Contacts {
     /// the state holds (not advanced; a sliding contact's spring at the Coulomb limit then reads as
     /// sticking, its tangential dashpot added).
     pub fn records(&self, p: &Particles, t: f64) -> Vec<ContactRecord> {
-        let current = self.applied
-            && self.list.row_start.len() == p.len() + 1
-            && self.contact_of.len() == self.list.cols.len()
-            && self.wall_start.len() == p.len() + 1
-            && self.wall_load.len() == self.wall_touching.len();
-        if !current {
+        if !self.holds_applied_forces(p) {
             return self.records_resolved(p, t);
         }
         let mut out = Vec::new();
@@ -850,8 +846,9 @@ impl Contacts {
         }
         walls.sort_by_key(|&(s, ..)| s);
         for (s, i, k, wc) in walls {
-            // The wall's load is the opposite of the force on the particle: negating back is exact.
-            let force = -self.wall_load[s][0];
+            // The wall's load is the opposite of the force on the particle: negating back is exact. A
+            // slot that did not touch at the evaluation holds a former contact's load.
+            let force = if self.wall_touching[s] { -self.wall_load[s][0] } else { DVec3::ZERO };
             let overlap = p.radius[i] - wc.distance;
             if force == DVec3::ZERO && (overlap.is_nan() || overlap <= 0.0) {
                 continue;
@@ -860,6 +857,17 @@ impl Contacts {
             out.push(ContactRecord { i, other: Other::Wall(k), normal: wc.normal, branch, overlap, force });
         }
         out
+    }
+
+    /// Whether the state holds, for the particles `p`, the forces its last evaluation applied to each
+    /// contact (false from a new contact state until its first evaluation, except a state gathered
+    /// with them, [`Contacts::adopt_whole_state`]): what [`Contacts::records`] reports then.
+    pub fn holds_applied_forces(&self, p: &Particles) -> bool {
+        self.applied
+            && self.list.row_start.len() == p.len() + 1
+            && self.contact_of.len() == self.list.cols.len()
+            && self.wall_start.len() == p.len() + 1
+            && self.wall_load.len() == self.wall_touching.len()
     }
 
     /// [`Contacts::records`] before the first evaluation of a contact state: the contact law resolved
@@ -1074,8 +1082,13 @@ impl Contacts {
         let (list, old_slot) = self.list.renumber(new_index);
         // Each new slot's contact, in slot order, its histories negated where the pair's particles swapped.
         let with_rolling = !self.rolling.is_empty();
+        // The last evaluation's forces go with their contacts (the outputs read them).
+        let applied = self.applied
+            && self.contact_of.len() == self.list.cols.len()
+            && self.wall_start.len() == new_index.len() + 1
+            && self.wall_load.len() == self.wall_touching.len();
         let mut contact_of = vec![NO_CONTACT; old_slot.len()];
-        let (mut history, mut rolling) = (Vec::new(), Vec::new());
+        let (mut history, mut rolling, mut other) = (Vec::new(), Vec::new(), Vec::new());
         for (k, &(s, flip)) in old_slot.iter().enumerate() {
             let c = self.contact_of[s];
             if c != NO_CONTACT {
@@ -1085,8 +1098,15 @@ impl Contacts {
                 if with_rolling {
                     rolling.push(self.rolling[c as usize].map(|x| sign * x));
                 }
+                if applied {
+                    // The force on the second particle; where the two swapped, the opposite (exact). The
+                    // torque on it is not carried: only an evaluation reads it.
+                    let o = self.other[c as usize];
+                    other.push([sign * o[0], sign * o[1], sign * o[2], 0.0, 0.0, 0.0]);
+                }
             }
         }
+        let mut wall_load = Vec::new();
         let mut walls = WallState::default();
         if self.wall_start.len() == new_index.len() + 1 {
             // The old index of each new particle.
@@ -1107,6 +1127,9 @@ impl Contacts {
                     if !self.wall_rolling.is_empty() {
                         walls.rolling.push(self.wall_rolling[ws]);
                     }
+                    if applied {
+                        wall_load.push(self.wall_load[ws]);
+                    }
                 }
                 walls.start.push(walls.ids.len() as u32);
             }
@@ -1117,6 +1140,9 @@ impl Contacts {
         let mut c = self.with_compact_state(list, contact_of, history, with_rolling.then_some(rolling), walls);
         (c.bad_slot, c.bad_wall, c.bad_mesh) = (usize::MAX, usize::MAX, usize::MAX);
         c.rebuild_due = None;
+        if applied {
+            (c.other, c.wall_load, c.applied) = (other, wall_load, true);
+        }
         c
     }
 
@@ -1212,9 +1238,9 @@ impl Contacts {
         drop((old_rows, old_cols));
         self.index_crossing();
         self.build_wall_slots(p, t);
-        self.apply_adopted(p);
-        // Until the next evaluation, the slots' forces are not those of the current slots.
-        self.applied = false;
+        // Until the next evaluation, the slots' forces are not those of the current slots (unless a whole
+        // state's forces were adopted with its histories).
+        self.applied = self.apply_adopted(p);
     }
 
     /// Builds the neighbour list now, between steps, for the particles `p` at time `t` (s), wrapping

@@ -8,7 +8,7 @@ use glam::DVec3;
 use sable::contact::{ContactLaw, ContactModel, Wall};
 use sable::decompose::{Comm, Partitioned, ThreadComm};
 use sable::domain::Periodic;
-use sable::granular::{Contacts, PairHistory};
+use sable::granular::{Contacts, Other, PairHistory};
 use sable::material::{Material, MaterialTable};
 use sable::state::sphere_mass;
 use sable::{ForceField, Integrator, ParticleInit, Particles, Scheme, Simulation, System};
@@ -122,6 +122,38 @@ fn touching_pairs(sim: &Simulation) -> HashMap<[u64; 2], PairHistory> {
     c.histories_of(sim.system.particles(), |_| true).0.into_iter().map(|h| (h.ids, h)).collect()
 }
 
+/// The forces of a state's contact records, N, named by ids: (lower id, higher id) for a pair, the
+/// force on the lower; (id, -1 - wall) for a wall contact.
+fn records_by_ids(sim: &Simulation) -> HashMap<(u64, i64), DVec3> {
+    let (p, c) = (sim.system.particles(), sim.system.contacts().unwrap());
+    let named = |r: &sable::granular::ContactRecord| match r.other {
+        Other::Particle(j) if p.id[j] < p.id[r.i] => ((p.id[j], p.id[r.i] as i64), -r.force),
+        Other::Particle(j) => ((p.id[r.i], p.id[j] as i64), r.force),
+        Other::Wall(w) => ((p.id[r.i], -1 - w as i64), r.force),
+    };
+    c.records(p, sim.system.time).iter().map(named).collect()
+}
+
+/// The gathered state's outputs are those of the single-process run to round-off: the same contacts,
+/// the forces the ranks' steps applied (not resolved afresh), the walls' loads.
+fn assert_same_outputs(a: &Simulation, single: &Simulation, ranks: usize) {
+    let (ra, rs) = (records_by_ids(a), records_by_ids(single));
+    assert_eq!(ra.len(), rs.len(), "{ranks} ranks: the same contact records");
+    let largest = rs.values().fold(0.0f64, |m, f| m.max(f.length()));
+    assert!(largest > 0.0);
+    for (k, f) in &rs {
+        let d = (ra[k] - *f).length();
+        assert!(d <= 1e-6 * largest, "{ranks} ranks: contact {k:?}: {} N against {f} N", ra[k]);
+    }
+    let loads = |s: &Simulation| s.system.contacts().unwrap().wall_loads(DVec3::ZERO);
+    let (la, ls) = (loads(a), loads(single));
+    assert!(ls[0].force.z < 0.0, "the floor carries the settled spheres ({} N)", ls[0].force.z);
+    for (w, (x, y)) in la.iter().zip(&ls).enumerate() {
+        let d = (x.force - y.force).length();
+        assert!(d <= 1e-6 * largest, "{ranks} ranks: wall {w}'s load {} N against {} N", x.force, y.force);
+    }
+}
+
 #[test]
 fn two_and_three_ranks_follow_the_single_process_run_and_repeat_their_bits() {
     let start = falling_gas();
@@ -143,6 +175,7 @@ fn two_and_three_ranks_follow_the_single_process_run_and_repeat_their_bits() {
             let d = (ha[k].history - h.history).length();
             assert!(d < 1e-15, "{ranks} ranks: pair {k:?} history differs by {d:e} m");
         }
+        assert_same_outputs(&a, &single, ranks);
         // The same number of ranks repeats the run bit for bit.
         let (b, _) = run_ranks(&start, ranks, steps);
         assert_eq!(a.system.particles(), b.system.particles(), "{ranks} ranks: bitwise reproducible");

@@ -8,7 +8,7 @@ use sable::contact::{ContactLaw, ContactModel, Dashpot, Wall};
 use sable::granular::{Contacts, Other};
 use sable::material::{Material, MaterialTable};
 use sable::state::sphere_mass;
-use sable::{ForceField, Integrator, ParticleInit, Particles, Scheme, System};
+use sable::{ForceField, Integrator, ParticleInit, Particles, Scheme, Simulation, System};
 
 const G: DVec3 = DVec3::new(0.0, 0.0, -9.81);
 
@@ -100,6 +100,37 @@ fn the_records_of_a_pile_sum_to_the_particles_contact_forces() {
         }
         assert!(seen > 500, "{scheme:?}: {seen} records");
     }
+}
+
+/// Reordering the particles (as the engine does for memory locality, or removing some) keeps the
+/// forces the last step applied with their contacts: the records, named by ids, are the same bits
+/// before and after, and not the contact law resolved afresh.
+#[test]
+fn records_survive_a_reordering_bit_for_bit() {
+    let mut sim = Simulation::new(pile(), Integrator::new(Scheme::LeapfrogDkd, 1e-5).unwrap());
+    sim.run(1200, &mut [], None, None).unwrap();
+    let by_ids = |sim: &Simulation| {
+        let (p, c) = (sim.system.particles(), sim.system.contacts().unwrap());
+        let mut named: Vec<_> = c
+            .records(p, sim.system.time)
+            .iter()
+            .map(|r| match r.other {
+                Other::Particle(j) if p.id[j] < p.id[r.i] => ((p.id[j], p.id[r.i] as i64), (-r.force).to_array()),
+                Other::Particle(j) => ((p.id[r.i], p.id[j] as i64), r.force.to_array()),
+                Other::Wall(w) => ((p.id[r.i], -1 - w as i64), r.force.to_array()),
+            })
+            .collect();
+        named.sort_by_key(|k| k.0);
+        named
+    };
+    let before = by_ids(&sim);
+    assert!(before.len() > 40, "{} contacts", before.len());
+    let n = sim.system.particles().len();
+    let order: Vec<usize> = (0..n).rev().collect();
+    sim.reorder_particles(&order).unwrap();
+    let c = sim.system.contacts().unwrap();
+    assert!(c.holds_applied_forces(sim.system.particles()));
+    assert_eq!(by_ids(&sim), before);
 }
 
 /// 4 × 4 × 3 frictional spheres (radius about 0.5 mm, ±15%, random velocities) in an open box.

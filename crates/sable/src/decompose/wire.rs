@@ -35,12 +35,14 @@ impl Row {
     }
 }
 
-/// Particles, with the histories of their contacts (empty for ghosts).
+/// Particles, with the histories of their contacts (empty for ghosts); `applied`: whether those hold
+/// the forces of the sender's last evaluation (a gather's).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub(crate) struct Bundle {
     pub rows: Vec<Row>,
     pub pairs: Vec<PairHistory>,
     pub walls: Vec<WallHistory>,
+    pub applied: bool,
 }
 
 impl Bundle {
@@ -61,6 +63,7 @@ impl Bundle {
         w.u64s(&p.iter().flat_map(|h| h.ids).collect::<Vec<_>>());
         w.vec3s(&p.iter().map(|h| h.history).collect::<Vec<_>>());
         w.vec3s(&p.iter().map(|h| h.rolling).collect::<Vec<_>>());
+        w.vec3s(&p.iter().map(|h| h.force).collect::<Vec<_>>());
         let s = &self.walls;
         w.u64s(&s.iter().map(|h| h.id).collect::<Vec<_>>());
         w.u32s(&s.iter().flat_map(|h| [h.wall, h.rank]).collect::<Vec<_>>());
@@ -68,6 +71,8 @@ impl Bundle {
         w.vec3s(&s.iter().map(|h| h.history).collect::<Vec<_>>());
         w.vec3s(&s.iter().map(|h| h.rolling).collect::<Vec<_>>());
         w.vec3s(&s.iter().map(|h| h.normal).collect::<Vec<_>>());
+        w.vec3s(&s.iter().flat_map(|h| h.load).collect::<Vec<_>>());
+        w.bools(&[self.applied]);
         w.buf
     }
 
@@ -99,8 +104,8 @@ impl Bundle {
                 work: work[k],
             })
             .collect();
-        let (pair_ids, history, rolling) = (r.u64s()?, r.vec3s()?, r.vec3s()?);
-        if pair_ids.len() != 2 * history.len() || rolling.len() != history.len() {
+        let (pair_ids, history, rolling, force) = (r.u64s()?, r.vec3s()?, r.vec3s()?, r.vec3s()?);
+        if pair_ids.len() != 2 * history.len() || rolling.len() != history.len() || force.len() != history.len() {
             return Err(crate::codec::err("handed-over pair histories: arrays of different lengths"));
         }
         let pairs = (0..history.len())
@@ -108,12 +113,16 @@ impl Bundle {
                 ids: [pair_ids[2 * k], pair_ids[2 * k + 1]],
                 history: history[k],
                 rolling: rolling[k],
+                force: force[k],
             })
             .collect();
         let (wall_of, slots, touching) = (r.u64s()?, r.u32s()?, r.bools()?);
-        let (wh, wr, wn) = (r.vec3s()?, r.vec3s()?, r.vec3s()?);
+        let (wh, wr, wn, wl) = (r.vec3s()?, r.vec3s()?, r.vec3s()?, r.vec3s()?);
         let m = wall_of.len();
-        if slots.len() != 2 * m || [touching.len(), wh.len(), wr.len(), wn.len()].iter().any(|&l| l != m) {
+        if slots.len() != 2 * m
+            || wl.len() != 2 * m
+            || [touching.len(), wh.len(), wr.len(), wn.len()].iter().any(|&l| l != m)
+        {
             return Err(crate::codec::err("handed-over wall histories: arrays of different lengths"));
         }
         let walls = (0..m)
@@ -125,9 +134,14 @@ impl Bundle {
                 history: wh[k],
                 rolling: wr[k],
                 normal: wn[k],
+                load: [wl[2 * k], wl[2 * k + 1]],
             })
             .collect();
-        Ok(Bundle { rows, pairs, walls })
+        let applied = match r.bools()?[..] {
+            [a] => a,
+            _ => return Err(crate::codec::err("handed-over particles: no flag for their forces")),
+        };
+        Ok(Bundle { rows, pairs, walls, applied })
     }
 }
 
@@ -171,7 +185,12 @@ mod tests {
         };
         let b = Bundle {
             rows: vec![row, Row { id: 7, ..row }],
-            pairs: vec![PairHistory { ids: [7, 9], history: DVec3::new(1e-9, -2e-9, 0.0), rolling: DVec3::ZERO }],
+            pairs: vec![PairHistory {
+                ids: [7, 9],
+                history: DVec3::new(1e-9, -2e-9, 0.0),
+                rolling: DVec3::ZERO,
+                force: DVec3::new(0.25, -1e-7, 3.0),
+            }],
             walls: vec![WallHistory {
                 id: 7,
                 wall: 2,
@@ -180,7 +199,9 @@ mod tests {
                 history: DVec3::X,
                 rolling: DVec3::Y,
                 normal: DVec3::Z,
+                load: [DVec3::new(1.0, 2.0, 3.0), DVec3::new(-4.0, 5e-9, 6.0)],
             }],
+            applied: true,
         };
         let bytes = b.encode();
         assert_eq!(Bundle::decode(&bytes).unwrap(), b);
