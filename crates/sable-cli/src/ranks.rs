@@ -16,6 +16,9 @@ pub fn start(distributed: bool) -> Session {
     {
         let universe =
             distributed.then(|| mpi::initialize_with_threading(mpi::Threading::Funneled)).flatten().map(|(u, _)| u);
+        if universe.is_some() {
+            abort_on_panic();
+        }
         Session { _universe: universe }
     }
     #[cfg(not(feature = "mpi"))]
@@ -23,6 +26,18 @@ pub fn start(distributed: bool) -> Session {
         let _ = distributed;
         Session {}
     }
+}
+
+/// Makes a panic on any rank end the whole job (after the usual message): unwinding would finalise MPI,
+/// which waits for the other ranks, themselves waiting for this one in the next exchange, and `mpirun`
+/// would never exit.
+#[cfg(feature = "mpi")]
+fn abort_on_panic() {
+    let report = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        report(info);
+        abort(101);
+    }));
 }
 
 /// The ranks of the MPI job this process is part of, when there are more than one; `None` in a single

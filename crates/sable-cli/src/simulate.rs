@@ -582,14 +582,17 @@ fn truncate_outputs(dir: &Path, step: u64, scenario: &Scenario) -> Result<(PvdEn
     Ok((pvd, kept))
 }
 
-/// Set by SIGINT or SIGTERM; the loop finishes its step, writes a checkpoint and stops. The handlers are
-/// installed once, by the first call; `sable run` calls this before it reads anything, so that a signal
-/// during set-up is seen by the first step instead of killing the process with a half-written file.
+/// Set by SIGINT, SIGTERM or SIGUSR1; the loop finishes its step, writes a checkpoint and stops. The
+/// handlers are installed once, by the first call; `sable run` calls this before it reads anything, so
+/// that a signal during set-up is seen by the first step instead of killing the process with a
+/// half-written file. SIGUSR1 is there for `mpirun`, which passes it to the ranks at once where it
+/// holds SIGTERM back for a second (OpenMPI 4: SIGCONT, `odls_base_sigkill_timeout` seconds, SIGTERM,
+/// as long again, SIGKILL).
 pub fn stop_flag() -> Arc<AtomicBool> {
     static FLAG: OnceLock<Arc<AtomicBool>> = OnceLock::new();
     Arc::clone(FLAG.get_or_init(|| {
         let flag = Arc::new(AtomicBool::new(false));
-        for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM, signal_hook::consts::SIGUSR1] {
             let _ = signal_hook::flag::register(sig, Arc::clone(&flag));
         }
         flag

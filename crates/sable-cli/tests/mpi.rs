@@ -200,6 +200,85 @@ fn a_checkpoint_of_two_ranks_resumes_in_one_process_and_on_three_ranks() {
     }
 }
 
+/// Waits for `child` at most `limit`, killing it past that: a hang fails the test instead of the CI.
+fn output_within(mut child: std::process::Child, limit: Duration) -> Output {
+    let start = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            panic!("still running after {limit:?}: {:?}", child.wait_with_output().unwrap());
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.wait_with_output().unwrap()
+}
+
+#[test]
+fn a_rank_whose_sub_domain_is_empty_steps_on() {
+    // Eight beads in the upper half of a tall cell periodic along x and y: the default grid cuts it
+    // along z, and the lower rank holds nothing until they fall into it (it panicked, and mpirun never
+    // exited).
+    let beads: Vec<String> = (0..8)
+        .map(|k| {
+            format!(
+                "[{}, {}, {}]",
+                0.001 + 0.002 * (k % 2) as f64,
+                0.001 + 0.002 * (k / 2 % 2) as f64,
+                0.03 + 0.003 * (k / 4) as f64
+            )
+        })
+        .collect();
+    let text = format!(
+        r#"
+[simulation]
+dt = 1e-5
+t_end = 0.08
+threads = 1
+
+[fields]
+gravity = [0.0, 0.0, -9.81]
+
+[[material]]
+name = "glass"
+young = 1e7
+poisson = 0.25
+density = 2500.0
+restitution = 0.5
+friction = 0.4
+
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [0.008, 0.008, 0.04]
+periodic = [true, true, false]
+
+[[wall]]
+point = [0.0, 0.0, 0.0]
+normal = [0.0, 0.0, 1.0]
+
+[[particles]]
+kind = "list"
+radius = 0.0008
+positions = [{}]
+"#,
+        beads.join(", ")
+    );
+    let d = tmp("mpi_empty");
+    let file = write(&d, "tall.toml", &text);
+    let run = |ranks: usize, out: &str| {
+        let child = command(ranks, &["run", &file, "--out", d.join(out).to_str().unwrap(), "--json", "--quiet"])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        summary(&output_within(child, Duration::from_secs(120)))
+    };
+    let (one, two) = (run(1, "one"), run(2, "two"));
+    assert_eq!(two["decomposition"]["dims"], serde_json::json!([1, 1, 2]), "{two}");
+    // The beads fell 2.2 cm by 80 ms: into the lower rank's half.
+    assert!(two["decomposition"]["handed_over"].as_u64().unwrap() >= 8, "{two}");
+    same_run(&two, &one, "2 ranks");
+}
+
 #[test]
 fn sigterm_to_mpirun_checkpoints_every_rank_at_one_step_and_stops() {
     let d = tmp("mpi_sigterm");
@@ -228,6 +307,43 @@ fn sigterm_to_mpirun_checkpoints_every_rank_at_one_step_and_stops() {
     let short = write(&d, "short.toml", &bed(step as f64 * 4e-6 + 0.004));
     let resumed = summary(&sable(1, &["run", &short, "--resume", out.to_str().unwrap(), "--json", "--quiet"]));
     assert_eq!(resumed["steps"], 1000);
+}
+
+/// The highest step of the particle snapshots in `dir` so far (0 for none).
+fn last_snapshot(dir: &Path) -> u64 {
+    let steps = std::fs::read_dir(dir).into_iter().flatten().flatten().filter_map(|e| {
+        let name = e.file_name().into_string().ok()?;
+        name.strip_prefix("particles_")?.strip_suffix(".pvtp")?.parse().ok()
+    });
+    steps.max().unwrap_or(0)
+}
+
+#[test]
+fn sigusr1_to_mpirun_stops_every_rank_at_the_next_steps() {
+    // mpirun 4 holds SIGTERM back for a second (about 10⁴ steps of this bed); it passes SIGUSR1 on at
+    // once, and sable stops on it as on SIGTERM.
+    let d = tmp("mpi_sigusr1");
+    let file = write(&d, "bed.toml", &bed(0.4));
+    let out = d.join("out");
+    let child = command(2, &["run", &file, "--out", out.to_str().unwrap(), "--quiet"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while last_snapshot(&out) < 3000 {
+        assert!(start.elapsed() < Duration::from_secs(120), "no snapshot appeared");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let seen = last_snapshot(&out);
+    assert!(Command::new("kill").args(["-USR1", &child.id().to_string()]).status().unwrap().success());
+    let o = output_within(child, Duration::from_secs(60));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("interrupted at step") && err.contains("continue with --resume"), "{err}");
+    let step: u64 = err.split("interrupted at step ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
+    // Snapshots come every 1000 steps: the run stopped within the steps after the signal.
+    assert!(step >= seen && step < seen + 3000, "signalled past step {seen}, stopped at {step}");
+    assert!(out.join("checkpoint.bin").exists());
 }
 
 /// An array of a `.vtp` file as [`vtk`] writes it (binary, base64, a UInt64 byte count first): its raw

@@ -307,8 +307,14 @@ impl<C: Comm> Partitioned<C> {
     /// owners sent over this rank's ghosts.
     fn refresh_ghosts(&mut self) {
         let (sys, it) = (&mut self.sim.system, &mut self.sim.integrator);
-        let Some((ahead, _)) = it.look_ahead_mut(sys) else {
-            unreachable!("leapfrog-dkd with contacts leaves the next evaluation's positions after a step")
+        let empty = sys.particles().is_empty();
+        let mut none = Vec::new();
+        let ahead = match it.look_ahead_mut(sys) {
+            Some((ahead, _)) => ahead,
+            // A rank whose sub-domain and halo hold no particle (a bed settling, a silo emptying) has no
+            // look-ahead: it sends and receives nothing, but takes part in the exchange.
+            None if empty => &mut none[..],
+            None => unreachable!("leapfrog-dkd with contacts leaves the next evaluation's positions after a step"),
         };
         let p = sys.particles();
         let mut to = Vec::with_capacity(self.partners.len());

@@ -20,6 +20,11 @@ const DT: f64 = 2e-6;
 /// spheres on a loose lattice with random velocities of up to 0.5 m/s, which carry many across the
 /// sub-domain boundaries within a few hundred steps.
 fn falling_gas() -> Simulation {
+    falling_gas_where(|_| true)
+}
+
+/// [`falling_gas`] with the spheres whose starting position `keep` accepts.
+fn falling_gas_where(keep: impl Fn(DVec3) -> bool) -> Simulation {
     let mut seed = 7u64;
     let mut rand = move || {
         seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
@@ -37,10 +42,15 @@ fn falling_gas() -> Simulation {
                 );
                 let radius = R * (1.0 + 0.1 * rand());
                 let vel = DVec3::new(rand(), rand(), rand());
+                let pos = pos + DVec3::new(rand(), 0.0, rand()) * 0.1e-3;
+                let omega = DVec3::new(rand(), rand(), rand()) * 100.0;
+                if !keep(pos) {
+                    continue;
+                }
                 p.push(ParticleInit {
-                    pos: pos + DVec3::new(rand(), 0.0, rand()) * 0.1e-3,
+                    pos,
                     vel,
-                    omega: DVec3::new(rand(), rand(), rand()) * 100.0,
+                    omega,
                     mass: sphere_mass(2500.0, radius),
                     radius,
                     ..Default::default()
@@ -180,6 +190,21 @@ fn two_and_three_ranks_follow_the_single_process_run_and_repeat_their_bits() {
         let (b, _) = run_ranks(&start, ranks, steps);
         assert_eq!(a.system.particles(), b.system.particles(), "{ranks} ranks: bitwise reproducible");
     }
+}
+
+/// A rank whose sub-domain holds no particle, not even a ghost, steps on (it panicked): the gas starts
+/// in x ∈ [1.5, 6.5] mm, out of reach of rank 1's sub-domain (8 to 16 mm, halo 1.3 mm), and spreads
+/// into it; the run follows the single process's to round-off.
+#[test]
+fn a_rank_with_an_empty_sub_domain_steps_on_and_receives_particles_later() {
+    let start = falling_gas_where(|x| (1.5e-3..6.5e-3).contains(&x.x));
+    let steps = 4000;
+    let mut single = start.clone();
+    run_single(&mut single, steps);
+    let (a, moved) = run_ranks(&start, 2, steps);
+    assert!(moved > 5, "particles reached the empty sub-domain ({moved})");
+    let [dx, dv, _] = largest_differences(a.system.particles(), single.system.particles(), 16e-3);
+    assert!(dx < 1e-12 && dv < 1e-9, "{dx:e} m, {dv:e} m/s");
 }
 
 #[test]
