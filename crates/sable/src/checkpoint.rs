@@ -30,8 +30,9 @@ pub const MAGIC: &[u8; 8] = b"SABLECKP";
 /// versions 3 (no rolling histories), 4 (no remembered velocities: the first evaluation after the restart
 /// then takes no inertial force, as at a start), 5 (no contact work: the dissipated energy counts from
 /// the restart) and 6 (the scenario's particle set). Version 8 added the normals of the meshes' contacts
-/// (version 7 is read with none: a mesh contact then starts its history again).
-pub const VERSION: u32 = 8;
+/// (version 7 is read with none: a mesh contact then starts its history again), version 9 the removed
+/// particles' share of the energy account (version 8 is read with none).
+pub const VERSION: u32 = 9;
 /// The oldest version this build reads.
 pub const OLDEST_VERSION: u32 = 3;
 const HEADER: usize = 8 + 4 + 8 + 4;
@@ -327,6 +328,8 @@ pub fn encode(sys: &System, it: &Integrator) -> Vec<u8> {
     // Format 8: the meshes' contact normals, per wall slot, and when the wall slots were built.
     w.vec3s(sys.contacts().map_or(&[][..], |c| c.wall_normals()));
     w.f64(sys.contacts().map_or(f64::NAN, |c| c.walls_built_at()));
+    // Format 9: what the particles removed so far took out of the energy account.
+    w.f64(it.removed_account());
     let payload = w.buf;
     let mut out = Vec::with_capacity(HEADER + payload.len());
     out.extend_from_slice(MAGIC);
@@ -491,6 +494,11 @@ pub fn decode_allowing(
             return Err(err("mesh contact normals: not one finite vector per wall slot"));
         }
     }
+    let removed_account = if version >= 9 { r.f64()? } else { 0.0 };
+    if !removed_account.is_finite() {
+        return Err(err("the removed particles' energy account is not finite"));
+    }
+    it_new.set_removed_account(removed_account);
     if r.pos != payload.len() {
         return Err(err("trailing bytes"));
     }

@@ -193,6 +193,9 @@ struct Buffers {
     /// Whether the work is counted (from the first step), and the contacts' elastic energy then, J.
     work_started: bool,
     elastic_origin: f64,
+    /// What the particles removed so far took out of the account (the work done on them, the elastic
+    /// energy of their contacts), J: kept, so that the dissipated energy does not change when they leave.
+    removed_account: f64,
 }
 
 impl Buffers {
@@ -908,7 +911,8 @@ impl Integrator {
     /// torques included, which share the contact torques' buffer): each kick adds, per particle,
     /// F · (v + v′)/2 Δt + T · (ω + ω′)/2 Δt, the part of that kick's kinetic energy change (exactly, for
     /// an explicit kick) the contacts gave. Summed in particle order, so the same bits for any thread
-    /// count. A removed particle takes its share along. With walls at rest and no cohesion, minus this
+    /// count. A removed particle takes its share along (the dissipated energy keeps it). With walls at rest
+    /// and no cohesion, minus this
     /// less the elastic energy stored in the contacts ([`crate::System::elastic_energy`]) is the energy
     /// the dashpots and friction dissipated; a moving wall's work enters it too.
     pub fn contact_work(&self) -> f64 {
@@ -929,8 +933,11 @@ impl Integrator {
     pub fn energy(&self, sys: &System) -> Energy {
         let p = sys.particles();
         let elastic = sys.elastic_energy(self.buf.since_eval);
-        let dissipated =
-            if self.buf.work_started { self.buf.elastic_origin - elastic - self.contact_work() } else { 0.0 };
+        let dissipated = if self.buf.work_started {
+            self.buf.elastic_origin - elastic - self.contact_work() - self.buf.removed_account
+        } else {
+            0.0
+        };
         Energy {
             kinetic: p.kinetic_energy(),
             rotational: p.rotational_energy(),
@@ -963,6 +970,30 @@ impl Integrator {
             self.buf.elastic_origin = sys.elastic_energy(self.buf.since_eval);
             self.buf.work_started = true;
         }
+    }
+
+    /// The dissipated energy, J, when the account has started (`None` before the first step): what
+    /// [`Integrator::keep_dissipated`] keeps across a removal of particles.
+    pub(crate) fn dissipated_if_counted(&self, sys: &System) -> Option<f64> {
+        self.buf.work_started.then(|| self.dissipated_energy(sys))
+    }
+
+    /// After particles were removed from `sys`: puts what they took out of the account (their work, their
+    /// contacts' elastic energy) into the account's removed share, so that the dissipated energy is
+    /// `before` (J) again, to round-off.
+    pub(crate) fn keep_dissipated(&mut self, sys: &System, before: f64) {
+        let now = self.dissipated_energy(sys);
+        self.buf.removed_account += now - before;
+    }
+
+    /// The removed particles' share of the energy account, J (see [`Integrator::keep_dissipated`]).
+    pub(crate) fn removed_account(&self) -> f64 {
+        self.buf.removed_account
+    }
+
+    /// Sets the removed particles' share of the energy account (a checkpoint's), J.
+    pub(crate) fn set_removed_account(&mut self, e: f64) {
+        self.buf.removed_account = e;
     }
 
     /// The work the contacts did on each particle since the start, J (empty before the first step).

@@ -107,8 +107,12 @@ pub fn describe(failure: &Failure, sys: &System, it: &Integrator) -> String {
 fn remove(sys: &mut System, it: &mut Integrator, ids: &[u64]) -> Result<usize, crate::ParamError> {
     let n_old = sys.particles().len();
     remember_origin(sys);
+    let dissipated = it.dissipated_if_counted(sys);
     let order = sys.remove_particles(ids)?;
     it.select(&order, n_old);
+    if let Some(d) = dissipated {
+        it.keep_dissipated(sys, d);
+    }
     Ok(n_old - order.len())
 }
 

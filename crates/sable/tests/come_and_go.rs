@@ -148,6 +148,35 @@ fn deleting_touching_particles_keeps_every_other_contact() {
     assert!(sim.system.health(None).is_none());
 }
 
+/// The dissipated energy is what the dashpots and friction took: particles that leave (an outlet, a
+/// deletion) take their kinetic energy away, not the energy dissipated on them (it fell by their share,
+/// 0.009 J to 0.004 J in a silo, before). It stays through the removal, then grows again, and a
+/// checkpoint keeps it.
+#[test]
+fn the_dissipated_energy_stays_when_particles_leave() {
+    let mut sim = pile_with_a_stranger();
+    run_to(&mut sim, 6000);
+    let before = sim.integrator.dissipated_energy(&sim.system);
+    assert!(before > 1e-7, "the pile dissipated ({before:e} J)");
+    // A third of the touching particles.
+    let touching: std::collections::BTreeSet<u64> = histories(&sim.system).keys().flat_map(|k| [k.0, k.1]).collect();
+    let victims: Vec<u64> = touching.iter().copied().step_by(3).collect();
+    assert!(victims.len() > 20, "{} of {} touching", victims.len(), touching.len());
+    let total_work = sim.integrator.contact_work();
+    sim.remove_particles(&victims).unwrap();
+    // Their share of the work was substantial: without it the account would have jumped.
+    assert!((sim.integrator.contact_work() - total_work).abs() > 0.05 * before);
+    let after = sim.integrator.dissipated_energy(&sim.system);
+    assert!((after - before).abs() <= 1e-12 * before, "{before:e} J before, {after:e} J after");
+    run_to(&mut sim, 7000);
+    let later = sim.integrator.dissipated_energy(&sim.system);
+    assert!(later >= after, "{after:e} J, then {later:e} J");
+    let bytes = sable::checkpoint::encode(&sim.system, &sim.integrator);
+    let mut resumed = pile_with_a_stranger();
+    sable::checkpoint::decode_into(&bytes, &mut resumed.system, &mut resumed.integrator).unwrap();
+    assert_eq!(resumed.integrator.dissipated_energy(&resumed.system).to_bits(), later.to_bits());
+}
+
 #[test]
 fn added_particles_get_new_ids_and_leave_every_contact_its_history() {
     let mut sim = pile_with_a_stranger();
