@@ -40,7 +40,8 @@ pub struct RunArgs {
     #[arg(long, value_name = "DIR")]
     resume: Option<PathBuf>,
     /// With --resume: accept these differences between the scenario and the checkpoint's run, applied
-    /// from the checkpoint on (comma-separated: dt, fields, fluid, materials, contact, max_overlap, domain).
+    /// from the checkpoint on (comma-separated: dt, fields, fluid, materials, contact, max_overlap, domain,
+    /// insert, outlets).
     #[arg(long, value_name = "LIST", value_delimiter = ',', requires = "resume")]
     allow_change: Vec<sable::checkpoint::Change>,
 }

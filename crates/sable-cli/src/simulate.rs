@@ -289,18 +289,16 @@ fn write_checkpoint(dir: &Path, bytes: &[u8]) -> Result<(), CliError> {
     Ok(())
 }
 
-/// Reads the checkpoint of `dir` into `sys` and `it`, accepting the differences `allow` names; returns
-/// the accepted ones.
+/// Reads the checkpoint of `dir` into `sim`, accepting the differences `allow` names; returns the
+/// accepted ones.
 fn resume_from(
     dir: &Path,
-    sys: &mut System,
-    it: &mut Integrator,
+    sim: &mut sable::Simulation,
     allow: &[checkpoint::Change],
 ) -> Result<Vec<(checkpoint::Change, String)>, CliError> {
     let path = checkpoint_path(dir);
     let bytes = sable_scenario::input::read_bytes(&path).map_err(|e| CliError::Input(format!("cannot resume: {e}")))?;
-    checkpoint::decode_allowing(&bytes, sys, it, allow)
-        .map_err(|e| CliError::Input(format!("cannot resume from {}: {e}", path.display())))
+    sim.restore(&bytes, allow).map_err(|e| CliError::Input(format!("cannot resume from {}: {e}", path.display())))
 }
 
 /// The rows of a table (see [`tables`]).
@@ -605,7 +603,6 @@ fn run_in_pool(
     threads: usize,
 ) -> Result<Option<(RunSummary, System)>, CliError> {
     let mut sim = scenario.simulation().map_err(|e| CliError::Input(e.to_string()))?;
-    let (sys, it) = (&mut sim.system, &mut sim.integrator);
     let mut steps = scenario.steps();
     let mut changes = Vec::new();
     let o = &scenario.output;
@@ -618,7 +615,8 @@ fn run_in_pool(
     if opts.resume
         && let Some(d) = &opts.out_dir
     {
-        let accepted = resume_from(d, sys, it, &opts.allow)?;
+        let accepted = resume_from(d, &mut sim, &opts.allow)?;
+        let sys = &sim.system;
         if accepted.iter().any(|(c, _)| *c == checkpoint::Change::Dt) {
             // Steps of the new dt from the checkpoint's time to t_end (the step count so far is in the
             // old dt's steps).
@@ -646,9 +644,9 @@ fn run_in_pool(
         }
         let mut kept = Vec::new();
         if opts.resume {
-            (pvd, kept) = truncate_outputs(d, sys.steps, scenario)?;
+            (pvd, kept) = truncate_outputs(d, sim.system.steps, scenario)?;
             // Snapshots after the checkpoint are the interrupted run's; this run writes its own.
-            note_cleared(d, &vtk::clear_snapshots(d, Some(sys.steps))?);
+            note_cleared(d, &vtk::clear_snapshots(d, Some(sim.system.steps))?);
         }
         {
             let mut kept = kept.into_iter();
@@ -664,8 +662,14 @@ fn run_in_pool(
                     out
                 };
                 if !changes.is_empty() {
-                    writeln!(out, "# step {} (t = {:e} s): resumed with {}", sys.steps, sys.time, changes.join("; "))
-                        .map_err(err)?;
+                    writeln!(
+                        out,
+                        "# step {} (t = {:e} s): resumed with {}",
+                        sim.system.steps,
+                        sim.system.time,
+                        changes.join("; ")
+                    )
+                    .map_err(err)?;
                 }
                 out.flush().map_err(err)?;
                 tables_out.push(CsvOutput { table, out, rows: kept.next().unwrap_or_default() });

@@ -254,3 +254,48 @@ fn small_mistakes_get_a_way_out() {
         assert!(stderr(&o).contains("built without MPI"), "{}", stderr(&o));
     }
 }
+
+/// Item 6: a run resumed after its `[[insert]]` or its outlets changed is refused, naming them, unless
+/// `--allow-change insert` or `outlets` says so (it went on silently, with other particles than either
+/// scenario gives).
+#[test]
+fn edited_sources_and_outlets_are_refused_on_resume_unless_allowed() {
+    let dir = tmp("resume_sources");
+    let out = dir.join("out");
+    let out = out.to_str().unwrap();
+    let scenario = |t_end: &str, rate: &str, outlet: &str| {
+        let keys = format!(
+            "rate = {rate}\nevery = 50\nradius = 0.0005\nseed = 3\n{outlet}\n[output]\ncheckpoint_every = 100\n"
+        );
+        write(&dir, "pour.toml", &pour("1e-5", t_end, &keys))
+    };
+    let run = |file: &Path, extra: &[&str]| {
+        let mut args = vec!["run", file.to_str().unwrap(), "--out", out, "--json", "--quiet"];
+        args.extend_from_slice(extra);
+        sable(&args)
+    };
+    let o = run(&scenario("0.004", "2000", ""), &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // Another rate, then an outlet: each refused with its name and the flag that allows it.
+    let faster = scenario("0.006", "3000", "");
+    let o = run(&faster, &["--resume", out]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("particle sources") && err.contains("--allow-change insert"), "{err}");
+    let o = run(&faster, &["--resume", out, "--allow-change", "insert"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(json["inserted"].as_u64().unwrap() > 8, "{json}");
+    let outlet = "[[outlet]]\nmin = [0.0, 0.0, -1.0]\nmax = [0.02, 0.02, 0.001]\n";
+    let drained = scenario("0.008", "3000", outlet);
+    let o = run(&drained, &["--resume", out]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("outlets and open faces") && err.contains("--allow-change outlets"), "{err}");
+    assert!(!err.contains("particle sources"), "{err}");
+    let o = run(&drained, &["--resume", out, "--allow-change", "outlets"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // The same scenario again resumes without a word.
+    let o = run(&scenario("0.009", "3000", outlet), &["--resume", out]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}

@@ -805,20 +805,20 @@ impl Simulation {
 
     /// The run's complete dynamic state as bytes (the format of `checkpoint.bin`), for `restore`.
     fn checkpoint<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
-        PyBytes::new(py, &checkpoint::encode(&self.sim.system, &self.sim.integrator))
+        PyBytes::new(py, &self.sim.checkpoint())
     }
 
     /// Writes `checkpoint()` to `path` (atomically: a temporary file renamed), so that `sable run --resume`
     /// can read it as `checkpoint.bin` in its output directory.
     fn save_checkpoint(&self, path: PathBuf) -> PyResult<()> {
-        let bytes = checkpoint::encode(&self.sim.system, &self.sim.integrator);
+        let bytes = self.sim.checkpoint();
         sable_cli::output::write_atomic(&path, &bytes).map_err(|e| PyRuntimeError::new_err(e.message().to_string()))
     }
 
     /// Restores a checkpoint (bytes from `checkpoint()`, or the path of a checkpoint file) into this
     /// simulation: its run must be this scenario's (the particle set it started with, walls, scheme...),
     /// differences allowed by name in `allow` (as `sable run --allow-change`: dt, fields, fluid,
-    /// materials, contact, max_overlap, domain). The time series keep their rows up to its time.
+    /// materials, contact, max_overlap, domain, insert, outlets). The time series keep their rows up to its time.
     #[pyo3(signature = (checkpoint, allow=Vec::new()))]
     fn restore(&mut self, checkpoint: &Bound<'_, PyAny>, allow: Vec<String>) -> PyResult<()> {
         self.check_no_views("restore a checkpoint")?;

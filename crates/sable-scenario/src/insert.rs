@@ -247,6 +247,33 @@ impl Insertion {
 }
 
 impl sable::Source for Insertion {
+    fn fingerprint(&self) -> Vec<u64> {
+        let mut n = vec![1];
+        let mut f = |x: &[f64]| n.extend(x.iter().map(|v| v.to_bits()));
+        match self.region {
+            Region::Box { min, max } => f(&[1.0, min.x, min.y, min.z, max.x, max.y, max.z]),
+            Region::Cylinder { point, axis, radius, length } => {
+                f(&[2.0, point.x, point.y, point.z, axis.x, axis.y, axis.z, radius, length])
+            }
+        }
+        match self.rate {
+            Rate::Number(q) => f(&[1.0, q]),
+            Rate::Mass(q) => f(&[2.0, q]),
+            Rate::PerEvent(k) => f(&[3.0, k as f64]),
+        }
+        let s = &self.sizes;
+        match s.distribution {
+            Distribution::Uniform => f(&[1.0]),
+            Distribution::Normal { mean, std } => f(&[2.0, mean, std]),
+            Distribution::LogNormal { median, sigma } => f(&[3.0, median, sigma]),
+        }
+        f(&[s.min, s.max, f64::from(u8::from(s.by_mass)), self.start, self.stop, self.density]);
+        f(&[self.velocity.x, self.velocity.y, self.velocity.z]);
+        n.extend([self.every, self.limit.map_or(u64::MAX, |l| l), u64::from(self.material), self.seed]);
+        n.push(self.first_step);
+        n
+    }
+
     fn emit(&self, step: u64, sys: &System, done: Tally) -> Vec<ParticleInit> {
         let t = sys.time;
         let on_event = step >= self.first_step && (step - self.first_step).is_multiple_of(self.every);

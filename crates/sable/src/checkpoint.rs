@@ -17,6 +17,7 @@
 use glam::DVec3;
 
 use crate::integrate::Integrator;
+use crate::outlet::Outlet;
 use crate::state::Particles;
 use crate::system::{System, Tally};
 
@@ -59,11 +60,15 @@ pub enum Change {
     MaxOverlap,
     /// The domain of the blow-up check.
     Domain,
+    /// The particle sources (`[[insert]]`: region, rate, window, sizes, velocity, seed).
+    Insert,
+    /// The outlets and the open faces of the domain.
+    Outlets,
 }
 
 impl Change {
     /// Every change that can be allowed.
-    pub const ALL: [Change; 7] = [
+    pub const ALL: [Change; 9] = [
         Change::Dt,
         Change::Fields,
         Change::Fluid,
@@ -71,6 +76,8 @@ impl Change {
         Change::Contact,
         Change::MaxOverlap,
         Change::Domain,
+        Change::Insert,
+        Change::Outlets,
     ];
 
     /// The id used on the command line.
@@ -83,6 +90,8 @@ impl Change {
             Change::Contact => "contact",
             Change::MaxOverlap => "max_overlap",
             Change::Domain => "domain",
+            Change::Insert => "insert",
+            Change::Outlets => "outlets",
         }
     }
 }
@@ -116,6 +125,11 @@ const PARTS: [(&str, Option<Change>); 9] = [
     ("max_overlap", Some(Change::MaxOverlap)),
     ("domain", Some(Change::Domain)),
 ];
+
+/// The parts of a run's protocol that are fingerprinted (format 9 on), with the change that allows a
+/// difference.
+const PROTOCOL_PARTS: [(&str, Option<Change>); 2] =
+    [("particle sources ([[insert]])", Some(Change::Insert)), ("outlets and open faces", Some(Change::Outlets))];
 
 /// A CRC-32 over little-endian numbers.
 #[derive(Default)]
@@ -274,8 +288,43 @@ fn fingerprints(sys: &System, it: &Integrator) -> [u64; 9] {
     ]
 }
 
-/// The checkpoint of `sys` advanced by `it`.
+/// The fingerprints of a run's sources and sinks: its particle sources (each one's numbers,
+/// [`crate::Source::fingerprint`]), and its outlets with the open faces of its domain. Format 9 keeps them
+/// at the end of a checkpoint.
+pub fn protocol_fingerprints(outlets: &[Outlet], sources: &[Vec<u64>]) -> [u64; 2] {
+    let mut insert = Hash::default();
+    insert.u(sources.len() as u64);
+    for numbers in sources {
+        insert.u(numbers.len() as u64);
+        for &x in numbers {
+            insert.u(x);
+        }
+    }
+    let mut sinks = Hash::default();
+    sinks.u(outlets.len() as u64);
+    for o in outlets {
+        match *o {
+            Outlet::Region { min, max } => sinks.u(1).v(min).v(max),
+            Outlet::Face { axis, upper, at } => sinks.u(2).u(axis as u64).u(u64::from(upper)).f(at),
+        };
+    }
+    [insert.done(), sinks.done()]
+}
+
+/// What [`protocol_fingerprints`] gives a run without sources or outlets.
+fn no_protocol() -> [u64; 2] {
+    protocol_fingerprints(&[], &[])
+}
+
+/// The checkpoint of `sys` advanced by `it`, for a run without particle sources or outlets (a
+/// [`crate::Simulation`] writes its own with [`crate::Simulation::checkpoint`]).
 pub fn encode(sys: &System, it: &Integrator) -> Vec<u8> {
+    encode_with(sys, it, no_protocol())
+}
+
+/// The checkpoint of `sys` advanced by `it`, in a run whose sources and outlets have the fingerprints
+/// `protocol` ([`protocol_fingerprints`]).
+pub fn encode_with(sys: &System, it: &Integrator, protocol: [u64; 2]) -> Vec<u8> {
     let mut w = Writer::default();
     for h in fingerprints(sys, it) {
         w.u64(h);
@@ -328,8 +377,11 @@ pub fn encode(sys: &System, it: &Integrator) -> Vec<u8> {
     // Format 8: the meshes' contact normals, per wall slot, and when the wall slots were built.
     w.vec3s(sys.contacts().map_or(&[][..], |c| c.wall_normals()));
     w.f64(sys.contacts().map_or(f64::NAN, |c| c.walls_built_at()));
-    // Format 9: what the particles removed so far took out of the energy account.
+    // Format 9: what the particles removed so far took out of the energy account, and the fingerprints of
+    // the sources and outlets (last: read first, with the others).
     w.f64(it.removed_account());
+    w.u64(protocol[0]);
+    w.u64(protocol[1]);
     let payload = w.buf;
     let mut out = Vec::with_capacity(HEADER + payload.len());
     out.extend_from_slice(MAGIC);
@@ -357,6 +409,20 @@ pub fn decode_allowing(
     it: &mut Integrator,
     allow: &[Change],
 ) -> Result<Vec<(Change, String)>, CheckpointError> {
+    decode_allowing_with(bytes, sys, it, allow, no_protocol())
+}
+
+/// [`decode_allowing`] for a run whose sources and outlets have the fingerprints `protocol`
+/// ([`protocol_fingerprints`]): a checkpoint of format 9 or later whose run had others is refused unless
+/// `allow` names the change (`insert`, `outlets`); an older one, which does not hold them, is taken as
+/// matching.
+pub fn decode_allowing_with(
+    bytes: &[u8],
+    sys: &mut System,
+    it: &mut Integrator,
+    allow: &[Change],
+    protocol: [u64; 2],
+) -> Result<Vec<(Change, String)>, CheckpointError> {
     if bytes.len() < HEADER || &bytes[..8] != MAGIC {
         return Err(err("not a sable checkpoint (bad magic)"));
     }
@@ -376,6 +442,14 @@ pub fn decode_allowing(
     if crc32fast::hash(payload) != crc {
         return Err(err("checksum mismatch (the file is corrupt)"));
     }
+    // From format 9 the sources' and outlets' fingerprints end the payload.
+    let (payload, saved_protocol) = if version >= 9 {
+        let cut = payload.len().checked_sub(16).ok_or_else(|| err("truncated"))?;
+        let word = |k: usize| u64::from_le_bytes(payload[cut + 8 * k..cut + 8 * k + 8].try_into().expect("8 bytes"));
+        (&payload[..cut], [word(0), word(1)])
+    } else {
+        (payload, protocol)
+    };
     let mut r = Reader { bytes: payload, pos: 0 };
     let mut saved = [0u64; 9];
     for h in &mut saved {
@@ -402,7 +476,10 @@ pub fn decode_allowing(
             refused.push((what, Some(Change::Dt)))
         }
     }
-    for ((name, change), (a, b)) in PARTS.iter().zip(saved.iter().zip(fingerprints(sys, it))) {
+    let mut ours = fingerprints(sys, it).to_vec();
+    ours.extend(protocol);
+    let theirs = saved.iter().chain(&saved_protocol);
+    for ((name, change), (a, b)) in PARTS.iter().chain(&PROTOCOL_PARTS).zip(theirs.zip(ours)) {
         if *a != b {
             match change {
                 Some(c) if allow.contains(c) => accepted.push((*c, name.to_string())),

@@ -203,6 +203,11 @@ pub trait Source: std::fmt::Debug + Send + Sync {
     /// The particles to add after step `step` of `sys` (at `sys.time`), `done` what this source added
     /// before.
     fn emit(&self, step: u64, sys: &System, done: Tally) -> Vec<crate::ParticleInit>;
+
+    /// Every number that shapes what this source adds (floats as their bits), its kind first: a
+    /// checkpoint keeps their fingerprint, and a resumed run refuses a source that changed unless told
+    /// (`--allow-change insert`).
+    fn fingerprint(&self) -> Vec<u64>;
 }
 
 impl Simulation {
@@ -255,9 +260,23 @@ impl Simulation {
         bytes: &[u8],
         allow: &[checkpoint::Change],
     ) -> Result<Vec<(checkpoint::Change, String)>, checkpoint::CheckpointError> {
-        let accepted = checkpoint::decode_allowing(bytes, &mut self.system, &mut self.integrator, allow)?;
+        let protocol = self.protocol();
+        let accepted =
+            checkpoint::decode_allowing_with(bytes, &mut self.system, &mut self.integrator, allow, protocol)?;
         self.watch = None;
         Ok(accepted)
+    }
+
+    /// The fingerprints of this run's particle sources and of its outlets (open faces included), as its
+    /// checkpoints hold them ([`checkpoint::protocol_fingerprints`]).
+    pub fn protocol(&self) -> [u64; 2] {
+        let sources: Vec<Vec<u64>> = self.sources.iter().map(|s| s.fingerprint()).collect();
+        checkpoint::protocol_fingerprints(&self.outlets, &sources)
+    }
+
+    /// The checkpoint of this run now ([`checkpoint::encode_with`], with its sources and outlets).
+    pub fn checkpoint(&self) -> Vec<u8> {
+        checkpoint::encode_with(&self.system, &self.integrator, self.protocol())
     }
 
     /// Sets the uniform gravitational acceleration (m/s²) between steps, from the next step on.
@@ -326,6 +345,7 @@ impl Simulation {
         mut store: Option<&mut dyn CheckpointStore>,
         stop: Option<&AtomicBool>,
     ) -> Result<RunEnd, OutputError> {
+        let protocol = self.protocol();
         let (sys, it) = (&mut self.system, &mut self.integrator);
         let checkpoint_every = self.checkpoint_every.filter(|&k| k > 0 && store.is_some());
         let good_every = checkpoint_every.unwrap_or(100).min(100);
@@ -336,7 +356,7 @@ impl Simulation {
             }
         }
         // The last state known to be healthy, kept in memory to be stored if the run blows up.
-        let mut last_good = store.as_ref().map(|_| (sys.steps, checkpoint::encode(sys, it)));
+        let mut last_good = store.as_ref().map(|_| (sys.steps, checkpoint::encode_with(sys, it, protocol)));
         // The energy watch compares with the energy at the start: particles that come and go change it
         // by what they carry, so it is off then (the other checks stay). The last call's, if this one
         // continues it.
@@ -388,15 +408,15 @@ impl Simulation {
                 && step.is_multiple_of(k)
             {
                 flush(outputs)?;
-                s.store(&checkpoint::encode(sys, it))?;
+                s.store(&checkpoint::encode_with(sys, it, protocol))?;
             }
             if store.is_some() && step.is_multiple_of(good_every) {
-                last_good = Some((step, checkpoint::encode(sys, it)));
+                last_good = Some((step, checkpoint::encode_with(sys, it, protocol)));
             }
             if stop.is_some_and(|f| f.load(Ordering::Relaxed)) {
                 flush(outputs)?;
                 if let Some(s) = store.as_mut() {
-                    s.store(&checkpoint::encode(sys, it))?;
+                    s.store(&checkpoint::encode_with(sys, it, protocol))?;
                 }
                 return Ok(RunEnd::Interrupted { step });
             }
@@ -408,7 +428,7 @@ impl Simulation {
             && sys.steps > first
             && !sys.steps.is_multiple_of(k)
         {
-            s.store(&checkpoint::encode(sys, it))?;
+            s.store(&checkpoint::encode_with(sys, it, protocol))?;
         }
         self.watch = energy.map(|w| (w, end_state(sys)));
         Ok(RunEnd::Done)

@@ -4,7 +4,6 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use super::{Comm, Partitioned, RankFailure};
-use crate::checkpoint;
 use crate::run::{CheckpointStore, Output, OutputError, Simulation};
 
 /// How a decomposed run ended, on each rank.
@@ -91,7 +90,7 @@ impl<C: Comm> Partitioned<C> {
                 if checkpoint_due || agreed.stop || (step == last_step && checkpoint_every.is_some()) {
                     flush(outputs)?;
                     if let Some(s) = store.as_mut() {
-                        s.store(&checkpoint::encode(&g.system, &g.integrator))?;
+                        s.store(&g.checkpoint())?;
                     }
                 }
             }
