@@ -248,6 +248,33 @@ fn warn_uneven_end(s: &Scenario) {
     }
 }
 
+/// Warns on stderr of the values that read as unit or sign mistakes ([`sable_scenario::plausibility`]).
+fn warn_implausible(s: &Scenario) {
+    for w in sable_scenario::plausibility::warnings(s) {
+        eprintln!("warning: {w}");
+    }
+}
+
+/// After a run that reached its end: warns of each `[[insert]]` that placed nothing, and fails when the
+/// run never had a particle at all (it ran "successfully" on nothing, before).
+fn insertions_that_placed_nothing(s: &Scenario, sys: &sable::System) -> Result<(), CliError> {
+    let idle: Vec<String> =
+        (0..s.sources.len()).filter(|&k| sys.source_tally(k).count == 0).map(|k| (k + 1).to_string()).collect();
+    if idle.is_empty() {
+        return Ok(());
+    }
+    let which = format!("[[insert]] {}", idle.join(", "));
+    if s.particles.is_empty() && sys.inserted().count == 0 {
+        return Err(CliError::Input(format!(
+            "the run never had a particle: {which} placed none by t = {:e} s (their regions, radii and windows: \
+             `sable check` says what they can place)",
+            crate::vtk::tidy_time(sys.time)
+        )));
+    }
+    eprintln!("warning: {which} placed no particle by t = {:e} s", crate::vtk::tidy_time(sys.time));
+    Ok(())
+}
+
 /// Warns on stderr when dt exceeds 20% of the Rayleigh time.
 fn warn_dt(s: &Scenario, a: &TimeStepAdvice) {
     if s.dt > 0.2 * a.rayleigh_time {
@@ -297,6 +324,7 @@ pub fn run(a: RunArgs) -> Result<(), CliError> {
     }
     let s = load(&a.file)?;
     warn_uneven_end(&s);
+    warn_implausible(&s);
     if let Some(adv) = advise(&s) {
         warn_dt(&s, &adv);
     }
@@ -321,10 +349,11 @@ pub fn run(a: RunArgs) -> Result<(), CliError> {
         allow: a.allow_change.clone(),
         grid: a.grid,
     };
-    let Some((summary, _)) = simulate::run(&s, &opts)? else {
+    let Some((summary, sys)) = simulate::run(&s, &opts)? else {
         // Another rank than 0 of a distributed run: rank 0 reports.
         return Ok(());
     };
+    insertions_that_placed_nothing(&s, &sys)?;
     if a.json {
         println!("{}", serde_json::to_string_pretty(&summary).map_err(|e| CliError::Output(e.to_string()))?);
     } else {
@@ -405,6 +434,7 @@ fn law_name(law: &sable::contact::ContactLaw) -> &'static str {
 pub fn check(a: CheckArgs) -> Result<(), CliError> {
     let s = load(&a.file)?;
     println!("{}: valid", a.file.display());
+    warn_implausible(&s);
     println!(
         "  {}, scheme {}, dt {:e} s, t_end {:e} s ({})",
         counted(s.particles.len() as u64, "particle"),

@@ -299,3 +299,43 @@ fn edited_sources_and_outlets_are_refused_on_resume_unless_allowed() {
     let o = run(&scenario("0.009", "3000", outlet), &["--resume", out]);
     assert!(o.status.success(), "{}", stderr(&o));
 }
+
+/// Item 9: scale and unit mistakes are named (insertion radii in mm typed as m, a mesh in mm read as m,
+/// `young = 10`, a density in g/cm³, gravity up); a run that never had a particle is an error, not a
+/// success; an `[[insert]]` that placed nothing is named after the run.
+#[test]
+fn unit_mistakes_are_named_and_a_run_on_nothing_fails() {
+    let dir = tmp("plausibility");
+    // A 200 × 200 mm floor tile in millimetres (two triangles), read as metres.
+    let stl = "solid tile\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 200 0 0\nvertex 200 200 0\nendloop\n\
+               endfacet\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 200 200 0\nvertex 0 200 0\nendloop\n\
+               endfacet\nendsolid tile\n";
+    write(&dir, "tile.stl", stl);
+    let keys = "rate = 1000\nevery = 10\nradius_min = 0.9\nradius_max = 1.1\n\n[[mesh]]\nfile = \"tile.stl\"\nmaterial = \"glass\"\n";
+    let text = pour("1e-5", "0.002", keys)
+        .replace("gravity = [0.0, 0.0, -9.81]", "gravity = [0.0, 0.0, 9.81]")
+        .replace("young = 2e6", "young = 10")
+        .replace("density = 2500.0", "density = 2.5e-3");
+    let file = write(&dir, "mistakes.toml", &text);
+    let o = sable(&["check", file.to_str().unwrap()]);
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    for what in [
+        "young = 1e1 Pa is outside what any solid has",
+        "density = 2.5e-3 kg/m³ is outside what any solid has",
+        "points up (+z)",
+        "cannot hold a particle of its smallest radius 9e-1 m",
+        "mesh 'mesh0' spans 2.000e2 m, 10000 times the scene",
+    ] {
+        assert!(err.contains(what), "{what}: {err}");
+    }
+    let o = sable(&["run", file.to_str().unwrap(), "--quiet", "--out", dir.join("out").to_str().unwrap()]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("the run never had a particle: [[insert]] 1 placed none by t = 2e-3 s"), "{err}");
+    // A sensible pour says nothing of the kind.
+    let good = write(&dir, "good.toml", &pour("1e-5", "0.002", "rate = 1000\nevery = 10\nradius = 0.0005\n"));
+    let o = sable(&["run", good.to_str().unwrap(), "--quiet", "--out", dir.join("good").to_str().unwrap()]);
+    let err = stderr(&o);
+    assert!(o.status.success() && !err.contains("warning"), "{err}");
+}

@@ -63,6 +63,14 @@ impl Region {
         }
     }
 
+    /// Whether a sphere of radius `r` (m) fits in the region (as the placement draws it).
+    pub fn holds(&self, r: f64) -> bool {
+        match *self {
+            Region::Box { min, max } => (max - min).cmpge(DVec3::splat(2.0 * r)).all(),
+            Region::Cylinder { radius, length, .. } => radius >= r && length >= 2.0 * r,
+        }
+    }
+
     /// The most spheres of radius `r` (m) the region can hold: its volume at a packing fraction of 0.74
     /// over a sphere's.
     pub fn capacity(&self, r: f64) -> f64 {

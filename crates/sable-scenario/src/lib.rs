@@ -12,6 +12,7 @@ pub mod input;
 pub mod insert;
 pub mod packing;
 pub mod particles;
+pub mod plausibility;
 pub mod stl;
 mod types;
 pub mod validate;

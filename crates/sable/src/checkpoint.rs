@@ -684,7 +684,8 @@ mod tests {
         let walls = sys.contacts().unwrap().walls().len();
         let slots = sys.contacts().unwrap().wall_slots().count();
         // (Format 9 ends with the removed share of the energy account and two fingerprints.)
-        let tail = 4 * (8 + 8 * n) + (8 + 4 * n) + 8 + 8 + 1 + 2 * 16 + 2 * 8 + 8 + 16 * walls + 8 + 24 * slots + 8 + 24;
+        let tail =
+            4 * (8 + 8 * n) + (8 + 4 * n) + 8 + 8 + 1 + 2 * 16 + 2 * 8 + 8 + 16 * walls + 8 + 24 * slots + 8 + 24;
         let payload = &bytes[HEADER..bytes.len() - tail - (8 + 8 * n + 1 + 8)];
         let mut old = Vec::new();
         old.extend_from_slice(MAGIC);
