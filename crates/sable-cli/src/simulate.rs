@@ -279,10 +279,41 @@ pub fn checkpoint_path(dir: &Path) -> PathBuf {
     dir.join("checkpoint.bin")
 }
 
+/// Where rank `rank` of a run of `ranks` ranks keeps its piece of the checkpoint
+/// ([`sable::decompose::Partitioned::piece`]): `checkpoint.<rank>-of-<ranks>.bin` beside `checkpoint.bin`.
+pub fn piece_path(dir: &Path, rank: usize, ranks: usize) -> PathBuf {
+    dir.join(format!("checkpoint.{rank}-of-{ranks}.bin"))
+}
+
+/// Removes the ranks' checkpoint pieces of `dir` (`checkpoint.<rank>-of-<ranks>.bin`); returns their names.
+fn clear_pieces(dir: &Path) -> Result<Vec<String>, CliError> {
+    let Ok(entries) = std::fs::read_dir(dir) else { return Ok(Vec::new()) };
+    let mut removed = Vec::new();
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let piece =
+            name.strip_prefix("checkpoint.").and_then(|n| n.strip_suffix(".bin")).and_then(|n| n.split_once("-of-"));
+        let numbers = piece.is_some_and(|(a, b)| a.parse::<usize>().is_ok() && b.parse::<usize>().is_ok());
+        if numbers && e.file_type().is_ok_and(|t| t.is_file()) {
+            std::fs::remove_file(e.path())
+                .map_err(|err| CliError::Output(format!("cannot remove {}: {err}", e.path().display())))?;
+            removed.push(name);
+        }
+    }
+    removed.sort();
+    Ok(removed)
+}
+
 /// Writes a checkpoint atomically: temporary file, fsync, rename, fsync of the directory. A kill at any
 /// instant leaves either the previous checkpoint or the new one, never a torn file.
 fn write_checkpoint(dir: &Path, bytes: &[u8]) -> Result<(), CliError> {
-    output::write_atomic(&checkpoint_path(dir), bytes)?;
+    write_file_durably(&checkpoint_path(dir), bytes)
+}
+
+/// Writes `bytes` to `path` atomically and durably (the directory synced after the rename).
+fn write_file_durably(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    output::write_atomic(path, bytes)?;
     if let Ok(d) = File::open(dir) {
         let _ = d.sync_all();
     }
@@ -641,6 +672,8 @@ fn run_in_pool(
         if !opts.resume {
             output::ensure_dir(d)?;
             note_cleared(d, &vtk::clear_snapshots(d, None)?);
+            // Another run's pieces would be taken for this one's by a resume on as many ranks.
+            note_cleared(d, &clear_pieces(d)?);
         }
         let mut kept = Vec::new();
         if opts.resume {
@@ -740,11 +773,18 @@ fn run_in_pool(
             None => sim.run(steps, &mut list, store, Some(&stop)).map_err(|e| CliError::Output(e.0))?,
             Some(comm) => {
                 let every = o.checkpoint_every.filter(|&k| k > 0 && opts.out_dir.is_some());
-                let mut part = Partitioned::with_grid(sim, comm, opts.grid)?;
+                let (rank, ranks) = (comm.rank(), comm.size());
+                let mut part = resume_ranks(sim, comm, opts)?;
+                let mut piece_store = opts
+                    .out_dir
+                    .as_ref()
+                    .filter(|_| every.is_some())
+                    .map(|d| PieceStore { path: piece_path(d, rank, ranks) });
+                let piece_store = piece_store.as_mut().map(|s| s as &mut dyn CheckpointStore);
                 let loop_start = Instant::now();
                 let mut piece_list: Vec<&mut dyn Output> = pieces.iter_mut().map(|p| p as &mut dyn Output).collect();
                 let end = part
-                    .run(steps, &mut list, &mut piece_list, store, every, Some(&stop))
+                    .run(steps, &mut list, &mut piece_list, store, piece_store, every, Some(&stop))
                     .map_err(|e| CliError::Output(e.0))?;
                 if !matches!(end, DistributedEnd::BlowUp { .. }) {
                     let done = steps.saturating_sub(first_step - 1);
@@ -1204,5 +1244,55 @@ struct DirStore {
 impl CheckpointStore for DirStore {
     fn store(&mut self, bytes: &[u8]) -> Result<(), OutputError> {
         write_checkpoint(&self.dir, bytes).map_err(output_error)
+    }
+}
+
+/// Where a rank stores its pieces of the checkpoints ([`piece_path`]).
+struct PieceStore {
+    path: PathBuf,
+}
+
+impl CheckpointStore for PieceStore {
+    fn store(&mut self, bytes: &[u8]) -> Result<(), OutputError> {
+        write_file_durably(&self.path, bytes).map_err(output_error)
+    }
+}
+
+/// The decomposed run to continue on `comm`: from this rank's piece of the checkpoint, when every rank
+/// has one of the checkpoint's step for this number of ranks (and the grid asked, if any, is theirs),
+/// so that the run goes on bit for bit; otherwise from the whole-run checkpoint `sim` holds (said on
+/// stderr by rank 0: the run then follows the interrupted one to round-off). Collective.
+fn resume_ranks(
+    sim: Simulation,
+    mut comm: Box<dyn sable::decompose::Comm>,
+    opts: &RunOptions,
+) -> Result<Partitioned<Box<dyn sable::decompose::Comm>>, CliError> {
+    let (rank, ranks) = (comm.rank(), comm.size());
+    let dir = opts.out_dir.as_deref().filter(|_| opts.resume && opts.allow.is_empty());
+    let piece = dir.and_then(|d| sable_scenario::input::read_bytes(&piece_path(d, rank, ranks)).ok()).filter(|b| {
+        sable::decompose::piece_info(b).is_ok_and(|i| {
+            (i.rank, i.ranks, i.step) == (rank, ranks, sim.system.steps) && opts.grid.is_none_or(|g| g == i.dims)
+        })
+    });
+    let missing = sable::decompose::any(&mut *comm, piece.is_none());
+    match piece {
+        Some(p) if !missing => Partitioned::from_piece(sim, comm, &p).map_err(|e| {
+            CliError::Input(format!(
+                "cannot resume from {}: {e}",
+                piece_path(dir.unwrap_or(Path::new(".")), rank, ranks).display()
+            ))
+        }),
+        _ => {
+            if rank == 0 && opts.resume {
+                eprintln!(
+                    "note: no piece of this checkpoint for every one of the {ranks} ranks (checkpoint.<rank>-of-{ranks}.bin of \
+                     step {}{}): the particles are shared out again from checkpoint.bin, and the run follows the \
+                     interrupted one to round-off, not bit for bit",
+                    sim.system.steps,
+                    if opts.allow.is_empty() { "" } else { ", and changes are allowed" }
+                );
+            }
+            Ok(Partitioned::with_grid(sim, comm, opts.grid)?)
+        }
     }
 }

@@ -279,6 +279,42 @@ positions = [{}]
     same_run(&two, &one, "2 ranks");
 }
 
+/// Item 25: two ranks stopped and resumed on two ranks continue bit for bit, from each rank's piece of
+/// the checkpoint (`checkpoint.<rank>-of-2.bin`): the end's checkpoint and the time series equal the
+/// uninterrupted run's byte for byte (from `checkpoint.bin` alone, its particles shared out again in id
+/// order, the run went on to round-off: 8% apart in kinetic energy at the end of a longer bed).
+#[test]
+fn two_ranks_resumed_on_two_ranks_continue_bit_for_bit() {
+    let d = tmp("mpi_resume_exact");
+    let (straight, cut) = (d.join("straight"), d.join("cut"));
+    let whole = write(&d, "whole.toml", &bed(0.02));
+    let half = write(&d, "half.toml", &bed(0.008));
+    let run = |file: &str, out: &Path, resume: bool| {
+        let mut args = vec!["run", file, "--out", out.to_str().unwrap(), "--quiet"];
+        if resume {
+            args.extend(["--resume", out.to_str().unwrap()]);
+        }
+        let o = sable(2, &args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    run(&whole, &straight, false);
+    run(&half, &cut, false);
+    for rank in 0..2 {
+        assert!(cut.join(format!("checkpoint.{rank}-of-2.bin")).is_file(), "rank {rank}'s piece");
+    }
+    let err = run(&whole, &cut, true);
+    assert!(!err.contains("no piece"), "{err}");
+    for file in ["checkpoint.bin", "series.csv", "walls.csv", "checkpoint.0-of-2.bin", "checkpoint.1-of-2.bin"] {
+        let (a, b) = (std::fs::read(straight.join(file)).unwrap(), std::fs::read(cut.join(file)).unwrap());
+        assert!(a == b, "{file} differs from the uninterrupted run's");
+    }
+    // A fresh run in the directory removes the pieces (another run's would be taken for its own).
+    let o = sable(1, &["run", &half, "--out", cut.to_str().unwrap(), "--quiet"]);
+    assert!(o.status.success());
+    assert!(!cut.join("checkpoint.0-of-2.bin").exists());
+}
+
 #[test]
 fn sigterm_to_mpirun_checkpoints_every_rank_at_one_step_and_stops() {
     let d = tmp("mpi_sigterm");

@@ -30,6 +30,7 @@
 mod comm;
 mod driver;
 mod grid;
+mod piece;
 mod wire;
 
 use std::collections::{HashMap, HashSet};
@@ -40,6 +41,7 @@ use glam::DVec3;
 pub use comm::{Comm, ThreadComm, any, max, sum};
 pub use driver::DistributedEnd;
 pub use grid::Grid;
+pub use piece::{PieceInfo, piece_info};
 use wire::{Bundle, GHOST_VALUES, Row};
 
 use crate::error::ParamError;

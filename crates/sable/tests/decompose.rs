@@ -389,6 +389,7 @@ fn the_distributed_loop_records_on_rank_0_and_a_stop_on_one_rank_stops_all_at_on
                     &mut outputs,
                     &mut [&mut ids],
                     (rank == 0).then_some(&mut store as _),
+                    None,
                     Some(150),
                     Some(&stop),
                 );
@@ -397,7 +398,7 @@ fn the_distributed_loop_records_on_rank_0_and_a_stop_on_one_rank_stops_all_at_on
                     stop.store(true, Ordering::Relaxed);
                 }
                 let mut outputs: Vec<&mut dyn sable::Output> = vec![];
-                let end = part.run(800, &mut outputs, &mut [], None, Some(150), Some(&stop)).unwrap();
+                let end = part.run(800, &mut outputs, &mut [], None, None, Some(150), Some(&stop)).unwrap();
                 let step = match end {
                     DistributedEnd::Interrupted { step, gathered } => {
                         assert_eq!(gathered.is_some(), rank == 0);
@@ -431,6 +432,65 @@ fn the_distributed_loop_records_on_rank_0_and_a_stop_on_one_rank_stops_all_at_on
         all.sort_unstable();
         assert_eq!(all, (0..start.system.particles().len() as u64).collect::<Vec<_>>(), "step {step}");
     }
+}
+
+/// A decomposed run stopped and continued from each rank's piece of the checkpoint, on as many ranks,
+/// is the uninterrupted run bit for bit (positions, velocities, spins, histories, the next checkpoint's
+/// bytes); continued from the whole-run checkpoint instead, whose particles are shared out again in id
+/// order, it follows it only to round-off (the 2-rank resume, 8% apart in kinetic energy at
+/// the end of a chaotic bed).
+#[test]
+fn a_run_continued_from_the_ranks_pieces_is_the_uninterrupted_run_bit_for_bit() {
+    use sable::decompose::{DistributedEnd, piece_info};
+    let start = falling_gas();
+    let (cut, last) = (350, 900);
+    // Ranks as threads: each runs from `from` (its piece, or the whole run) to `to` and returns its
+    // piece then, and rank 0 the gathered run.
+    let ranks = |from: Vec<Option<Vec<u8>>>, whole: Simulation, to: u64| {
+        let threads: Vec<_> = ThreadComm::group(2)
+            .into_iter()
+            .zip(from)
+            .map(|(comm, piece)| {
+                let (scenario, whole) = (start.clone(), whole.clone());
+                std::thread::spawn(move || {
+                    let mut part = match piece {
+                        Some(p) => Partitioned::from_piece(scenario, comm, &p).unwrap(),
+                        None => Partitioned::new(whole, comm).unwrap(),
+                    };
+                    let mut pieces = Memory(Vec::new());
+                    let end = part.run(to, &mut [], &mut [], None, Some(&mut pieces), Some(to), None).unwrap();
+                    let DistributedEnd::Done(g) = end else { panic!("{end:?}") };
+                    (pieces.0.pop().unwrap(), g)
+                })
+            })
+            .collect();
+        let mut out: Vec<(Vec<u8>, Option<Simulation>)> = threads.into_iter().map(|t| t.join().unwrap()).collect();
+        let g = out[0].1.take().unwrap();
+        (out.into_iter().map(|(p, _)| p).collect::<Vec<_>>(), g)
+    };
+    let (whole, pieces) = (start.clone(), vec![None, None]);
+    let (straight, straight_run) = ranks(pieces.clone(), whole.clone(), last);
+    let (at_cut, cut_run) = ranks(pieces, whole, cut);
+    for (r, p) in at_cut.iter().enumerate() {
+        let info = piece_info(p).unwrap();
+        assert_eq!((info.rank, info.ranks, info.step, info.dims), (r, 2, cut, [2, 1, 1]));
+    }
+    let (resumed, resumed_run) = ranks(at_cut.iter().cloned().map(Some).collect(), start.clone(), last);
+    assert_eq!(resumed_run.system.particles(), straight_run.system.particles());
+    assert_eq!(touching_pairs(&resumed_run), touching_pairs(&straight_run));
+    assert_eq!(resumed, straight, "every rank's piece at the end, byte for byte");
+    assert_eq!(resumed_run.checkpoint(), straight_run.checkpoint());
+    // The whole-run checkpoint: the same run to round-off, not to the bit.
+    let (_, regathered) = ranks(vec![None, None], cut_run, last);
+    let [dx, ..] = largest_differences(regathered.system.particles(), straight_run.system.particles(), 16e-3);
+    assert!(dx < 1e-9, "{dx:e} m");
+    // A piece is refused by another rank, and with the wrong number of ranks.
+    let mut comms = ThreadComm::group(2);
+    let one = comms.pop().unwrap();
+    let err = Partitioned::from_piece(start.clone(), one, &at_cut[0]).unwrap_err();
+    assert!(err.to_string().contains("the piece of rank 0 of 2 ranks, resumed by rank 1 of 2"), "{err}");
+    let err = Partitioned::from_piece(start.clone(), ThreadComm::group(1).pop().unwrap(), &at_cut[0]).unwrap_err();
+    assert!(err.to_string().contains("resumed by rank 0 of 1"), "{err}");
 }
 
 /// The falling gas without periodic axes, in a box of planes whose floor is a triangle mesh (two

@@ -35,15 +35,19 @@ impl<C: Comm> Partitioned<C> {
     /// last step and when a stop is agreed; the other ranks pass no outputs and no store, and the same `checkpoint_every`.
     /// Every rank hands its own particles ([`Partitioned::owned_view`]) to its `pieces` (its share of a
     /// snapshot written in pieces), at the steps they need the state.
+    /// At the same steps every rank stores its piece of the checkpoint ([`Partitioned::piece`]) in
+    /// `piece_store`, from which the same ranks continue bit for bit.
     /// `stop` is this rank's stop flag; a raised flag on any rank stops every rank at the same step.
-    /// Fails, on rank 0 only, when an output or the store fails: the caller must then end the other
-    /// ranks (the `sable` command aborts the MPI job).
+    /// Fails, on rank 0 only, when an output or the store fails (on any rank when its piece store
+    /// fails): the caller must then end the other ranks (the `sable` command aborts the MPI job).
+    #[allow(clippy::too_many_arguments)]
     pub fn run(
         &mut self,
         last_step: u64,
         outputs: &mut [&mut dyn Output],
         pieces: &mut [&mut dyn Output],
         mut store: Option<&mut dyn CheckpointStore>,
+        mut piece_store: Option<&mut dyn CheckpointStore>,
         checkpoint_every: Option<u64>,
         stop: Option<&AtomicBool>,
     ) -> Result<DistributedEnd, OutputError> {
@@ -81,6 +85,13 @@ impl<C: Comm> Partitioned<C> {
             self.record_pieces(step, pieces)?;
             if checkpoint_due || agreed.stop || step == last_step {
                 flush(pieces)?;
+            }
+            // Each rank's piece first: a kill before the whole checkpoint leaves pieces of a later step
+            // than it, which a resume then does not take.
+            if (checkpoint_due || agreed.stop || (step == last_step && checkpoint_every.is_some()))
+                && let Some(s) = piece_store.as_mut()
+            {
+                s.store(&self.piece())?;
             }
             if let Some(g) = &last {
                 for o in outputs.iter_mut() {

@@ -93,6 +93,16 @@ impl Grid {
         self.dims
     }
 
+    /// The box the sub-domains cut, m: lower and upper corners.
+    pub fn bounds(&self) -> (DVec3, DVec3) {
+        (self.lo, self.hi)
+    }
+
+    /// The periodic axes.
+    pub fn periodic(&self) -> [bool; 3] {
+        self.periodic
+    }
+
     /// The number of sub-domains (ranks).
     pub fn ranks(&self) -> usize {
         self.dims.iter().product()
