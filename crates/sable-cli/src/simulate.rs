@@ -485,11 +485,39 @@ impl Table {
         self.columns.join(",")
     }
 
-    /// The row of the state `sys` (after a step), `last` the table's previous row (for rates).
+    /// The row of the state `sys` (after a step), `last` the table's previous row (for rates). Its time
+    /// is rounded to 12 significant digits ([`crate::vtk::tidy_time`]): the time added up step by step
+    /// carries the round-off of every addition (4.439999999986147e-1 for 0.444 s).
     pub fn row(&self, sys: &System, it: &Integrator, last: Option<&[f64]>) -> Vec<f64> {
-        (self.row)(sys, it, last)
+        let mut row = (self.row)(sys, it, last);
+        if let Some(t) = row.first_mut() {
+            *t = crate::vtk::tidy_time(*t);
+        }
+        row
+    }
+
+    /// Whether column `k` counts something (particles, contacts): written as an integer.
+    pub fn is_count(&self, k: usize) -> bool {
+        self.columns.get(k).is_some_and(|c| COUNT_COLUMNS.contains(&c.as_str()))
+    }
+
+    /// Row `row` as a CSV line: counts as integers, the other values in the shortest exponent form that
+    /// reads back to the same bits (negative zero as 0e0).
+    pub fn line(&self, row: &[f64]) -> String {
+        let cell = |(k, x): (usize, &f64)| {
+            let x = if *x == 0.0 { 0.0 } else { *x };
+            if self.is_count(k) && x.fract() == 0.0 && x.abs() < 9.0e15 {
+                format!("{}", x as i64)
+            } else {
+                format!("{x:e}")
+            }
+        };
+        row.iter().enumerate().map(cell).collect::<Vec<_>>().join(",")
     }
 }
+
+/// The columns of the tables that count something (written as integers).
+const COUNT_COLUMNS: [&str; 4] = ["contacts", "particles", "removed", "inserted"];
 
 /// The CSV time series a run writes, with the header each must start with and its interval (steps):
 /// `series.csv` (energies, contacts; with outlets the flow, [`FLOW_COLUMNS`]; the named walls' forces,
@@ -1107,8 +1135,7 @@ impl Output for CsvOutput {
     fn record(&mut self, step: u64, sys: &System, it: &Integrator) -> Result<(), OutputError> {
         if step.is_multiple_of(self.table.every) {
             let row = self.table.row(sys, it, self.rows.last().map(Vec::as_slice));
-            let line: Vec<String> = row.iter().map(|x| format!("{x:e}")).collect();
-            writeln!(self.out, "{}", line.join(","))
+            writeln!(self.out, "{}", self.table.line(&row))
                 .map_err(|e| OutputError(format!("cannot write {}: {e}", self.table.file)))?;
             self.rows.push(row);
         }

@@ -339,3 +339,34 @@ fn unit_mistakes_are_named_and_a_run_on_nothing_fails() {
     let err = stderr(&o);
     assert!(o.status.success() && !err.contains("warning"), "{err}");
 }
+
+/// Small items: counts in the CSV files are integers (`400`, not `4e2`), no value is `-0e0`, and times
+/// are the step's time to 12 digits (`4.4e-3`, not `4.399999999999997e-3`, the round-off of adding dt
+/// step by step).
+#[test]
+fn csv_counts_are_integers_and_times_are_tidy() {
+    let dir = tmp("csv_cells");
+    let keys = "rate = 20000\nevery = 20\nradius = 0.0005\n\n[output]\nseries_every = 40\n";
+    let file = write(&dir, "pour.toml", &pour("1e-5", "0.012", keys));
+    let o = sable(&["run", file.to_str().unwrap(), "--out", dir.join("out").to_str().unwrap(), "--quiet"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(dir.join("out/series.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|c| *c == name).unwrap();
+    let (contacts, particles, inserted) = (col("contacts"), col("particles"), col("inserted"));
+    let mut rows = 0;
+    for (k, line) in lines.enumerate() {
+        let cells: Vec<&str> = line.split(',').collect();
+        for c in [contacts, particles, inserted] {
+            assert!(cells[c].parse::<u64>().is_ok(), "row {k}, {}: {}", header[c], cells[c]);
+        }
+        assert!(!cells.contains(&"-0e0"), "row {k}: {line}");
+        let t: f64 = cells[0].parse().unwrap();
+        let exact = (k as f64 * 40.0 * 1e-5 * 1e12).round() / 1e12;
+        assert!(cells[0].len() <= 8 && (t - exact).abs() < 1e-15, "row {k}: time {}", cells[0]);
+        rows += 1;
+    }
+    assert_eq!(rows, 31);
+    assert!(text.lines().last().unwrap().split(',').nth(particles).unwrap().parse::<u64>().unwrap() > 100);
+}
