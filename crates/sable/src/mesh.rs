@@ -337,21 +337,65 @@ impl TriMesh {
         let cell = (size.x * size.y * size.z / max_cells).cbrt().max(range).max(size.max_element() / 4096.0);
         let dims = [0, 1, 2].map(|a| ((size[a] / cell).ceil() as usize).max(1));
         let half_diag = 0.5 * cell * 3f64.sqrt();
+        // The cells of the box [a, b] (m), as index ranges (clamped into the grid).
+        let span = |a: DVec3, b: DVec3| {
+            let first = ((a - lo) / cell).floor().max(DVec3::ZERO);
+            let last = ((b - lo) / cell).floor();
+            [0, 1, 2].map(|k| (first[k] as usize, (last[k].max(0.0) as usize).min(dims[k] - 1)))
+        };
         let mut pairs = Vec::new();
+        let mut pieces = Vec::new();
+        // The last triangle that tested each cell: the pieces' boxes overlap, and each cell is tested
+        // once per triangle.
+        let mut tested = vec![u32::MAX; dims[0] * dims[1] * dims[2]];
         for t in 0..self.triangles.len() {
             let c = self.corners(t);
-            let (tlo, thi) =
-                (c[0].min(c[1]).min(c[2]) - DVec3::splat(range), c[0].max(c[1]).max(c[2]) + DVec3::splat(range));
-            let first = ((tlo - lo) / cell).floor().max(DVec3::ZERO);
-            let last = ((thi - lo) / cell).floor();
-            let cells = [0, 1, 2].map(|a| (first[a] as usize, (last[a] as usize).min(dims[a] - 1)));
-            for k in cells[2].0..=cells[2].1 {
-                for j in cells[1].0..=cells[1].1 {
-                    for i in cells[0].0..=cells[0].1 {
-                        let centre = lo + (DVec3::new(i as f64, j as f64, k as f64) + 0.5) * cell;
-                        let (q, _) = nearest_on_triangle(centre, c);
-                        if (centre - q).length() <= range + half_diag {
-                            pairs.push((((k * dims[1] + j) * dims[0] + i) as u32, t as u32));
+            // A cell lists the triangle when its centre is within the range plus half a cell diagonal
+            // of it; only the cells of the triangle's box widened by the range can be. A long thin or
+            // tilted triangle crosses few of those cells (a sliver across the grid, a handful of its
+            // 600² of them): it is cut into pieces whose boxes hold not many more cells than they
+            // cross, and only the cells near each piece are tested (the same test, the same cells).
+            let (tlo, thi) = (c[0].min(c[1]).min(c[2]), c[0].max(c[1]).max(c[2]));
+            let whole = span(tlo - DVec3::splat(range), thi + DVec3::splat(range));
+            let reach = DVec3::splat(range + half_diag);
+            pieces.push(c);
+            while let Some(piece) = pieces.pop() {
+                let (plo, phi) = (piece[0].min(piece[1]).min(piece[2]), piece[0].max(piece[1]).max(piece[2]));
+                let mut cells = span(plo - reach, phi + reach);
+                for k in 0..3 {
+                    cells[k] = (cells[k].0.max(whole[k].0), cells[k].1.min(whole[k].1));
+                }
+                if cells.iter().any(|(a, b)| a > b) {
+                    continue;
+                }
+                let count: f64 = cells.iter().map(|(a, b)| (b - a + 1) as f64).product();
+                let [e0, e1, e2] = [piece[1] - piece[0], piece[2] - piece[1], piece[0] - piece[2]];
+                let area = 0.5 * e0.cross(-e2).length();
+                let perimeter = e0.length() + e1.length() + e2.length();
+                let crossed =
+                    (area / (cell * cell) + perimeter / cell + 1.0) * (2.0 * (range + half_diag) / cell + 1.0);
+                if count > 27.0 && count > 2.0 * crossed && perimeter > 3.0 * cell {
+                    // Halve the longest edge.
+                    let k =
+                        [e0, e1, e2].iter().enumerate().max_by(|a, b| a.1.length().total_cmp(&b.1.length())).unwrap().0;
+                    let (a, b, o) = (piece[k], piece[(k + 1) % 3], piece[(k + 2) % 3]);
+                    let m = 0.5 * (a + b);
+                    pieces.push([a, m, o]);
+                    pieces.push([m, b, o]);
+                    continue;
+                }
+                for k in cells[2].0..=cells[2].1 {
+                    for j in cells[1].0..=cells[1].1 {
+                        for i in cells[0].0..=cells[0].1 {
+                            let index = (k * dims[1] + j) * dims[0] + i;
+                            if std::mem::replace(&mut tested[index], t as u32) == t as u32 {
+                                continue;
+                            }
+                            let centre = lo + (DVec3::new(i as f64, j as f64, k as f64) + 0.5) * cell;
+                            let (q, _) = nearest_on_triangle(centre, c);
+                            if (centre - q).length() <= range + half_diag {
+                                pairs.push((index as u32, t as u32));
+                            }
                         }
                     }
                 }
@@ -528,6 +572,67 @@ mod tests {
             }
         }
         TriMesh::new(v, t, 0.6).unwrap()
+    }
+
+    /// The candidate grid as it was built before issue 31: every cell of each triangle's box tested.
+    fn grid_by_boxes(m: &TriMesh, range: f64) -> Grid {
+        let g = m.build_grid(range);
+        let (lo, cell, dims) = (g.origin, g.cell, g.dims);
+        let half_diag = 0.5 * cell * 3f64.sqrt();
+        let mut pairs = Vec::new();
+        for t in 0..m.triangles.len() {
+            let c = m.corners(t);
+            let (tlo, thi) =
+                (c[0].min(c[1]).min(c[2]) - DVec3::splat(range), c[0].max(c[1]).max(c[2]) + DVec3::splat(range));
+            let first = ((tlo - lo) / cell).floor().max(DVec3::ZERO);
+            let last = ((thi - lo) / cell).floor();
+            let cells = [0, 1, 2].map(|a| (first[a] as usize, (last[a] as usize).min(dims[a] - 1)));
+            for k in cells[2].0..=cells[2].1 {
+                for j in cells[1].0..=cells[1].1 {
+                    for i in cells[0].0..=cells[0].1 {
+                        let centre = lo + (DVec3::new(i as f64, j as f64, k as f64) + 0.5) * cell;
+                        let (q, _) = nearest_on_triangle(centre, c);
+                        if (centre - q).length() <= range + half_diag {
+                            pairs.push((((k * dims[1] + j) * dims[0] + i) as u32, t as u32));
+                        }
+                    }
+                }
+            }
+        }
+        Grid { cells: Rows::from_pairs(dims[0] * dims[1] * dims[2], &pairs), ..g }
+    }
+
+    /// The grid is built from the cells each triangle crosses, not from every cell of its box (a
+    /// sliver across a large square visited hundreds of thousands of cells: 15 s of `sable check` for
+    /// 1000 of them): the same lists, cell by cell, for slivers, tilted, flat and tiny triangles.
+    #[test]
+    fn the_candidate_grid_visits_only_the_cells_a_triangle_crosses_and_lists_the_same() {
+        let mut seed = 3u64;
+        let mut rand = move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut v = Vec::new();
+        let mut t = Vec::new();
+        for k in 0..60u32 {
+            let (a, b) = (rand(), rand());
+            let z = if k % 3 == 0 { 0.3 * rand() } else { 0.0 };
+            // Slivers across the square, flat or tilted; then small triangles anywhere.
+            let corners = if k < 40 {
+                [DVec3::new(0.0, a, 0.0), DVec3::new(1.0, b, z), DVec3::new(1.0, b + 1e-4, z)]
+            } else {
+                let o = DVec3::new(a, b, z);
+                [o, o + DVec3::new(0.01 * rand(), 0.0, 0.0), o + DVec3::new(0.0, 0.01 * rand(), 0.005 * rand())]
+            };
+            v.extend(corners);
+            t.push([3 * k, 3 * k + 1, 3 * k + 2]);
+        }
+        for range in [1e-4, 3e-3, 0.05] {
+            let m = TriMesh::new(v.clone(), t.clone(), range).unwrap();
+            assert_eq!(m.grid, grid_by_boxes(&m, range), "range {range}");
+            assert!(m.grid.cells.items.len() > t.len());
+        }
+        assert_eq!(flat(6).grid, grid_by_boxes(&flat(6), 0.6));
     }
 
     fn contacts(m: &TriMesh, x: DVec3, range: f64) -> Vec<MeshContact> {
