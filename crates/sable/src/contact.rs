@@ -661,11 +661,20 @@ pub fn resolve<L: ForceLaw>(
     *hist = r.hist;
     let mut out = ContactOutput { force: r.force, torque_i: r.torque_i, torque_j: r.torque_j };
     if rolling {
-        let m = crate::rolling::constant_torque(pair.rolling_friction, c.r_eff, r.f_n, c.w_i, c.w_j);
+        let m = cdt(law, pair, c);
         out.torque_i -= m;
         out.torque_j += m;
     }
     out
+}
+
+/// The constant (cdt) rolling torque of contact `c` for `law` (N·m; −M on i, +M on j):
+/// [`crate::rolling::constant_torque`] with the elastic normal force k_n δ of the law at the contact's
+/// overlap.
+#[inline(always)]
+pub fn cdt<L: ForceLaw>(law: L, pair: &PairParams, c: &ContactInput) -> DVec3 {
+    let kn = law.coefficients(pair, c.r_eff, c.m_eff, c.delta).0;
+    crate::rolling::constant_torque(pair.rolling_friction, c.r_eff, kn * c.delta, c.n, c.w_i, c.w_j)
 }
 
 /// The EPSD2 rolling torque on i (N·m) of contact `c` for `law`, with normal force `f_n` (N) and previous

@@ -1954,7 +1954,7 @@ impl Batch {
             match ctx.rolling {
                 None => {}
                 Some(RollingModel::Constant) => {
-                    let m = lanes.rolling_torque(l, lanes.rolling_friction[l]);
+                    let m = lanes.rolling_torque(l, ctx.law);
                     ti -= m;
                     tj += m;
                 }

@@ -4,7 +4,7 @@
 //!
 //! Each lane runs the one contact formula, [`crate::contact::resolve_core`], which the scalar
 //! [`crate::contact::resolve`] runs too: the same bits; `tests` check it on random contacts. Rolling resistance is
-//! not in it: the caller adds it per contact from `f_n` (see [`Lanes::rolling_torque`]).
+//! not in it: the caller adds it per contact (see [`Lanes::rolling_torque`]).
 
 use glam::DVec3;
 
@@ -358,11 +358,10 @@ impl Lanes {
         }
     }
 
-    /// The rolling resistance torque on i of lane `l` (the opposite acts on j), N·m, for rolling friction
-    /// `mu_r`, as [`crate::contact::resolve`] adds it.
-    pub fn rolling_torque(&self, l: usize, mu_r: f64) -> DVec3 {
-        let c = self.input(l, 0.0, true);
-        crate::rolling::constant_torque(mu_r, c.r_eff, self.f_n[l], c.w_i, c.w_j)
+    /// The constant (cdt) rolling torque of lane `l` for the force law `law` (N·m; −M on i, +M on j),
+    /// as [`crate::contact::resolve`] adds it.
+    pub fn rolling_torque<L: ForceLaw>(&self, l: usize, law: L) -> DVec3 {
+        crate::contact::cdt(law, &self.pair(l), &self.input(l, 0.0, true))
     }
 
     /// The EPSD2 rolling torque on i of lane `l` (N·m; the opposite acts on j), from its previous value

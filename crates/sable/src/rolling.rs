@@ -4,7 +4,10 @@
 //! rolling friction coefficient and `F_n` the contact's normal force, the torque `M_r` acts on `i` and
 //! `−M_r` on `j`:
 //!
-//! - **constant** (LIGGGHTS' `rolling_friction cdt`): `M_r = −μ_r R* |F_n| ω_r / |ω_r|`;
+//! - **constant** (LIGGGHTS' `rolling_friction cdt`, as LIGGGHTS 3.8 computes it): `M = μ_r R* k_n δ
+//!   ω_r / |ω_r|` with `k_n δ` the elastic part of the normal force (`k_n` the law's normal stiffness,
+//!   as for EPSD2; no damping, no cohesion; zero when negative), less its component along the normal
+//!   `n` (twisting is not rolling, and is not resisted): `M_r = −(M − (M · n) n)`;
 //! - **EPSD2** (LIGGGHTS' `rolling_friction epsd2`; Wensrich & Katterfeld, *Powder Technology* 217, 2012,
 //!   after Iwashita & Oda 1998): an elastic–plastic spring, `M_r ← M_r − k_r ω_r Δt` with
 //!   `k_r = 2.25 μ_r² R*² k_n` (`k_n` the normal stiffness of the law: 4/3 E* √(R* δ) for Hertz, its
@@ -15,13 +18,20 @@
 
 use glam::DVec3;
 
-/// The constant rolling resistance torque on i (the opposite acts on j), N·m: μ_r R* |f_n| opposing the
-/// relative spin `w_i − w_j` (zero without relative spin or rolling friction).
+/// The constant (cdt) rolling resistance torque, N·m, as the opposite of what acts on i (so that
+/// i takes `−M` and j `+M`): μ_r R* `f_elastic` (N, the normal force's elastic part k_n δ; a negative
+/// one counts as zero) along the relative spin `w_i − w_j`, less the component along the contact
+/// normal `n` (zero without relative spin or rolling friction).
 #[inline(always)]
-pub fn constant_torque(mu_r: f64, r_eff: f64, f_n: f64, w_i: DVec3, w_j: DVec3) -> DVec3 {
+pub fn constant_torque(mu_r: f64, r_eff: f64, f_elastic: f64, n: DVec3, w_i: DVec3, w_j: DVec3) -> DVec3 {
     let wr = w_i - w_j;
     let len = wr.length();
-    if mu_r > 0.0 && len > 0.0 { (mu_r * r_eff * f_n.abs() / len) * wr } else { DVec3::ZERO }
+    if mu_r > 0.0 && len > 0.0 {
+        let m = (mu_r * r_eff * f_elastic.max(0.0) / len) * wr;
+        m - m.dot(n) * n
+    } else {
+        DVec3::ZERO
+    }
 }
 
 /// One EPSD2 update: the new rolling torque on i (N·m), from the stored one `m_prev` (N·m), the contact's

@@ -321,3 +321,90 @@ fn epsd2_torque_grows_as_a_spring_from_a_new_contact() {
     assert_eq!(out.torque_j, -out.torque_i);
     assert_eq!(rolling, out.torque_i);
 }
+
+/// LIGGGHTS 3.8's `rolling_friction cdt`, which `rolling_model = "constant"` claims to be: the torque is
+/// μ_r R* k_n δ (the elastic normal force, not the total with its dashpot) along the relative spin, less
+/// its component along the contact normal. A spin about the normal is not resisted (sable stopped a
+/// sphere spinning about the vertical on a floor in 4 ms; LIGGGHTS never does), and the drum's caps no
+/// longer brake the spheres' spin about their axis.
+#[test]
+fn cdt_takes_the_elastic_normal_force_and_leaves_the_twist_alone() {
+    let mu_r = 0.1;
+    let mat = Material { rolling_friction: mu_r, friction: 0.0, ..Material::new("m", 1e7, 0.3, DENSITY, 0.5, 0.0) };
+    let table = MaterialTable::new(vec![mat], &[]).unwrap();
+    let p = table.pair(0, 0);
+    let mut c = head_on(2e-6);
+    // Closing at 0.3 m/s (a dashpot force), spinning relative to j about y (rolling) and x (the normal).
+    c.v_rel = DVec3::X * -0.3;
+    c.w_i = DVec3::new(40.0, 30.0, 0.0);
+    let resolved = |c: &ContactInput, rolling: bool| resolve(Hertz, p, c, rolling, &mut DVec3::ZERO.clone(), 1e-8);
+    let torque = |c: &ContactInput, rolling: bool| resolved(c, rolling).torque_i;
+    let m = torque(&c, false) - torque(&c, true);
+    let kn_delta = 4.0 / 3.0 * p.e_star * (c.r_eff * c.delta).sqrt() * c.delta;
+    // The magnitude before the normal part is removed: μ_r R* k_n δ, so |ω_t| / |ω| of it remains.
+    let want = DVec3::Y * (mu_r * c.r_eff * kn_delta * 30.0 / 50.0);
+    assert!((m - want).length() <= 1e-12 * want.length(), "{m} against {want}");
+    let total = resolved(&c, false).force.length();
+    assert!(total > 1.2 * kn_delta, "the dashpot adds to the normal force ({total:e} N, {kn_delta:e} N elastic)");
+    // Spinning about the normal alone: no torque at all.
+    c.w_i = DVec3::X * 50.0;
+    assert_eq!(torque(&c, true), torque(&c, false));
+}
+
+/// A sphere resting on a floor and spinning about the vertical keeps its spin under cdt rolling
+/// resistance: the contact point does not slide (no friction torque) and the twist is not resisted.
+#[test]
+fn a_sphere_spinning_about_the_vertical_on_a_floor_keeps_spinning_under_cdt() {
+    let mats = vec![
+        Material { rolling_friction: 0.3, ..Material::new("m", 1e7, 0.3, DENSITY, 0.5, 0.5) },
+        Material { rolling_friction: 0.3, ..Material::rigid("wall", 0.5, 0.5) },
+    ];
+    let wall = Wall::plane(DVec3::ZERO, DVec3::Z, DVec3::ZERO, 1);
+    let start = ParticleInit { omega: DVec3::Z * 100.0, ..sphere(DVec3::Z * (R * (1.0 - 1e-4)), DVec3::ZERO) };
+    let model = ContactModel { rolling: true, rolling_model: RollingModel::Constant, ..Default::default() };
+    let mut sys = system_in(&[start], mats, vec![wall], model, DVec3::Z * -9.81);
+    let mut it = Integrator::new(Scheme::LeapfrogDkd, 2e-6).unwrap();
+    for _ in 0..10_000 {
+        it.step(&mut sys);
+    }
+    let w = sys.particles().omega[0];
+    assert!(sys.contacts().unwrap().wall_loads(DVec3::ZERO)[0].force.z < 0.0, "it rests on the floor");
+    assert!((w.z - 100.0).abs() < 1e-9 && w.truncate().length() < 1e-9, "{w}");
+}
+
+/// Against LIGGGHTS 3.8.0 itself (`pair_style gran model hertz tangential history rolling_friction cdt`,
+/// `fix wall/gran ... rolling_friction cdt primitive zplane`, bench/cdt_liggghts.py): a 1 mm glass sphere
+/// (E 1e7 Pa, ν 0.3, e 0.5, μ 0.5, μ_r 0.1, the floor of the same material) dropped from contact while
+/// rolling at 0.02 m/s, dt 2e-6 s. Its position and velocity along x at steps 2000, 5000 and 10 000 are
+/// LIGGGHTS' dump values (17 digits) to 1e-6: the same model, step for step (sable's former cdt, with the
+/// total normal force and the twist resisted, was 0.35% short at step 2000).
+#[test]
+fn cdt_rolling_follows_liggghts_step_for_step() {
+    let mat = || Material { rolling_friction: 0.1, ..Material::new("glass", 1e7, 0.3, 2500.0, 0.5, 0.5) };
+    let r = 1e-3;
+    let start = ParticleInit {
+        pos: DVec3::Z * r,
+        vel: DVec3::X * 0.02,
+        omega: DVec3::Y * 20.0,
+        mass: 2500.0 * 4.0 / 3.0 * PI * r.powi(3),
+        radius: r,
+        ..Default::default()
+    };
+    let wall = Wall::plane(DVec3::ZERO, DVec3::Z, DVec3::ZERO, 1);
+    let model = ContactModel { rolling: true, rolling_model: RollingModel::Constant, ..Default::default() };
+    let mut sys = system_in(&[start], vec![mat(), mat()], vec![wall], model, DVec3::Z * -9.81);
+    let mut it = Integrator::new(Scheme::LeapfrogDkd, 2e-6).unwrap();
+    let liggghts = [
+        (2000, 7.469_252_083_505_027e-5, 0.017262649579531546),
+        (5000, 1.656_452_894_059_766_3e-4, 0.013056207061679459),
+        (10000, 2.611_674_140_404_142_3e-4, 6.048_204_518_317_096e-3),
+    ];
+    for (step, x, vx) in liggghts {
+        while sys.steps < step {
+            it.step(&mut sys);
+        }
+        let p = sys.particles();
+        assert!((p.pos[0].x / x - 1.0).abs() < 1e-6, "step {step}: x {} m, LIGGGHTS {x} m", p.pos[0].x);
+        assert!((p.vel[0].x / vx - 1.0).abs() < 1e-6, "step {step}: vx {} m/s, LIGGGHTS {vx} m/s", p.vel[0].x);
+    }
+}
