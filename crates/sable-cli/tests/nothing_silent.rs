@@ -370,3 +370,23 @@ fn csv_counts_are_integers_and_times_are_tidy() {
     assert_eq!(rows, 31);
     assert!(text.lines().last().unwrap().split(',').nth(particles).unwrap().parse::<u64>().unwrap() > 100);
 }
+
+/// Item 8: a skin below the JKR pull-off distance is refused at its line, saying that the skin must
+/// exceed the distance (it read as if the skin were too large, and carried no line).
+#[test]
+fn a_jkr_skin_below_the_pull_off_distance_names_its_line() {
+    let dir = tmp("jkr_skin");
+    let text = "[simulation]\ndt = 1e-6\nt_end = 1e-5\nskin = 1e-9\n\n[[material]]\nname = \"glass\"\nyoung = 1e7\n\
+                poisson = 0.3\ndensity = 2500.0\nrestitution = 0.5\nfriction = 0.5\nsurface_energy = 0.5\n\n\
+                [contact]\ncohesion = \"jkr\"\n\n[[particles]]\nkind = \"list\"\nradius = 0.001\n\
+                positions = [[0.0, 0.0, 0.0], [0.003, 0.0, 0.0]]\n";
+    let file = write(&dir, "jkr.toml", text);
+    let o = sable(&["check", file.to_str().unwrap()]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("line 4: simulation.skin: invalid skin 1e-9 m: below the largest JKR pull-off distance"),
+        "{err}"
+    );
+    assert!(err.contains("which the skin must exceed"), "{err}");
+}

@@ -973,7 +973,18 @@ impl Scenario {
                 })
                 .collect(),
         };
-        scenario.build()?;
+        // The engine's checks of the whole system: a skin it refuses is the file's `simulation.skin`
+        // (or, when derived, the cohesion that asks for more).
+        scenario.build().map_err(|e| match e {
+            ScenarioError::Invalid(m) if m.starts_with("invalid skin ") => {
+                let key = ["simulation.skin", "contact.cohesion"].into_iter().find(|k| loc.line(k).is_some());
+                match key.and_then(|k| loc.line(k).map(|l| (k, l))) {
+                    Some((k, l)) => ScenarioError::Invalid(format!("line {l}: {k}: {m}")),
+                    None => ScenarioError::Invalid(m),
+                }
+            }
+            other => other,
+        })?;
         Ok(scenario)
     }
 

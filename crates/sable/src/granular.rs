@@ -463,7 +463,8 @@ impl Contacts {
                     "skin",
                     format!("{skin:e} m"),
                     format!(
-                        "more than the largest JKR pull-off distance, {reach:e} m (contacts would break unseen between neighbour-list builds)"
+                        "below the largest JKR pull-off distance, {reach:e} m, which the skin must exceed (contacts would \
+                         break unseen between neighbour-list builds): raise the skin above it"
                     ),
                 ));
             }
