@@ -127,6 +127,10 @@ pub fn tidy_time(t: f64) -> f64 {
 
 /// Writes the `.pvd` collection of `(time, file name)` snapshots (times as [`tidy_time`]).
 pub fn write_pvd(path: &Path, entries: &[(f64, String)]) -> Result<(), CliError> {
+    // ParaView orders the snapshots by their times: a non-finite one is a bug upstream, not a file to write.
+    if let Some((t, file)) = entries.iter().find(|(t, _)| !t.is_finite()) {
+        return Err(CliError::Output(format!("cannot write {}: {file} has the time {t}", path.display())));
+    }
     let mut s = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n");
     for (t, file) in entries {
         let _ = writeln!(s, "<DataSet timestep=\"{:e}\" part=\"0\" file=\"{file}\"/>", tidy_time(*t));

@@ -390,3 +390,32 @@ fn a_jkr_skin_below_the_pull_off_distance_names_its_line() {
     );
     assert!(err.contains("which the skin must exceed"), "{err}");
 }
+
+/// Small items: absurd exercise flags are refused, naming them (`swimmer --frequency 1e300` reported a
+/// stable swimmer at 0 m/s; `wet-impact --stokes 1e300` said "invalid time step dt 0").
+#[test]
+fn absurd_exercise_flags_are_refused_by_name() {
+    let o = sable(&["exercise", "swimmer", "--frequency", "1e300"]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("invalid frequency 1e300 Hz") && err.contains("at least 20 steps per period"), "{err}");
+    let o = sable(&["exercise", "wet-impact", "--stokes", "1e300"]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("invalid stokes 1e300") && err.contains("elastic wave speed"), "{err}");
+}
+
+/// Small items: a `[[measure]]` outside the domain and a costly coarse-grained grid are named by `check`.
+#[test]
+fn a_measure_outside_the_domain_and_a_costly_grid_are_named() {
+    let dir = tmp("measure_outside");
+    let keys = "rate = 1000\nevery = 10\nradius = 0.0005\n\n[domain]\nmin = [0.0, 0.0, 0.0]\nmax = [0.02, 0.02, 0.1]\n\n\
+                [[measure]]\nname = \"far\"\nevery = 10\nmin = [1.0, 1.0, 1.0]\nmax = [2.0, 2.0, 2.0]\n\n[[coarse_grain]]\n\
+                name = \"fine\"\nevery = 10\nmin = [0.0, 0.0, 0.0]\nmax = [0.02, 0.02, 0.1]\npoints = [100, 100, 100]\nwidth = 0.001\n";
+    let file = write(&dir, "pour.toml", &pour("1e-5", "0.002", keys));
+    let o = sable(&["check", file.to_str().unwrap()]);
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("[[measure]] 'far'") && err.contains("lies outside the domain"), "{err}");
+    assert!(err.contains("[[coarse_grain]] 'fine' has 1000000 grid points"), "{err}");
+}

@@ -17,6 +17,10 @@ pub const DENSITY_RANGE: (f64, f64) = (1.0, 2.3e4);
 /// before it reads as a file in another unit.
 pub const MESH_SCENE_RATIO: f64 = 100.0;
 
+/// Coarse-grained grids from this many points on are said to be costly (a frame of 10⁶ points took 12 s
+/// and 170 MB when measured).
+pub const COSTLY_GRID_POINTS: usize = 100_000;
+
 /// The warnings for `s`, each one line.
 pub fn warnings(s: &Scenario) -> Vec<String> {
     let mut out = Vec::new();
@@ -58,6 +62,29 @@ pub fn warnings(s: &Scenario) -> Vec<String> {
     let g = s.field.gravity;
     if g.z > 0.0 && g.z > 0.5 * g.length() {
         out.push(format!("gravity = {g} m/s² points up (+z): particles will fall towards +z (a sign mistake?)"));
+    }
+    if let Some((lo, hi)) = s.domain {
+        for m in &s.measures {
+            let r = &m.region;
+            if r.max.cmplt(lo).any() || r.min.cmpgt(hi).any() {
+                out.push(format!(
+                    "[[measure]] '{}' ({} to {} m) lies outside the domain ({lo} to {hi} m): it will measure nothing",
+                    m.name, r.min, r.max
+                ));
+            }
+        }
+    }
+    for cg in &s.coarse_grains {
+        let n: usize = cg.grid.points.iter().product();
+        if n >= COSTLY_GRID_POINTS {
+            out.push(format!(
+                "[[coarse_grain]] '{}' has {n} grid points: each frame costs about {:.1} s and {:.0} MB (10⁶ points \
+                 took 12 s and 170 MB a frame): fewer points, or a longer interval",
+                cg.name,
+                12.0 * n as f64 / 1e6,
+                170.0 * n as f64 / 1e6
+            ));
+        }
     }
     for (k, src) in s.sources.iter().enumerate() {
         let r = src.sizes.min;

@@ -116,7 +116,21 @@ impl Swimmer {
                 ),
             ));
         }
-        step_count(self.dt, self.t_end)
+        let steps = step_count(self.dt, self.t_end)?;
+        // A stroke the step cannot follow gives no motion, not a result (1e300 Hz reported "stable, 0 m/s").
+        if self.dt > 1.0 / (20.0 * self.frequency) {
+            return Err(ParamError::new(
+                "frequency",
+                format!("{:e} Hz", self.frequency),
+                format!(
+                    "a stroke the step follows: at least 20 steps per period, so at most {:e} Hz for dt = {:e} s \
+                     (lower the frequency or the step)",
+                    1.0 / (20.0 * self.dt),
+                    self.dt
+                ),
+            ));
+        }
+        Ok(steps)
     }
 
     /// Runs the exercise with `scheme`.

@@ -118,6 +118,23 @@ impl WetImpact {
                 format!("below the cutoff {} (both relative to the radius)", self.cutoff),
             ));
         }
+        // The Stokes number sets the impact speed: beyond the material's elastic wave speed √(E/ρ) the
+        // contact is no Hertz contact (and the automatic step underflows: 1e300 gave "dt 0").
+        let (v, c) = (self.impact_speed(), (self.young / self.density).sqrt());
+        if !(v < c) {
+            return Err(ParamError::new(
+                "stokes",
+                format!("{:e}", self.stokes),
+                format!(
+                    "an impact slower than the elastic wave speed √(E/ρ) = {c:e} m/s (this Stokes number m v/(6πμR²) \
+                     means {v:e} m/s)"
+                ),
+            ));
+        }
+        let dt = self.step();
+        if !(dt.is_normal() && dt > 0.0) {
+            return Err(ParamError::new("dt", format!("{dt:e} s"), "a positive, normal time step"));
+        }
         Ok(())
     }
 
