@@ -121,7 +121,7 @@ impl WetImpact {
         // The Stokes number sets the impact speed: beyond the material's elastic wave speed √(E/ρ) the
         // contact is no Hertz contact (and the automatic step underflows: 1e300 gave "dt 0").
         let (v, c) = (self.impact_speed(), (self.young / self.density).sqrt());
-        if !(v < c) {
+        if v.is_nan() || v >= c {
             return Err(ParamError::new(
                 "stokes",
                 format!("{:e}", self.stokes),
