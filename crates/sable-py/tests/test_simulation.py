@@ -36,7 +36,8 @@ def test_a_settling_run_from_a_dict_ends_in_the_state_of_sable_run(sable_bin, tm
     # The time series has series.csv's columns, a row every 1000 steps from step 0.
     series = sim.series()
     assert list(series)[:3] == ["time_s", "kinetic_translational_J", "kinetic_rotational_J"]
-    assert len(series["time_s"]) == 21 and series["time_s"][-1] == sim.time
+    # Its times are the run's to 12 digits (the engine's time, added up step by step, is 0.05000000000001481).
+    assert len(series["time_s"]) == 21 and series["time_s"][-1] == 0.05 and abs(sim.time - 0.05) < 1e-12
     assert series["potential_J"][-1] < series["potential_J"][0]
 
 
