@@ -275,6 +275,38 @@ fn insertions_that_placed_nothing(s: &Scenario, sys: &sable::System) -> Result<(
     Ok(())
 }
 
+/// Overlaps beyond this fraction of a radius are said to be large (the blow-up limit is `max_overlap`,
+/// 50% by default): the contacts are soft for the motion or the load, and the forces far from Hertz's.
+const LARGE_OVERLAP: f64 = 0.2;
+
+/// Warns on stderr when a head-on impact at the expected speed overlaps more than [`LARGE_OVERLAP`] of a
+/// radius.
+fn warn_impact_overlap(s: &Scenario, a: &TimeStepAdvice) {
+    if a.impact_overlap > LARGE_OVERLAP {
+        eprintln!(
+            "warning: a head-on impact of two of the smallest particles at {:.3e} m/s overlaps {:.0}% of their \
+             radius (the run stops at {:.0}%): the contacts are soft for this motion (raise young, or lower the \
+             speeds)",
+            a.impact_speed,
+            100.0 * a.impact_overlap,
+            100.0 * s.max_overlap
+        );
+    }
+}
+
+/// Warns on stderr when the run ended with an overlap beyond [`LARGE_OVERLAP`] of a radius (26% passed
+/// without a word, below the 50% blow-up limit).
+fn warn_end_overlap(s: &Scenario, summary: &RunSummary) {
+    if summary.max_overlap_ratio > LARGE_OVERLAP {
+        eprintln!(
+            "warning: the run ended with an overlap of {:.0}% of a radius (the run stops at {:.0}%): the contacts \
+             are soft for this load (raise young)",
+            100.0 * summary.max_overlap_ratio,
+            100.0 * s.max_overlap
+        );
+    }
+}
+
 /// Warns on stderr when dt exceeds 20% of the Rayleigh time.
 fn warn_dt(s: &Scenario, a: &TimeStepAdvice) {
     if s.dt > 0.2 * a.rayleigh_time {
@@ -327,6 +359,7 @@ pub fn run(a: RunArgs) -> Result<(), CliError> {
     warn_implausible(&s);
     if let Some(adv) = advise(&s) {
         warn_dt(&s, &adv);
+        warn_impact_overlap(&s, &adv);
     }
     body_force_advice(&s, false);
     film_advice(&s, false);
@@ -354,6 +387,7 @@ pub fn run(a: RunArgs) -> Result<(), CliError> {
         return Ok(());
     };
     insertions_that_placed_nothing(&s, &sys)?;
+    warn_end_overlap(&s, &summary);
     if a.json {
         println!("{}", serde_json::to_string_pretty(&summary).map_err(|e| CliError::Output(e.to_string()))?);
     } else {
@@ -474,6 +508,7 @@ pub fn check(a: CheckArgs) -> Result<(), CliError> {
             if let Some(adv) = advise(&s) {
                 print_advice(&s, &adv);
                 warn_dt(&s, &adv);
+                warn_impact_overlap(&s, &adv);
             }
         }
         None => println!("  no contacts (no [[material]])"),

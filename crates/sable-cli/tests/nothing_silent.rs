@@ -419,3 +419,32 @@ fn a_measure_outside_the_domain_and_a_costly_grid_are_named() {
     assert!(err.contains("[[measure]] 'far'") && err.contains("lies outside the domain"), "{err}");
     assert!(err.contains("[[coarse_grain]] 'fine' has 1000000 grid points"), "{err}");
 }
+
+/// Small items: large overlaps below the blow-up limit are named: an impact the contacts are too soft
+/// for (by `check` and `run`), and a run that ends with a sphere sunk 30% into the floor (26% passed
+/// without a word before).
+#[test]
+fn large_overlaps_below_the_limit_are_named() {
+    let dir = tmp("large_overlap");
+    let scenario = |velocities: &str, t_end: &str| {
+        format!(
+            "[simulation]\ndt = 1e-5\nt_end = {t_end}\nthreads = 1\n\n[fields]\ngravity = [0.0, 0.0, -9.81]\n\n\
+             [[material]]\nname = \"soft\"\nyoung = 6800.0\npoisson = 0.3\ndensity = 20000.0\nrestitution = 0.5\n\
+             friction = 0.5\n\n[[wall]]\npoint = [0.0, 0.0, 0.0]\nnormal = [0.0, 0.0, 1.0]\n\n[[particles]]\n\
+             kind = \"list\"\nradius = 0.001\npositions = [[0.0, 0.0, 0.001], [0.01, 0.0, 0.001]]\n\
+             velocities = {velocities}\n"
+        )
+    };
+    let fast = write(&dir, "fast.toml", &scenario("[[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]]", "1e-4"));
+    let o = sable(&["check", fast.to_str().unwrap()]);
+    let err = stderr(&o);
+    assert!(o.status.success() && err.contains("a head-on impact") && err.contains("the contacts are soft"), "{err}");
+    let resting = write(&dir, "resting.toml", &scenario("[[0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]", "0.2"));
+    let o = sable(&["run", resting.to_str().unwrap(), "--quiet", "--json"]);
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let ratio = json["max_overlap_ratio"].as_f64().unwrap();
+    assert!(ratio > 0.25 && ratio < 0.5, "{json}");
+    assert!(err.contains("the run ended with an overlap of") && !err.contains("a head-on impact"), "{err}");
+}
