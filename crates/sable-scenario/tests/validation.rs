@@ -858,3 +858,136 @@ fn every_missing_required_key_is_reported() {
     }
     assert!(err.starts_with("3 errors:"), "{err}");
 }
+
+/// A file with the sections of particles that come and go and of what is measured: a mesh, an
+/// `[[insert]]`, an `[[outlet]]` and an open face, a `[[measure]]`, a `[[coarse_grain]]` (issue 31's
+/// fuzzing).
+const PROTOCOL: &str = r#"
+[simulation]
+dt = 1e-5
+t_end = 1e-4
+
+[[material]]
+name = "glass"
+young = 1e7
+poisson = 0.25
+density = 2500.0
+restitution = 0.5
+friction = 0.4
+
+[fields]
+gravity = [0.0, 0.0, -9.81]
+
+[domain]
+min = [-0.02, -0.02, -0.01]
+max = [0.02, 0.02, 0.04]
+open = ["zmin"]
+
+[[mesh]]
+file = "../../examples/meshes/hopper.stl"
+material = "glass"
+
+[[insert]]
+region_min = [-0.005, -0.005, 0.02]
+region_max = [0.005, 0.005, 0.03]
+rate = 100000
+every = 2
+radius = 0.001
+
+[[outlet]]
+min = [-0.02, -0.02, -0.01]
+max = [0.02, 0.02, -0.005]
+
+[[measure]]
+name = "box"
+every = 2
+min = [-0.01, -0.01, 0.0]
+max = [0.01, 0.01, 0.02]
+
+[[coarse_grain]]
+name = "grid"
+every = 2
+min = [-0.01, -0.01, 0.0]
+max = [0.01, 0.01, 0.02]
+points = [3, 3, 3]
+width = 0.002
+
+[[particles]]
+kind = "list"
+positions = [[0.0, 0.0, 0.025]]
+radius = 0.001
+
+[output]
+series_every = 10
+"#;
+
+/// Runs a few steps of `s`'s simulation, its sources and outlets included, with its measures and
+/// coarse-grained fields sampled: nothing may panic.
+fn run_a_little(s: &Scenario) {
+    let mut sim = s.simulation().unwrap();
+    for _ in 0..4 {
+        let step = sim.system.steps + 1;
+        if sim.run(step, &mut [], None, None).is_err() {
+            return;
+        }
+        for m in &s.measures {
+            let _ = sable::measure::sample(&sim.system, &m.region);
+        }
+        for g in &s.coarse_grains {
+            let _ = sable::coarse::coarse_grain(&sim.system, &g.grid);
+        }
+    }
+}
+
+#[test]
+fn the_protocol_file_is_valid_and_inserts() {
+    let s = parse(PROTOCOL).unwrap();
+    let mut sim = s.simulation().unwrap();
+    sim.run(10, &mut [], None, None).unwrap();
+    assert!(sim.system.inserted().count > 0, "the insertion placed particles");
+    run_a_little(&s);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(cases(1000)))]
+
+    /// An unknown key in any of these sections is reported with its own line and path.
+    #[test]
+    fn unknown_keys_in_the_protocol_sections_are_reported_with_their_line(section in 0usize..10, key in "[a-y]{1,8}") {
+        let headers: Vec<(usize, &str)> =
+            PROTOCOL.lines().enumerate().filter(|(_, l)| l.starts_with('[')).collect();
+        let (at, header) = headers[section % headers.len()];
+        let mut lines: Vec<String> = PROTOCOL.lines().map(String::from).collect();
+        let key = format!("{key}_x");
+        lines.insert(at + 1, format!("{key} = 1"));
+        let err = parse(&lines.join("\n")).unwrap_err().to_string();
+        let path = header.trim_matches(|c| c == '[' || c == ']');
+        let want = format!("line {}: {path}", at + 2);
+        prop_assert!(err.contains(&want) && err.contains(&key), "'{want}' ... '{key}' not in {err}");
+    }
+
+    /// Extreme finite numbers in any value of these sections are refused with a message or run a few
+    /// steps (inserting, removing, measuring, coarse-graining), never panic.
+    #[test]
+    fn extreme_numbers_in_the_protocol_sections_never_panic(line in 0usize..70, pick in 0usize..10, second in 0usize..10) {
+        let mut lines: Vec<String> = PROTOCOL.lines().map(String::from).collect();
+        let k = line % lines.len();
+        let x = EXTREMES[pick];
+        if let Some((key, value)) = lines[k].clone().split_once('=') {
+            let v = value.trim();
+            if v.starts_with('"') {
+                return Ok(());
+            }
+            lines[k] = if v.starts_with("[[") {
+                format!("{key}= [[{x}, {}, 0.0]]", EXTREMES[second])
+            } else if v.starts_with('[') {
+                format!("{key}= [{x}, {}, 0.0]", EXTREMES[second])
+            } else {
+                format!("{key}= {x}")
+            };
+        }
+        if let Ok(s) = parse(&lines.join("\n")) {
+            run_a_little(&s);
+        }
+    }
+}
