@@ -1171,8 +1171,11 @@ enum ProgressMode {
 struct Progress {
     bar: Option<ProgressBar>,
     mode: ProgressMode,
-    /// When the first step of this invocation was taken, and its step number less one.
-    start: Option<(Instant, u64)>,
+    /// When the first step of this invocation was taken, its step number less one, and the particles
+    /// then.
+    start: Option<(Instant, u64, usize)>,
+    /// The particles at the last step recorded.
+    count: usize,
     /// When the last status line was printed, and the interval between them.
     last_line: Option<Instant>,
     every: Duration,
@@ -1183,16 +1186,30 @@ struct Progress {
 
 impl Progress {
     fn new(mode: ProgressMode, total: u64, every: Duration) -> Self {
-        Progress { bar: None, mode, start: None, last_line: None, every, total, particle_steps: 0 }
+        Progress { bar: None, mode, start: None, count: 0, last_line: None, every, total, particle_steps: 0 }
     }
 
-    /// Steps per second since the start and the seconds left at that rate (`None` at the start).
+    /// Steps per second since the start and the seconds left (`None` at the start): see [`time_left`].
     fn rate(&self, step: u64) -> Option<(f64, f64)> {
-        let (t0, s0) = self.start?;
+        let (t0, s0, n0) = self.start?;
         let elapsed = t0.elapsed().as_secs_f64();
         let rate = (step - s0) as f64 / elapsed;
-        (elapsed > 0.0 && rate.is_finite() && rate > 0.0).then(|| (rate, self.total.saturating_sub(step) as f64 / rate))
+        let left =
+            time_left(elapsed, step - s0, self.particle_steps, (n0, self.count), self.total.saturating_sub(step));
+        (elapsed > 0.0 && rate.is_finite() && rate > 0.0).then_some((rate, left))
     }
+}
+
+/// The seconds left of a run that took `elapsed` s for `done` steps of `particle_steps` particle-steps in
+/// all, its particles going from `counts.0` to `counts.1`, with `left` steps to go: at the particle-steps
+/// rate so far, the particles growing on as they grew (a pour; the steps' rate alone, whose steps cost
+/// ever more, told a pour's ETA far too low), or staying (a silo emptying: at worst a little long).
+fn time_left(elapsed: f64, done: u64, particle_steps: u64, counts: (usize, usize), left: u64) -> f64 {
+    let per_second = particle_steps as f64 / elapsed;
+    let (n0, n) = (counts.0 as f64, counts.1 as f64);
+    let growth = if done > 0 { ((n - n0) / done as f64).max(0.0) } else { 0.0 };
+    let left = left as f64;
+    (n * left + 0.5 * growth * left * left) / per_second
 }
 
 /// A duration in seconds as people read it: `42 s`, `3 min 05 s`, `2 h 07 min`.
@@ -1218,8 +1235,9 @@ impl Output for Progress {
         if step == 0 {
             return Ok(());
         }
-        self.particle_steps += sys.particles().len() as u64;
-        let (t0, _) = *self.start.get_or_insert((Instant::now(), step - 1));
+        self.count = sys.particles().len();
+        self.particle_steps += self.count as u64;
+        let (t0, ..) = *self.start.get_or_insert((Instant::now(), step - 1, self.count));
         if self.mode == ProgressMode::Off || !step.is_multiple_of(64) && step != self.total {
             return Ok(());
         }
@@ -1321,5 +1339,22 @@ fn resume_ranks(
             }
             Ok(Partitioned::with_grid(sim, comm, opts.grid)?)
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::time_left;
+
+    /// A pour growing by one particle a step: after 100 steps from none (5050 particle-steps in 1 s), the
+    /// next 100 cost 15 050 particle-steps, 2.98 s, where the steps' rate said 1 s; a constant count keeps
+    /// the steps' rate.
+    #[test]
+    fn the_time_left_of_a_pour_counts_the_particles_to_come() {
+        let left = time_left(1.0, 100, 5050, (0, 100), 100);
+        assert!((left - 15050.0 / 5050.0).abs() < 0.01 * left, "{left}");
+        assert!((time_left(2.0, 100, 100 * 50, (50, 50), 300) - 6.0).abs() < 1e-12);
+        // A silo emptying: at the current count.
+        assert!((time_left(1.0, 100, 100 * 75, (100, 50), 100) - 50.0 * 100.0 / 7500.0).abs() < 1e-12);
     }
 }
