@@ -255,6 +255,35 @@ fn the_full_file_is_valid() {
     parse(FULL).unwrap();
 }
 
+/// `file` with the unknown key `key` added at the top of its `section`-th section (modulo their count),
+/// and the "line N: path" its error must begin with.
+fn with_unknown_key(file: &str, section: usize, key: &str) -> (String, String) {
+    let headers: Vec<(usize, &str)> = file.lines().enumerate().filter(|(_, l)| l.starts_with('[')).collect();
+    let (at, header) = headers[section % headers.len()];
+    let mut lines: Vec<String> = file.lines().map(String::from).collect();
+    lines.insert(at + 1, format!("{key} = 1"));
+    let path = header.trim_matches(|c| c == '[' || c == ']');
+    (lines.join("\n"), format!("line {}: {path}", at + 2))
+}
+
+/// `file` with every number of the value on its `line`-th line (modulo their count) replaced by the
+/// extreme numbers `x` then `y`: numbers and vectors alike.
+fn with_extremes(file: &str, line: usize, x: &str, y: &str) -> String {
+    let mut lines: Vec<String> = file.lines().map(String::from).collect();
+    let k = line % lines.len();
+    if let Some((key, value)) = lines[k].clone().split_once('=') {
+        let v = value.trim();
+        lines[k] = if v.starts_with("[[") {
+            format!("{key}= [[{x}, {y}, 0.0]]")
+        } else if v.starts_with('[') {
+            format!("{key}= [{x}, {y}, 0.0]")
+        } else {
+            format!("{key}= {x}")
+        };
+    }
+    lines.join("\n")
+}
+
 /// Extreme but finite numbers that found panics (issue 12).
 const EXTREMES: [&str; 10] =
     ["1e308", "-1e308", "1.7976931348623157e308", "5e-324", "-5e-324", "1e-300", "1e-120", "0.0", "-0.0", "1e300"];
@@ -265,16 +294,9 @@ proptest! {
     /// An unknown key in any section (table or array of tables) is reported with its own line and path.
     #[test]
     fn unknown_keys_are_reported_with_their_line_in_every_section(section in 0usize..11, key in "[a-y]{1,8}") {
-        let headers: Vec<(usize, &str)> =
-            FULL.lines().enumerate().filter(|(_, l)| l.starts_with('[')).collect();
-        let (at, header) = headers[section % headers.len()];
-        let mut lines: Vec<String> = FULL.lines().map(String::from).collect();
         let key = format!("{key}_x");
-        lines.insert(at + 1, format!("{key} = 1"));
-        let err = parse(&lines.join("\n")).unwrap_err().to_string();
-        let path = header.trim_matches(|c| c == '[' || c == ']');
-        let first_line = at + 2;
-        let want = format!("line {first_line}: {path}");
+        let (text, want) = with_unknown_key(FULL, section, &key);
+        let err = parse(&text).unwrap_err().to_string();
         prop_assert!(err.contains(&want) && err.contains(&key), "'{want}' ... '{key}' not in {err}");
     }
 
@@ -282,21 +304,7 @@ proptest! {
     /// (a few steps through the library), never panic.
     #[test]
     fn extreme_numbers_never_panic(line in 0usize..60, pick in 0usize..10, second in 0usize..10) {
-        let mut lines: Vec<String> = FULL.lines().map(String::from).collect();
-        let k = line % lines.len();
-        let x = EXTREMES[pick];
-        if let Some((key, value)) = lines[k].clone().split_once('=') {
-            // Numbers and vectors alike: every number of the value becomes an extreme one.
-            let v = value.trim();
-            lines[k] = if v.starts_with("[[") {
-                format!("{key}= [[{x}, {}, 0.0]]", EXTREMES[second])
-            } else if v.starts_with('[') {
-                format!("{key}= [{x}, {}, 0.0]", EXTREMES[second])
-            } else {
-                format!("{key}= {x}")
-            };
-        }
-        if let Ok(s) = parse(&lines.join("\n")) {
+        if let Ok(s) = parse(&with_extremes(FULL, line, EXTREMES[pick], EXTREMES[second])) {
             let mut sys = s.build().unwrap();
             let mut it = sable::Integrator::new(s.scheme, s.dt).unwrap().with_domain(s.domain);
             for _ in 0..3 {
@@ -954,15 +962,9 @@ proptest! {
     /// An unknown key in any of these sections is reported with its own line and path.
     #[test]
     fn unknown_keys_in_the_protocol_sections_are_reported_with_their_line(section in 0usize..10, key in "[a-y]{1,8}") {
-        let headers: Vec<(usize, &str)> =
-            PROTOCOL.lines().enumerate().filter(|(_, l)| l.starts_with('[')).collect();
-        let (at, header) = headers[section % headers.len()];
-        let mut lines: Vec<String> = PROTOCOL.lines().map(String::from).collect();
         let key = format!("{key}_x");
-        lines.insert(at + 1, format!("{key} = 1"));
-        let err = parse(&lines.join("\n")).unwrap_err().to_string();
-        let path = header.trim_matches(|c| c == '[' || c == ']');
-        let want = format!("line {}: {path}", at + 2);
+        let (text, want) = with_unknown_key(PROTOCOL, section, &key);
+        let err = parse(&text).unwrap_err().to_string();
         prop_assert!(err.contains(&want) && err.contains(&key), "'{want}' ... '{key}' not in {err}");
     }
 
@@ -970,23 +972,7 @@ proptest! {
     /// steps (inserting, removing, measuring, coarse-graining), never panic.
     #[test]
     fn extreme_numbers_in_the_protocol_sections_never_panic(line in 0usize..70, pick in 0usize..10, second in 0usize..10) {
-        let mut lines: Vec<String> = PROTOCOL.lines().map(String::from).collect();
-        let k = line % lines.len();
-        let x = EXTREMES[pick];
-        if let Some((key, value)) = lines[k].clone().split_once('=') {
-            let v = value.trim();
-            if v.starts_with('"') {
-                return Ok(());
-            }
-            lines[k] = if v.starts_with("[[") {
-                format!("{key}= [[{x}, {}, 0.0]]", EXTREMES[second])
-            } else if v.starts_with('[') {
-                format!("{key}= [{x}, {}, 0.0]", EXTREMES[second])
-            } else {
-                format!("{key}= {x}")
-            };
-        }
-        if let Ok(s) = parse(&lines.join("\n")) {
+        if let Ok(s) = parse(&with_extremes(PROTOCOL, line, EXTREMES[pick], EXTREMES[second])) {
             run_a_little(&s);
         }
     }

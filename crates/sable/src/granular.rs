@@ -864,10 +864,15 @@ impl Contacts {
     /// contact (false from a new contact state until its first evaluation, except a state gathered
     /// with them, [`Contacts::adopt_whole_state`]): what [`Contacts::records`] reports then.
     pub fn holds_applied_forces(&self, p: &Particles) -> bool {
+        self.holds_applied_forces_of(p.len())
+    }
+
+    /// [`Contacts::holds_applied_forces`] for `n` particles.
+    fn holds_applied_forces_of(&self, n: usize) -> bool {
         self.applied
-            && self.list.row_start.len() == p.len() + 1
+            && self.list.row_start.len() == n + 1
             && self.contact_of.len() == self.list.cols.len()
-            && self.wall_start.len() == p.len() + 1
+            && self.wall_start.len() == n + 1
             && self.wall_load.len() == self.wall_touching.len()
     }
 
@@ -1084,10 +1089,7 @@ impl Contacts {
         // Each new slot's contact, in slot order, its histories negated where the pair's particles swapped.
         let with_rolling = !self.rolling.is_empty();
         // The last evaluation's forces go with their contacts (the outputs read them).
-        let applied = self.applied
-            && self.contact_of.len() == self.list.cols.len()
-            && self.wall_start.len() == new_index.len() + 1
-            && self.wall_load.len() == self.wall_touching.len();
+        let applied = self.holds_applied_forces_of(new_index.len());
         let mut contact_of = vec![NO_CONTACT; old_slot.len()];
         let (mut history, mut rolling, mut other) = (Vec::new(), Vec::new(), Vec::new());
         for (k, &(s, flip)) in old_slot.iter().enumerate() {

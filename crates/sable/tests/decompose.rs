@@ -484,6 +484,7 @@ fn a_run_continued_from_the_ranks_pieces_is_the_uninterrupted_run_bit_for_bit() 
     let (_, regathered) = ranks(vec![None, None], cut_run, last);
     let [dx, ..] = largest_differences(regathered.system.particles(), straight_run.system.particles(), 16e-3);
     assert!(dx < 1e-9, "{dx:e} m");
+    eprintln!("from the whole-run checkpoint: largest position difference {dx:e} m after {} steps", last - cut);
     // A piece is refused by another rank, and with the wrong number of ranks.
     let mut comms = ThreadComm::group(2);
     let one = comms.pop().unwrap();
