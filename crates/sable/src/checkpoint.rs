@@ -412,17 +412,9 @@ pub fn decode_allowing(
     decode_allowing_with(bytes, sys, it, allow, no_protocol())
 }
 
-/// [`decode_allowing`] for a run whose sources and outlets have the fingerprints `protocol`
-/// ([`protocol_fingerprints`]): a checkpoint of format 9 or later whose run had others is refused unless
-/// `allow` names the change (`insert`, `outlets`); an older one, which does not hold them, is taken as
-/// matching.
-pub fn decode_allowing_with(
-    bytes: &[u8],
-    sys: &mut System,
-    it: &mut Integrator,
-    allow: &[Change],
-    protocol: [u64; 2],
-) -> Result<Vec<(Change, String)>, CheckpointError> {
+/// The version and the payload of checkpoint `bytes`, after checking the magic, the version, the length
+/// and the checksum.
+fn checked_payload(bytes: &[u8]) -> Result<(u32, &[u8]), CheckpointError> {
     if bytes.len() < HEADER || &bytes[..8] != MAGIC {
         return Err(err("not a sable checkpoint (bad magic)"));
     }
@@ -442,6 +434,65 @@ pub fn decode_allowing_with(
     if crc32fast::hash(payload) != crc {
         return Err(err("checksum mismatch (the file is corrupt)"));
     }
+    Ok((version, payload))
+}
+
+/// The differences between a checkpoint's fingerprints `theirs` (with its time step, `dt.0`) and the
+/// scenario's `ours` (`dt.1`), in the order of [`PARTS`] then [`PROTOCOL_PARTS`]: those `allow` names,
+/// each with a line describing it, or a refusal that lists every other one.
+fn verdict(
+    theirs: &[u64],
+    ours: &[u64],
+    dt: (f64, f64),
+    allow: &[Change],
+) -> Result<Vec<(Change, String)>, CheckpointError> {
+    // Every difference, then the verdict: a user sees all of them at once.
+    let mut refused = Vec::new();
+    let mut accepted = Vec::new();
+    let (dt, ours_dt) = dt;
+    if dt.to_bits() != ours_dt.to_bits() {
+        let what = format!("dt: {dt:e} s -> {ours_dt:e} s");
+        if allow.contains(&Change::Dt) {
+            accepted.push((Change::Dt, what))
+        } else {
+            refused.push((what, Some(Change::Dt)))
+        }
+    }
+    for ((name, change), (a, b)) in PARTS.iter().chain(&PROTOCOL_PARTS).zip(theirs.iter().zip(ours)) {
+        if a != b {
+            match change {
+                Some(c) if allow.contains(c) => accepted.push((*c, name.to_string())),
+                _ => refused.push((name.to_string(), *change)),
+            }
+        }
+    }
+    if !refused.is_empty() {
+        let list: Vec<&str> = refused.iter().map(|(w, _)| w.as_str()).collect();
+        let mut msg = format!("the scenario differs from the checkpoint's run in: {}", list.join("; "));
+        let fixed: Vec<&str> = refused.iter().filter(|(_, c)| c.is_none()).map(|(w, _)| w.as_str()).collect();
+        if fixed.is_empty() {
+            let ids: Vec<&str> = refused.iter().filter_map(|(_, c)| c.map(Change::id)).collect();
+            msg.push_str(&format!(" (to continue with these changes on purpose: --allow-change {})", ids.join(",")));
+        } else {
+            msg.push_str(&format!(" ({} cannot change on resume: it belongs to another scenario)", fixed.join(", ")));
+        }
+        return Err(err(msg));
+    }
+    Ok(accepted)
+}
+
+/// [`decode_allowing`] for a run whose sources and outlets have the fingerprints `protocol`
+/// ([`protocol_fingerprints`]): a checkpoint of format 9 or later whose run had others is refused unless
+/// `allow` names the change (`insert`, `outlets`); an older one, which does not hold them, is taken as
+/// matching.
+pub fn decode_allowing_with(
+    bytes: &[u8],
+    sys: &mut System,
+    it: &mut Integrator,
+    allow: &[Change],
+    protocol: [u64; 2],
+) -> Result<Vec<(Change, String)>, CheckpointError> {
+    let (version, payload) = checked_payload(bytes)?;
     // From format 9 the sources' and outlets' fingerprints end the payload.
     let (payload, saved_protocol) = if version >= 9 {
         let cut = payload.len().checked_sub(16).ok_or_else(|| err("truncated"))?;
@@ -465,40 +516,10 @@ pub fn decode_allowing_with(
             .map_or_else(|| format!("#{scheme}"), |s| s.to_string());
         return Err(err(format!("written with the scheme {name}, the scenario's is {}", it.scheme())));
     }
-    // Every difference, then the verdict: a user sees all of them at once.
-    let mut refused = Vec::new();
-    let mut accepted = Vec::new();
-    if dt.to_bits() != it.dt().to_bits() {
-        let what = format!("dt: {dt:e} s -> {:e} s", it.dt());
-        if allow.contains(&Change::Dt) {
-            accepted.push((Change::Dt, what))
-        } else {
-            refused.push((what, Some(Change::Dt)))
-        }
-    }
     let mut ours = fingerprints(sys, it).to_vec();
     ours.extend(protocol);
-    let theirs = saved.iter().chain(&saved_protocol);
-    for ((name, change), (a, b)) in PARTS.iter().chain(&PROTOCOL_PARTS).zip(theirs.zip(ours)) {
-        if *a != b {
-            match change {
-                Some(c) if allow.contains(c) => accepted.push((*c, name.to_string())),
-                _ => refused.push((name.to_string(), *change)),
-            }
-        }
-    }
-    if !refused.is_empty() {
-        let list: Vec<&str> = refused.iter().map(|(w, _)| w.as_str()).collect();
-        let mut msg = format!("the scenario differs from the checkpoint's run in: {}", list.join("; "));
-        let fixed: Vec<&str> = refused.iter().filter(|(_, c)| c.is_none()).map(|(w, _)| w.as_str()).collect();
-        if fixed.is_empty() {
-            let ids: Vec<&str> = refused.iter().filter_map(|(_, c)| c.map(Change::id)).collect();
-            msg.push_str(&format!(" (to continue with these changes on purpose: --allow-change {})", ids.join(",")));
-        } else {
-            msg.push_str(&format!(" ({} cannot change on resume: it belongs to another scenario)", fixed.join(", ")));
-        }
-        return Err(err(msg));
-    }
+    let theirs: Vec<u64> = saved.iter().chain(&saved_protocol).copied().collect();
+    let accepted = verdict(&theirs, &ours, (dt, it.dt()), allow)?;
     if !(time.is_finite() && time >= 0.0) {
         return Err(err(format!("time {time} is not a finite number >= 0")));
     }
